@@ -1,0 +1,17 @@
+# The mathematics: Eigen only. No DDS, YAML, logging or I/O.
+add_library(formation_core STATIC
+  graph.cpp
+  formation.cpp
+  trajectory.cpp
+  signal.cpp
+  model/rk4.cpp
+  model/plants.cpp
+  control/consensus.cpp
+  control/tracker.cpp
+  control/agent.cpp
+  metrics/metrics.cpp
+  sim/simulator.cpp
+)
+target_include_directories(formation_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(formation_core PUBLIC Eigen3::Eigen)
+set_target_properties(formation_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

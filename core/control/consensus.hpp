@@ -1,0 +1,49 @@
+#pragma once
+/// Consensus layer of each agent (seed 000, section 4B-C).
+
+#include <span>
+#include <string>
+
+#include "core/formation.hpp"
+#include "core/types.hpp"
+
+namespace formation {
+
+enum class ConsensusOrder { kSingle, kDouble };
+ConsensusOrder parse_consensus_order(const std::string& name);  // "single" | "double"
+const char* consensus_order_name(ConsensusOrder order);
+
+struct ConsensusParams {
+  ConsensusOrder order = ConsensusOrder::kSingle;
+  double kp = 1.0;  // leader pinning gain (1/s for single, 1/s^2 for double)
+  double kv = 2.0;  // velocity damping (1/s), double-integrator law only
+  /// Adds the desired acceleration p_i^d'' to eq. (31). The seed's law has no such term and
+  /// then lags any accelerating reference (circle, curve) by a constant error; with it the
+  /// formation error of every agent obeys e'' = -kv e' - ((kp I + L) (x) I2) e exactly.
+  bool acceleration_feedforward = true;
+};
+
+/// What agent i knows of itself at step k: its consensus state (position and, for the
+/// double-integrator law, velocity) and its desired state from eq. (39).
+struct ConsensusSelf {
+  Vec2 p = Vec2::Zero();
+  Vec2 v = Vec2::Zero();
+  DesiredState desired;
+};
+
+/// One in-neighbour's contribution: weight a_ij and its formation error e_j = p_rj - p_rj^d.
+struct NeighbourTerm {
+  double weight = 0.0;
+  Vec2 formation_error = Vec2::Zero();
+};
+
+/// Seed 000 eq. (25) (single) or eq. (31) (double, plus the optional feed-forward):
+///   single: u_i = p_i^d' - kp e_i + sum_j a_ij (e_j - e_i)
+///   double: u_i = [p_i^d''] - kp e_i + sum_j a_ij (e_j - e_i) - kv (v_ri - p_i^d')
+/// with e_i = p_ri - p_ri^d. `own_error` overrides e_i inside the neighbour sum when the
+/// delay model needs the agent's own delayed error there (nullptr: use the current one).
+Vec2 consensus_input(const ConsensusParams& params, const ConsensusSelf& self,
+                     std::span<const NeighbourTerm> neighbours,
+                     const Vec2* own_error_in_sum = nullptr);
+
+}  // namespace formation

@@ -1,0 +1,79 @@
+#pragma once
+/// Formation metrics, shared by `formation sim` and the monitor process.
+///
+/// Per step: tracking error |p_i - p_i^d| of every robot; formation error over every graph
+/// edge (i, j) with a_ij != 0: |(p_i - p_j) - (p_i^d - p_j^d)|; consensus disagreement
+/// sqrt(mean_i |e_i - mean(e)|^2) of the formation errors e_i = p_i - p_i^d.
+/// Over the run (seed 002 Table II, on the robot-averaged tracking error e(t)):
+/// MSE = mean_k mean_i |e_i|^2, IAE = int mean_i |e_i| dt, ISE = int mean_i |e_i|^2 dt,
+/// ITAE = int t mean_i |e_i| dt (rectangle rule over the recorded steps, weight dt).
+
+#include <Eigen/Core>
+#include <optional>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace formation {
+
+struct StepMetrics {
+  double formation_rms_m = 0.0;
+  double formation_max_m = 0.0;
+  double tracking_mean_m = 0.0;  // mean_i |e_i|
+  double tracking_rms_m = 0.0;
+  double tracking_max_m = 0.0;
+  double consensus_disagreement_m = 0.0;
+};
+
+/// Directed edges (i, j) with a_ij != 0 and i != j, row-major order.
+std::vector<std::pair<int, int>> graph_edges(const Eigen::MatrixXd& adjacency);
+
+/// Precondition: positions and desired have the same size n; edges index into them.
+StepMetrics compute_step_metrics(std::span<const Vec2> positions, std::span<const Vec2> desired,
+                                 std::span<const std::pair<int, int>> edges);
+
+struct Summary {
+  long steps = 0;
+  double sim_time_s = 0.0;
+  double rms_formation_error = 0.0;  // sqrt(mean over steps of formation_rms^2), m
+  double max_formation_error = 0.0;  // m
+  double final_formation_error = 0.0;  // formation_rms at the last step, m
+  double rms_tracking_error = 0.0;   // m
+  double max_tracking_error = 0.0;   // m
+  double final_tracking_error = 0.0;  // m
+  double mse = 0.0;   // m^2
+  double iae = 0.0;   // m s
+  double ise = 0.0;   // m^2 s
+  double itae = 0.0;  // m s^2
+  /// First time after which tracking_rms stays within 2 % of its peak; empty if it never does.
+  std::optional<double> settling_time_s;
+  std::optional<double> formation_settling_time_s;  // same on formation_rms
+  /// sum_i int |plant input_i|^2 dt, in the plant's input units squared times s.
+  double control_effort = 0.0;
+  /// sum_i sum_k |u_i(k) - u_i(k-1)| over plant inputs (chattering).
+  double chattering = 0.0;
+};
+
+class MetricsAccumulator {
+ public:
+  /// dt_s is the recording interval; n_robots fixes the input bookkeeping.
+  MetricsAccumulator(double dt_s, int n_robots);
+
+  /// Adds one recorded step. inputs[i] is robot i's plant input at that step.
+  void add(double t_s, const StepMetrics& m, std::span<const Eigen::VectorXd> inputs);
+  Summary summary() const;
+
+ private:
+  double dt_;
+  std::vector<double> times_;
+  std::vector<double> tracking_rms_;
+  std::vector<double> formation_rms_;
+  std::vector<Eigen::VectorXd> last_inputs_;
+  Summary s_;
+  double sum_formation_sq_ = 0.0;
+  double sum_tracking_sq_ = 0.0;
+};
+
+}  // namespace formation

@@ -1,0 +1,85 @@
+#pragma once
+/// In-process runner: every robot's plant and agent and the virtual leader in one loop, with
+/// in-memory links. Step k: leader state at t_k; every robot's output at t_k; every agent
+/// shares its consensus state; every agent computes its command from the shares of step k;
+/// every plant integrates [t_k, t_k + dt] with its input held. Lockstep DDS runs follow the
+/// same order.
+
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "core/control/agent.hpp"
+#include "core/metrics/metrics.hpp"
+#include "core/model/plant.hpp"
+#include "core/trajectory.hpp"
+
+namespace formation {
+
+struct RobotSetup {
+  std::unique_ptr<Plant> plant;
+  std::unique_ptr<AgentController> agent;
+  Pose2 initial_pose;
+};
+
+struct SimSetup {
+  Eigen::MatrixXd adjacency;  // a_ij: i hears j
+  std::unique_ptr<Trajectory> trajectory;
+  double initial_heading_rad = 0.0;  // leader heading while it stands still
+  double dt_s = 0.01;
+  int substeps = 1;
+  long steps = 0;
+  std::vector<RobotSetup> robots;
+};
+
+struct RobotRecord {
+  PlantState state;
+  PlantOutput output;
+  AgentShared shared;
+  Vec2 command = Vec2::Zero();
+  PlantInput input;
+};
+
+struct StepRecord {
+  long k = 0;
+  double t_s = 0.0;
+  LeaderState leader;
+  std::vector<RobotRecord> robots;
+  StepMetrics metrics;
+};
+
+/// t_k = k dt, computed by multiplication so every process gets the same bits.
+inline double step_time(long k, double dt_s) { return static_cast<double>(k) * dt_s; }
+
+class Simulator {
+ public:
+  explicit Simulator(SimSetup setup);
+
+  /// Computes step k (outputs, shares, commands, metrics at t_k) and integrates to k + 1.
+  /// Returns the record of step k. Precondition: !done().
+  const StepRecord& step();
+  /// The record of the final state (k = steps) with its would-be commands; call once done().
+  const StepRecord& final_record();
+
+  bool done() const { return k_ >= setup_.steps; }
+  long current_step() const { return k_; }
+  int robot_count() const { return static_cast<int>(setup_.robots.size()); }
+  const SimSetup& setup() const { return setup_; }
+
+ private:
+  void evaluate();  // fills record_ for step k_ without integrating
+
+  SimSetup setup_;
+  std::vector<std::vector<int>> in_neighbours_;
+  std::vector<std::vector<double>> in_weights_;
+  std::vector<std::pair<int, int>> edges_;
+  std::vector<PlantState> states_;
+  std::vector<NeighbourTerm> scratch_terms_;
+  std::vector<Vec2> positions_;
+  std::vector<Vec2> desired_positions_;
+  double last_heading_ = 0.0;
+  long k_ = 0;
+  StepRecord record_;
+};
+
+}  // namespace formation

@@ -1,0 +1,9 @@
+# Run directory: manifest.json, states.csv, metrics.csv, summary.json.
+add_library(formation_io STATIC
+  run_dir.cpp
+)
+target_include_directories(formation_io PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(formation_io PUBLIC formation_core formation_scenario
+  PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(formation_io PRIVATE
+  FORMATION_VERSION="${PROJECT_VERSION}" FORMATION_GIT_COMMIT="${FORMATION_GIT_COMMIT}")

@@ -1,0 +1,8 @@
+# YAML scenario -> typed, validated config; config -> core objects.
+add_library(formation_scenario STATIC
+  scenario.cpp
+  yaml_reader.cpp
+  build.cpp
+)
+target_include_directories(formation_scenario PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(formation_scenario PUBLIC formation_core PRIVATE yaml-cpp)

@@ -1,0 +1,25 @@
+# Unit, closed-loop and CLI tests. Each test binary is registered with CTest per test case.
+function(formation_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE formation_core GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    FORMATION_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+formation_add_test(test_graph test_graph.cpp)
+formation_add_test(test_formation test_formation.cpp)
+formation_add_test(test_trajectory test_trajectory.cpp)
+formation_add_test(test_signal test_signal.cpp)
+formation_add_test(test_plants test_plants.cpp)
+formation_add_test(test_trackers test_trackers.cpp)
+formation_add_test(test_consensus test_consensus.cpp)
+formation_add_test(test_metrics test_metrics.cpp)
+formation_add_test(test_closed_loop test_closed_loop.cpp)
+target_link_libraries(test_closed_loop PRIVATE formation_scenario)
+formation_add_test(test_scenario test_scenario.cpp)
+target_link_libraries(test_scenario PRIVATE formation_scenario)
+formation_add_test(test_cli test_cli.cpp)
+target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(test_cli formation)
