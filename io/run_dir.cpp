@@ -1,0 +1,194 @@
+#include "io/run_dir.hpp"
+
+#include <unistd.h>
+
+#include <charconv>
+#include <ctime>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "core/metrics/metrics.hpp"
+
+namespace formation::io {
+
+namespace fs = std::filesystem;
+
+std::string utc_stamp(std::chrono::system_clock::time_point t) {
+  const std::time_t tt = std::chrono::system_clock::to_time_t(t);
+  std::tm tm{};
+  gmtime_r(&tt, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
+  return buf;
+}
+
+std::string format_double(double v) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+fs::path create_run_dir(const std::string& base, const std::string& name, const std::string& out) {
+  fs::path dir;
+  if (!out.empty()) {
+    dir = out;
+    if (fs::exists(dir / "manifest.json")) {
+      throw std::runtime_error("output directory " + dir.string() +
+                               " already holds a run (manifest.json); choose another --out");
+    }
+  } else {
+    const std::string stem = name + "-" + utc_stamp(std::chrono::system_clock::now());
+    dir = fs::path(base) / stem;
+    for (int k = 2; fs::exists(dir); ++k) dir = fs::path(base) / (stem + "-" + std::to_string(k));
+  }
+  fs::create_directories(dir / "logs");
+  fs::create_directories(dir / "plots");
+  return dir;
+}
+
+namespace {
+
+std::FILE* open_or_throw(const fs::path& p) {
+  std::FILE* f = std::fopen(p.c_str(), "w");
+  if (f == nullptr) throw std::runtime_error("cannot write " + p.string());
+  return f;
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream out(p);
+  out << text;
+  if (!out) throw std::runtime_error("cannot write " + p.string());
+}
+
+std::string host_name() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
+void append(std::string& line, double v) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  line.append(buf, res.ptr);
+}
+
+}  // namespace
+
+RunRecorder::RunRecorder(fs::path dir, const scenario::Scenario& sc, const RunInfo& info)
+    : dir_(std::move(dir)), accumulator_(sc.dt_s, static_cast<int>(sc.robot_count)) {
+  write_text(dir_ / "scenario.yaml", scenario::to_yaml(sc));
+
+  nlohmann::json m;
+  m["name"] = sc.name;
+  m["version"] = FORMATION_VERSION;
+  m["git_commit"] = FORMATION_GIT_COMMIT;
+  m["seed"] = sc.seed;
+  m["mode"] = info.mode;
+  m["command"] = info.command;
+  m["host"] = host_name();
+  m["started_utc"] = utc_stamp(std::chrono::system_clock::now());
+  m["scenario_file"] = sc.file;
+  m["dt_s"] = sc.dt_s;
+  m["steps"] = sc.steps();
+  m["output_every"] = sc.output_every;
+  nlohmann::json robots = nlohmann::json::array();
+  for (long i = 0; i < sc.robot_count; ++i) {
+    robots.push_back({{"id", i},
+                      {"plant", info.plant_models.at(i)},
+                      {"tracker", info.tracker},
+                      {"input_names", info.input_names.at(i)},
+                      {"state_names", info.state_names.at(i)}});
+  }
+  m["robots"] = robots;
+  nlohmann::json edges = nlohmann::json::array();
+  for (const auto& [i, j] : graph_edges(sc.adjacency)) edges.push_back({i, j});
+  m["edges"] = edges;
+  write_text(dir_ / "manifest.json", m.dump(2) + "\n");
+
+  states_ = open_or_throw(dir_ / "states.csv");
+  metrics_ = open_or_throw(dir_ / "metrics.csv");
+  std::fputs("step,t_s,robot,x_m,y_m,theta_rad,vx_mps,vy_mps,xd_m,yd_m,ux,uy,in0,in1\n", states_);
+  std::fputs("step,t_s,leader_x_m,leader_y_m,leader_theta_rad,formation_rms_m,formation_max_m,"
+             "tracking_rms_m,tracking_max_m,consensus_disagreement_m\n",
+             metrics_);
+  inputs_.resize(sc.robot_count);
+}
+
+RunRecorder::~RunRecorder() {
+  if (states_ != nullptr) std::fclose(states_);
+  if (metrics_ != nullptr) std::fclose(metrics_);
+}
+
+void RunRecorder::record(const StepRecord& step, bool write_rows, bool applied) {
+  for (std::size_t i = 0; i < step.robots.size(); ++i) inputs_[i] = step.robots[i].input;
+  accumulator_.add(step.t_s, step.metrics,
+                   applied ? std::span<const PlantInput>(inputs_) : std::span<const PlantInput>());
+  if (!write_rows) return;
+
+  for (std::size_t i = 0; i < step.robots.size(); ++i) {
+    const RobotRecord& r = step.robots[i];
+    line_.clear();
+    line_ += std::to_string(step.k);
+    line_ += ',';
+    append(line_, step.t_s);
+    line_ += ',';
+    line_ += std::to_string(i);
+    for (double v : {r.output.position.x(), r.output.position.y(), r.output.heading_rad,
+                     r.output.velocity.x(), r.output.velocity.y(), r.shared.desired.p.x(),
+                     r.shared.desired.p.y(), r.command.x(), r.command.y()}) {
+      line_ += ',';
+      append(line_, v);
+    }
+    for (int c = 0; c < 2; ++c) {
+      line_ += ',';
+      append(line_, c < r.input.size() ? r.input(c) : 0.0);
+    }
+    line_ += '\n';
+    std::fwrite(line_.data(), 1, line_.size(), states_);
+  }
+  const StepMetrics& m = step.metrics;
+  line_.clear();
+  line_ += std::to_string(step.k);
+  for (double v : {step.t_s, step.leader.p.x(), step.leader.p.y(), step.leader.heading_rad,
+                   m.formation_rms_m, m.formation_max_m, m.tracking_rms_m, m.tracking_max_m,
+                   m.consensus_disagreement_m}) {
+    line_ += ',';
+    append(line_, v);
+  }
+  line_ += '\n';
+  std::fwrite(line_.data(), 1, line_.size(), metrics_);
+}
+
+std::string summary_json(const Summary& s, double wall_time_s) {
+  nlohmann::json j;
+  j["steps"] = s.steps;
+  j["sim_time_s"] = s.sim_time_s;
+  j["wall_time_s"] = wall_time_s;
+  j["rms_formation_error"] = s.rms_formation_error;
+  j["max_formation_error"] = s.max_formation_error;
+  j["final_formation_error"] = s.final_formation_error;
+  j["rms_tracking_error"] = s.rms_tracking_error;
+  j["max_tracking_error"] = s.max_tracking_error;
+  j["final_tracking_error"] = s.final_tracking_error;
+  j["mse"] = s.mse;
+  j["iae"] = s.iae;
+  j["ise"] = s.ise;
+  j["itae"] = s.itae;
+  j["settling_time_s"] = s.settling_time_s ? nlohmann::json(*s.settling_time_s) : nlohmann::json();
+  j["formation_settling_time_s"] =
+      s.formation_settling_time_s ? nlohmann::json(*s.formation_settling_time_s) : nlohmann::json();
+  j["control_effort"] = s.control_effort;
+  j["chattering"] = s.chattering;
+  return j.dump(2) + "\n";
+}
+
+Summary RunRecorder::finish(double wall_time_s) {
+  std::fflush(states_);
+  std::fflush(metrics_);
+  const Summary s = accumulator_.summary();
+  write_text(dir_ / "summary.json", summary_json(s, wall_time_s));
+  return s;
+}
+
+}  // namespace formation::io

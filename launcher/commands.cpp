@@ -1,0 +1,222 @@
+#include "launcher/commands.hpp"
+
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <complex>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <stdexcept>
+
+#include "core/graph.hpp"
+#include "core/sim/simulator.hpp"
+#include "io/run_dir.hpp"
+#include "scenario/build.hpp"
+#include "scenario/scenario.hpp"
+
+extern char** environ;
+
+namespace formation::cli {
+
+namespace fs = std::filesystem;
+using scenario::Scenario;
+using scenario::ScenarioError;
+
+namespace {
+
+/// Loads and fully builds a scenario (so that core's own checks run too). Prints the error
+/// and returns false on bad input.
+bool load(const std::string& file, const std::vector<std::string>& overrides, Scenario& out) {
+  try {
+    out = scenario::load_scenario(file, overrides);
+    (void)scenario::make_sim_setup(out);  // core constructors validate what YAML cannot
+    return true;
+  } catch (const ScenarioError& e) {
+    std::fprintf(stderr, "formation: %s\n", e.what());
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "formation: %s: %s\n", file.c_str(), e.what());
+  }
+  return false;
+}
+
+void print_summary(const Summary& s, double wall_s, const fs::path& dir) {
+  auto opt = [](const std::optional<double>& v) {
+    return v ? io::format_double(*v) + " s" : std::string("not settled");
+  };
+  std::printf("run directory        %s\n", dir.c_str());
+  std::printf("steps                %ld (%.6g s simulated, %.3f s wall)\n", s.steps, s.sim_time_s,
+              wall_s);
+  std::printf("formation error      rms %.6g m, max %.6g m, final %.6g m\n", s.rms_formation_error,
+              s.max_formation_error, s.final_formation_error);
+  std::printf("tracking error       rms %.6g m, max %.6g m, final %.6g m\n", s.rms_tracking_error,
+              s.max_tracking_error, s.final_tracking_error);
+  std::printf("indices              MSE %.6g m^2, IAE %.6g m s, ISE %.6g m^2 s, ITAE %.6g m s^2\n",
+              s.mse, s.iae, s.ise, s.itae);
+  std::printf("settling (2 %%)       tracking %s, formation %s\n", opt(s.settling_time_s).c_str(),
+              opt(s.formation_settling_time_s).c_str());
+  std::printf("control effort       %.6g (sum_i int |input|^2 dt), chattering %.6g\n",
+              s.control_effort, s.chattering);
+}
+
+std::string python_interpreter() {
+  if (const char* p = std::getenv("FORMATION_PYTHON")) return p;
+  // Debian's interpreter has python3-matplotlib; a pyenv or venv python3 may not.
+  if (fs::exists("/usr/bin/python3")) return "/usr/bin/python3";
+  return "python3";
+}
+
+fs::path plot_script() {
+  if (const char* p = std::getenv("FORMATION_PLOT_SCRIPT")) return p;
+  return fs::path(FORMATION_SOURCE_DIR) / "tools" / "plot_run.py";
+}
+
+}  // namespace
+
+int run_sim(const SimOptions& o) {
+  Scenario sc;
+  if (!load(o.scenario, o.overrides, sc)) return kExitBadInput;
+
+  fs::path dir;
+  try {
+    dir = io::create_run_dir(sc.output_dir, sc.name, o.out);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "formation sim: %s\n", e.what());
+    return kExitBadInput;
+  }
+
+  Simulator sim(scenario::make_sim_setup(sc));
+  io::RunInfo info;
+  info.mode = "sim";
+  info.command = o.command_line;
+  info.tracker = sc.tracker;
+  for (const RobotSetup& r : sim.setup().robots) {
+    info.plant_models.push_back(r.plant->model_name());
+    info.input_names.push_back(r.plant->input_names());
+    info.state_names.push_back(r.plant->state_names());
+  }
+
+  const auto start = std::chrono::steady_clock::now();
+  auto next_progress = start + std::chrono::seconds(1);
+  const long steps = sc.steps();
+  const double duration = sc.duration_s;
+  Summary summary;
+  try {
+    io::RunRecorder recorder(dir, sc, info);
+    while (!sim.done()) {
+      const StepRecord& rec = sim.step();
+      recorder.record(rec, rec.k % sc.output_every == 0, true);
+      if (!o.quiet && (rec.k & 255) == 0 && std::chrono::steady_clock::now() >= next_progress) {
+        next_progress += std::chrono::seconds(1);
+        std::fprintf(stderr, "sim %.2f / %.2f s (%3.0f %%)  formation rms %.4g m  tracking rms %.4g m\n",
+                     rec.t_s, duration, 100.0 * static_cast<double>(rec.k) / steps,
+                     rec.metrics.formation_rms_m, rec.metrics.tracking_rms_m);
+      }
+    }
+    recorder.record(sim.final_record(), true, false);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    summary = recorder.finish(wall);
+    if (!o.quiet) print_summary(summary, wall, dir);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "formation sim: %s\n", e.what());
+    return kExitFailure;
+  }
+  std::fflush(stdout);
+  if (o.plot) return run_plot(dir.string(), 5);
+  return kExitOk;
+}
+
+int run_validate(const std::string& file, const std::vector<std::string>& overrides,
+                 bool print_resolved) {
+  Scenario sc;
+  if (!load(file, overrides, sc)) return kExitBadInput;
+  if (print_resolved) {
+    std::fputs(scenario::to_yaml(sc).c_str(), stdout);
+  } else {
+    std::printf("%s: ok (%ld robots, %s plant, %s consensus, %s graph, %ld steps of %g s)\n",
+                file.c_str(), sc.robot_count, sc.plant.model.c_str(),
+                consensus_order_name(sc.consensus.order), sc.topology.c_str(), sc.steps(), sc.dt_s);
+  }
+  return kExitOk;
+}
+
+int run_graph(const std::string& file, const std::vector<std::string>& overrides) {
+  Scenario sc;
+  if (!load(file, overrides, sc)) return kExitBadInput;
+  const Eigen::MatrixXd& a = sc.adjacency;
+  const Eigen::MatrixXd l = laplacian(a);
+  const Eigen::VectorXd b = sc.pinning();
+  Eigen::IOFormat fmt(6, 0, "  ", "\n", "  ", "");
+  std::printf("graph: %s, %s, %ld robots\n", sc.topology.c_str(),
+              sc.directed ? "directed" : "undirected", sc.robot_count);
+  std::printf("adjacency A (a_ij != 0: robot i hears robot j):\n");
+  std::cout << a.format(fmt) << "\n";
+  std::printf("Laplacian L = D - A:\n");
+  std::cout << l.format(fmt) << "\n";
+  auto print_eigs = [](const char* label, const Eigen::VectorXcd& ev) {
+    std::printf("%s:", label);
+    for (int k = 0; k < ev.size(); ++k) {
+      if (std::abs(ev(k).imag()) < 1e-12) {
+        std::printf(" %.6g", ev(k).real());
+      } else {
+        std::printf(" %.6g%+.6gi", ev(k).real(), ev(k).imag());
+      }
+    }
+    std::printf("\n");
+  };
+  print_eigs("eig(L)", sorted_eigenvalues(l));
+  Eigen::MatrixXd lb = l;
+  lb.diagonal() += b;
+  print_eigs("eig(L + diag(b))", sorted_eigenvalues(lb));
+  std::printf("pinning b_i = kp on pinned robots:");
+  for (int i = 0; i < b.size(); ++i) std::printf(" %.6g", b(i));
+  std::printf("\nconnected: %s\n", is_connected(a) ? "yes" : "no");
+  if (is_symmetric(a)) {
+    const double lmax = lambda_max_pinned(a, Eigen::VectorXd::Zero(a.rows()));
+    const double lbmax = lambda_max_pinned(a, b);
+    std::printf("lambda_max(L) = %.6g, lambda_max(L + diag(b)) = %.6g\n", lmax, lbmax);
+    std::printf("delay margin, no leader      pi / (2 lambda_max(L))            = %.6g s\n",
+                delay_margin_s(a, Eigen::VectorXd::Zero(a.rows())));
+    std::printf("delay margin, with leader    pi / (2 (lambda_max(L) + kp))     = %.6g s\n",
+                lmax + sc.consensus.kp > 0 ? kPi / (2.0 * (lmax + sc.consensus.kp)) : INFINITY);
+    std::printf("delay margin, pinned         pi / (2 lambda_max(L + diag(b)))  = %.6g s\n",
+                delay_margin_s(a, b));
+    std::printf("(symmetric uniform delay in single-integrator consensus, Olfati-Saber & Murray 2004)\n");
+  } else {
+    std::printf("directed graph: the delay margins pi / (2 lambda_max) hold for undirected graphs "
+                "only and are not printed\n");
+  }
+  return kExitOk;
+}
+
+int run_plot(const std::string& run_dir, int snapshots) {
+  if (!fs::is_directory(run_dir)) {
+    std::fprintf(stderr, "formation plot: %s is not a directory\n", run_dir.c_str());
+    return kExitBadInput;
+  }
+  const std::string python = python_interpreter();
+  const std::string script = plot_script().string();
+  const std::string snaps = std::to_string(snapshots);
+  std::vector<std::string> args = {python, script, run_dir, "--snapshots", snaps};
+  std::vector<char*> argv;
+  for (auto& s : args) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawnp(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0) {
+    std::fprintf(stderr, "formation plot: cannot start %s (apt-get install python3-matplotlib)\n",
+                 python.c_str());
+    return kExitFailure;
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return kExitFailure;
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return kExitFailure;
+}
+
+}  // namespace formation::cli

@@ -1,1 +1,64 @@
-int main() { return 0; }
+// formation: run, simulate, validate and inspect multi-robot formation experiments.
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+#include "launcher/commands.hpp"
+
+int main(int argc, char** argv) {
+  namespace cli = formation::cli;
+  std::string command_line;
+  for (int i = 0; i < argc; ++i) command_line += (i ? " " : "") + std::string(argv[i]);
+
+  CLI::App app{"formation: multi-robot formation tracking experiments over a (simulated) network"};
+  app.set_version_flag("--version", std::string("formation ") + FORMATION_VERSION);
+  app.require_subcommand(1);
+
+  cli::SimOptions sim;
+  auto* sim_cmd = app.add_subcommand(
+      "sim", "Run the whole experiment in one process and write a run directory");
+  sim_cmd->add_option("scenario", sim.scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  sim_cmd->add_option("--out", sim.out,
+                      "Run directory to write (default: <output.dir>/<name>-<utc>)");
+  sim_cmd->add_option("--set", sim.overrides, "Override a scenario key: key.path=value (repeatable)");
+  sim_cmd->add_flag("--quiet", sim.quiet, "No progress lines and no summary on the terminal");
+  sim_cmd->add_flag("--plot", sim.plot, "Write the plots into <run>/plots when done");
+
+  std::string validate_file;
+  std::vector<std::string> validate_set;
+  bool print_resolved = false;
+  auto* validate_cmd = app.add_subcommand("validate", "Check a scenario file; exit 2 if it is invalid");
+  validate_cmd->add_option("scenario", validate_file, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  validate_cmd->add_option("--set", validate_set, "Override a scenario key: key.path=value (repeatable)");
+  validate_cmd->add_flag("--print", print_resolved, "Print the resolved scenario (all defaults filled in)");
+
+  std::string graph_file;
+  std::vector<std::string> graph_set;
+  auto* graph_cmd = app.add_subcommand(
+      "graph", "Print the scenario's adjacency, Laplacian, eigenvalues and delay margins");
+  graph_cmd->add_option("scenario", graph_file, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  graph_cmd->add_option("--set", graph_set, "Override a scenario key: key.path=value (repeatable)");
+
+  std::string plot_dir;
+  int snapshots = 5;
+  auto* plot_cmd = app.add_subcommand("plot", "Write PNG plots of a run directory into RUN_DIR/plots");
+  plot_cmd->add_option("run_dir", plot_dir, "Run directory written by formation sim")->required();
+  plot_cmd->add_option("--snapshots", snapshots, "Formation snapshots drawn on the XY plot")
+      ->check(CLI::Range(0, 100));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : cli::kExitBadInput;
+  }
+
+  sim.command_line = command_line;
+  if (*sim_cmd) return cli::run_sim(sim);
+  if (*validate_cmd) return cli::run_validate(validate_file, validate_set, print_resolved);
+  if (*graph_cmd) return cli::run_graph(graph_file, graph_set);
+  if (*plot_cmd) return cli::run_plot(plot_dir, snapshots);
+  return cli::kExitBadInput;
+}

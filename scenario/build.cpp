@@ -1,0 +1,97 @@
+#include "scenario/build.hpp"
+
+#include <stdexcept>
+
+#include "core/model/plants.hpp"
+
+namespace formation::scenario {
+
+Signal make_signal(const SignalConfig& c, std::uint64_t seed, std::uint64_t stream) {
+  if (c.kind == "constant") return Signal::constant(c.offset);
+  if (c.kind == "sinusoid") return Signal::sinusoid(c.offset, c.amplitude, c.frequency_hz, c.phase_rad);
+  if (c.kind == "random") {
+    return Signal::random(c.offset, c.rms, c.max_frequency_hz, static_cast<int>(c.terms), seed,
+                          stream);
+  }
+  throw std::invalid_argument("unknown signal kind '" + c.kind + "'");
+}
+
+std::unique_ptr<Plant> make_plant(const Scenario& sc, int robot) {
+  const PlantConfig& p = sc.plant;
+  if (p.model == "single_integrator") return std::make_unique<SingleIntegratorPlant>();
+  if (p.model == "double_integrator") return std::make_unique<DoubleIntegratorPlant>();
+  if (p.model == "unicycle") return std::make_unique<UnicyclePlant>(p.unicycle);
+  if (p.model == "dynamic_wmr") return std::make_unique<DynamicWmrPlant>(p.dynamic);
+  if (p.model == "slip_wmr") {
+    const std::uint64_t base = 16u * static_cast<std::uint64_t>(robot);
+    SlipSignals s;
+    s.gamma_rate_right = make_signal(p.slip_signals.gamma_rate_right, sc.seed, base + 0);
+    s.gamma_rate_left = make_signal(p.slip_signals.gamma_rate_left, sc.seed, base + 1);
+    s.eta_rate = make_signal(p.slip_signals.eta_rate, sc.seed, base + 2);
+    s.torque_disturbance_right = make_signal(p.slip_signals.torque_right, sc.seed, base + 3);
+    s.torque_disturbance_left = make_signal(p.slip_signals.torque_left, sc.seed, base + 4);
+    return std::make_unique<SlipWmrPlant>(p.slip, std::move(s));
+  }
+  throw std::invalid_argument("unknown plant model '" + p.model + "'");
+}
+
+std::unique_ptr<Tracker> make_tracker(const Scenario& sc, int /*robot*/) {
+  const std::string& model = sc.plant.model;
+  if (sc.tracker == "direct" && (model == "single_integrator" || model == "double_integrator")) {
+    return std::make_unique<DirectTracker>();
+  }
+  if (sc.tracker == "kinematic_fl" && model == "unicycle") {
+    return std::make_unique<KinematicFlTracker>(sc.plant.unicycle);
+  }
+  if (sc.tracker == "dynamic_fl" && model == "dynamic_wmr") {
+    return std::make_unique<DynamicFlTracker>(sc.plant.dynamic);
+  }
+  if (sc.tracker == "dynamic_fl" && model == "slip_wmr") {
+    return std::make_unique<SlipWmrFlTracker>(sc.plant.slip);
+  }
+  throw std::invalid_argument("tracker '" + sc.tracker + "' cannot drive plant '" + model + "'");
+}
+
+std::unique_ptr<AgentController> make_agent(const Scenario& sc, int robot) {
+  ConsensusParams params = sc.consensus;
+  params.kp = sc.pinning()(robot);
+  return std::make_unique<AgentController>(params, sc.offsets.at(robot), sc.rotate_with_leader,
+                                           make_tracker(sc, robot));
+}
+
+std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& l) {
+  if (l.trajectory == "line") return std::make_unique<LineTrajectory>(l.start_m, l.velocity_mps);
+  if (l.trajectory == "circle") {
+    return std::make_unique<CircleTrajectory>(l.centre_m, l.radius_m, l.rate_radps, l.phase_rad);
+  }
+  if (l.trajectory == "curve") return std::make_unique<SeedCurveTrajectory>();
+  if (l.trajectory == "square") return make_square_trajectory(l.centre_m, l.side_m, l.speed_mps);
+  if (l.trajectory == "hexagon") return make_hexagon_trajectory(l.centre_m, l.radius_m, l.speed_mps);
+  if (l.trajectory == "growing_circle") {
+    return std::make_unique<GrowingCircleTrajectory>(l.c0_m2, l.c1_m2ps, l.rate_radps, l.phase_rad);
+  }
+  if (l.trajectory == "waypoints") {
+    return std::make_unique<PolylineTrajectory>(l.points_m, l.speed_mps, l.closed);
+  }
+  throw std::invalid_argument("unknown trajectory '" + l.trajectory + "'");
+}
+
+SimSetup make_sim_setup(const Scenario& sc) {
+  SimSetup s;
+  s.adjacency = sc.adjacency;
+  s.trajectory = make_trajectory(sc.leader);
+  s.initial_heading_rad = sc.leader.initial_heading_rad;
+  s.dt_s = sc.dt_s;
+  s.substeps = static_cast<int>(sc.substeps);
+  s.steps = sc.steps();
+  for (int i = 0; i < sc.robot_count; ++i) {
+    RobotSetup r;
+    r.plant = make_plant(sc, i);
+    r.agent = make_agent(sc, i);
+    r.initial_pose = sc.initial_poses.at(i);
+    s.robots.push_back(std::move(r));
+  }
+  return s;
+}
+
+}  // namespace formation::scenario

@@ -1,0 +1,560 @@
+#include "scenario/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "core/graph.hpp"
+
+namespace formation::scenario {
+
+namespace {
+
+const std::vector<std::string> kPlantModels = {"single_integrator", "double_integrator",
+                                               "unicycle", "dynamic_wmr", "slip_wmr"};
+const std::vector<std::string> kTrackers = {"direct", "kinematic_fl", "dynamic_fl"};
+const std::vector<std::string> kTopologies = {"complete", "ring", "path", "star", "explicit"};
+const std::vector<std::string> kShapes = {"triangle", "square", "polygon", "line", "explicit"};
+const std::vector<std::string> kTrajectories = {"line",    "circle",         "curve",    "square",
+                                                "hexagon", "growing_circle", "waypoints"};
+const std::vector<std::string> kSignalKinds = {"constant", "sinusoid", "random"};
+
+/// The consensus order a plant needs and the only tracker it has (issue 2 scope).
+struct PlantTraits {
+  ConsensusOrder order;
+  const char* tracker;
+};
+PlantTraits traits_of(const std::string& model) {
+  if (model == "single_integrator") return {ConsensusOrder::kSingle, "direct"};
+  if (model == "double_integrator") return {ConsensusOrder::kDouble, "direct"};
+  if (model == "unicycle") return {ConsensusOrder::kSingle, "kinematic_fl"};
+  return {ConsensusOrder::kDouble, "dynamic_fl"};  // dynamic_wmr, slip_wmr
+}
+
+SignalConfig read_signal(MapReader& parent, const std::string& key) {
+  SignalConfig s;
+  if (!parent.has(key)) {
+    parent.node(key);
+    return s;
+  }
+  const YAML::Node n = parent.node(key);
+  if (n.IsScalar()) {
+    s.kind = "constant";
+    s.offset = read_number(n, parent.path_of(key), *parent.source(), Range::any());
+    return s;
+  }
+  MapReader m(n, parent.path_of(key), parent.source());
+  s.kind = m.choice("kind", kSignalKinds);
+  if (s.kind == "constant") {
+    s.offset = m.number("value", Range::any());
+  } else if (s.kind == "sinusoid") {
+    s.offset = m.number("offset", 0.0, Range::any());
+    s.amplitude = m.number("amplitude", Range::any());
+    s.frequency_hz = m.number("frequency_hz", Range::non_negative());
+    s.phase_rad = m.number("phase_rad", 0.0, Range::any());
+  } else {
+    s.offset = m.number("offset", 0.0, Range::any());
+    s.rms = m.number("rms", Range::non_negative());
+    s.max_frequency_hz = m.number("max_frequency_hz", 1.0, Range::left_open(0.0, 1e6));
+    s.terms = m.integer("terms", 8, Range::closed(1, 1000));
+  }
+  m.finish();
+  return s;
+}
+
+void read_plant(MapReader& robots, Scenario& sc) {
+  MapReader p = robots.map("plant");
+  PlantConfig& pc = sc.plant;
+  pc.model = p.choice("model", kPlantModels);
+  const Range pos = Range::positive();
+  if (pc.model == "unicycle") {
+    pc.unicycle.a_m = p.number("a_m", pc.unicycle.a_m, pos);
+  } else if (pc.model == "dynamic_wmr") {
+    DynamicWmrParams& d = pc.dynamic;
+    d.m_G_kg = p.number("m_G_kg", d.m_G_kg, pos);
+    d.I_G_kgm2 = p.number("I_G_kgm2", d.I_G_kgm2, pos);
+    d.a_m = p.number("a_m", d.a_m, pos);
+    d.b_m = p.number("b_m", d.b_m, pos);
+    d.r_m = p.number("r_m", d.r_m, pos);
+  } else if (pc.model == "slip_wmr") {
+    SlipWmrParams& s = pc.slip;
+    s.m_G_kg = p.number("m_G_kg", s.m_G_kg, pos);
+    s.I_G_kgm2 = p.number("I_G_kgm2", s.I_G_kgm2, pos);
+    s.m_W_kg = p.number("m_W_kg", s.m_W_kg, Range::non_negative());
+    s.I_W_kgm2 = p.number("I_W_kgm2", s.I_W_kgm2, Range::non_negative());
+    s.I_D_kgm2 = p.number("I_D_kgm2", s.I_D_kgm2, Range::non_negative());
+    s.a_m = p.number("a_m", s.a_m, pos);
+    s.b_m = p.number("b_m", s.b_m, pos);
+    s.r_m = p.number("r_m", s.r_m, pos);
+    MapReader slip = p.map("slip", true);
+    pc.slip_signals.gamma_rate_right = read_signal(slip, "gamma_rate_right_mps");
+    pc.slip_signals.gamma_rate_left = read_signal(slip, "gamma_rate_left_mps");
+    pc.slip_signals.eta_rate = read_signal(slip, "eta_rate_mps");
+    pc.slip_signals.torque_right = read_signal(slip, "torque_right_Nm");
+    pc.slip_signals.torque_left = read_signal(slip, "torque_left_Nm");
+    slip.finish();
+  }
+  p.finish();
+}
+
+void read_initial(MapReader& robots, Scenario& sc) {
+  const std::string path = robots.path_of("initial");
+  if (!robots.has("initial")) robots.fail("initial", "required key is missing (a list of poses or a layout map)");
+  const YAML::Node n = robots.node("initial");
+  const auto& src = robots.source();
+  if (n.IsSequence()) {
+    sc.initial_layout = "list";
+    if (static_cast<long>(n.size()) != sc.robot_count) {
+      fail_at(n, path, *src,
+              "expected " + std::to_string(sc.robot_count) + " poses (robots.count), got " +
+                  std::to_string(n.size()));
+    }
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      MapReader m(n[i], path + "." + std::to_string(i), src);
+      Pose2 pose;
+      pose.x = m.number("x", Range::any());
+      pose.y = m.number("y", Range::any());
+      pose.theta = m.number("theta", 0.0, Range::any());
+      m.finish();
+      sc.initial_poses.push_back(pose);
+    }
+    return;
+  }
+  MapReader m(n, path, src);
+  sc.initial_layout = m.choice("layout", {"circle", "line"});
+  const auto c = m.numbers("centre_m", 2, {0.0, 0.0}, Range::any());
+  sc.initial_centre_m = Vec2(c[0], c[1]);
+  sc.initial_heading_rad = m.number("heading_rad", 0.0, Range::any());
+  if (sc.initial_layout == "circle") {
+    sc.initial_radius_m = m.number("radius_m", Range::positive());
+  } else {
+    sc.initial_spacing_m = m.number("spacing_m", Range::positive());
+  }
+  m.finish();
+  for (long i = 0; i < sc.robot_count; ++i) {
+    Pose2 pose;
+    if (sc.initial_layout == "circle") {
+      const double phi = 2.0 * kPi * static_cast<double>(i) / static_cast<double>(sc.robot_count);
+      pose.x = sc.initial_centre_m.x() + sc.initial_radius_m * std::cos(phi);
+      pose.y = sc.initial_centre_m.y() + sc.initial_radius_m * std::sin(phi);
+    } else {
+      pose.x = sc.initial_centre_m.x();
+      pose.y = sc.initial_centre_m.y() +
+               sc.initial_spacing_m * (static_cast<double>(i) - 0.5 * (sc.robot_count - 1));
+    }
+    pose.theta = sc.initial_heading_rad;
+    sc.initial_poses.push_back(pose);
+  }
+}
+
+void read_graph(MapReader& root, Scenario& sc) {
+  MapReader g = root.map("graph");
+  sc.topology = g.choice("topology", kTopologies);
+  sc.directed = g.boolean("directed", false);
+  const long n = sc.robot_count;
+  if (sc.topology == "explicit") {
+    const YAML::Node a = g.node("adjacency");
+    const std::string path = g.path_of("adjacency");
+    if (!a.IsDefined()) g.fail("adjacency", "required with topology: explicit (an n x n list of lists)");
+    if (!a.IsSequence() || static_cast<long>(a.size()) != n) {
+      fail_at(a, path, *g.source(), "expected " + std::to_string(n) + " rows (robots.count)");
+    }
+    sc.adjacency = Eigen::MatrixXd::Zero(n, n);
+    for (long i = 0; i < n; ++i) {
+      const YAML::Node row = a[i];
+      const std::string rp = path + "." + std::to_string(i);
+      if (!row.IsSequence() || static_cast<long>(row.size()) != n) {
+        fail_at(row, rp, *g.source(), "expected a row of " + std::to_string(n) + " weights");
+      }
+      for (long j = 0; j < n; ++j) {
+        const double w =
+            read_number(row[j], rp + "." + std::to_string(j), *g.source(), Range::non_negative());
+        if (i == j && w != 0.0) {
+          fail_at(row[j], rp + "." + std::to_string(j), *g.source(), "the diagonal must be 0 (no self-loops)");
+        }
+        sc.adjacency(i, j) = w;
+      }
+    }
+    if (!sc.directed && !is_symmetric(sc.adjacency)) {
+      fail_at(a, path, *g.source(), "not symmetric; set graph.directed: true for a directed graph");
+    }
+  } else {
+    sc.adjacency = make_adjacency(parse_topology(sc.topology), static_cast<int>(n), sc.directed);
+  }
+  if (g.has("pinned")) {
+    const YAML::Node p = g.node("pinned");
+    const std::string path = g.path_of("pinned");
+    if (p.IsScalar() && p.Scalar() == "all") {
+      sc.pinned_all = true;
+    } else {
+      if (!p.IsSequence() || p.size() == 0) {
+        fail_at(p, path, *g.source(), "expected 'all' or a non-empty list of robot indices");
+      }
+      sc.pinned_all = false;
+      for (std::size_t k = 0; k < p.size(); ++k) {
+        const double v = read_number(p[k], path + "." + std::to_string(k), *g.source(),
+                                     Range::closed(0, static_cast<double>(n - 1)));
+        if (std::floor(v) != v) fail_at(p[k], path, *g.source(), "expected robot indices");
+        sc.pinned.push_back(static_cast<long>(v));
+      }
+    }
+  } else {
+    g.node("pinned");
+  }
+  g.finish();
+}
+
+void read_formation(MapReader& root, Scenario& sc) {
+  MapReader f = root.map("formation");
+  sc.shape = f.choice("shape", kShapes);
+  sc.rotate_with_leader = f.boolean("rotate_with_leader", true);
+  const long n = sc.robot_count;
+  if (sc.shape == "explicit") {
+    const YAML::Node o = f.node("offsets");
+    const std::string path = f.path_of("offsets");
+    if (!o.IsDefined()) f.fail("offsets", "required with shape: explicit (a list of [x, y] in m)");
+    if (!o.IsSequence() || static_cast<long>(o.size()) != n) {
+      fail_at(o, path, *f.source(), "expected " + std::to_string(n) + " offsets (robots.count)");
+    }
+    for (long i = 0; i < n; ++i) {
+      const YAML::Node xy = o[i];
+      const std::string ip = path + "." + std::to_string(i);
+      if (!xy.IsSequence() || xy.size() != 2) fail_at(xy, ip, *f.source(), "expected [x, y] in m");
+      sc.offsets.emplace_back(read_number(xy[0], ip + ".0", *f.source(), Range::any()),
+                              read_number(xy[1], ip + ".1", *f.source(), Range::any()));
+    }
+  } else {
+    if (sc.shape == "line") {
+      sc.formation_spacing_m = f.number("spacing_m", 1.0, Range::positive());
+    } else {
+      sc.formation_radius_m = f.number("radius_m", 1.0, Range::positive());
+    }
+    const Shape shape = parse_shape(sc.shape);
+    if (shape == Shape::kTriangle && n != 3) {
+      f.fail("shape", "triangle needs robots.count = 3, got " + std::to_string(n));
+    }
+    if (shape == Shape::kSquare && n != 4) {
+      f.fail("shape", "square needs robots.count = 4, got " + std::to_string(n));
+    }
+    sc.offsets = formation_offsets(shape, static_cast<int>(n), sc.formation_radius_m,
+                                   sc.formation_spacing_m);
+  }
+  f.finish();
+}
+
+Vec2 vec(const std::vector<double>& v) { return Vec2(v[0], v[1]); }
+std::vector<double> list(const Vec2& v) { return {v.x(), v.y()}; }
+
+void read_leader(MapReader& root, Scenario& sc) {
+  MapReader l = root.map("leader");
+  LeaderConfig& c = sc.leader;
+  c.trajectory = l.choice("trajectory", kTrajectories);
+  const Range pos = Range::positive();
+  if (c.trajectory == "line") {
+    c.start_m = vec(l.numbers("start_m", 2, list(c.start_m), Range::any()));
+    c.velocity_mps = vec(l.numbers("velocity_mps", 2, list(c.velocity_mps), Range::any()));
+  } else if (c.trajectory == "circle") {
+    c.centre_m = vec(l.numbers("centre_m", 2, list(c.centre_m), Range::any()));
+    c.radius_m = l.number("radius_m", c.radius_m, pos);
+    c.rate_radps = l.number("rate_radps", c.rate_radps, Range::any());
+    c.phase_rad = l.number("phase_rad", c.phase_rad, Range::any());
+  } else if (c.trajectory == "square") {
+    c.centre_m = vec(l.numbers("centre_m", 2, list(c.centre_m), Range::any()));
+    c.side_m = l.number("side_m", c.side_m, pos);
+    c.speed_mps = l.number("speed_mps", c.speed_mps, pos);
+  } else if (c.trajectory == "hexagon") {
+    c.centre_m = vec(l.numbers("centre_m", 2, list(c.centre_m), Range::any()));
+    c.radius_m = l.number("radius_m", c.radius_m, pos);
+    c.speed_mps = l.number("speed_mps", c.speed_mps, pos);
+  } else if (c.trajectory == "growing_circle") {
+    c.c0_m2 = l.number("c0_m2", c.c0_m2, pos);
+    c.c1_m2ps = l.number("c1_m2ps", c.c1_m2ps, Range::non_negative());
+    c.rate_radps = l.number("rate_radps", c.rate_radps, Range::any());
+    c.phase_rad = l.number("phase_rad", c.phase_rad, Range::any());
+  } else if (c.trajectory == "waypoints") {
+    const YAML::Node pts = l.node("points_m");
+    const std::string path = l.path_of("points_m");
+    if (!pts.IsDefined()) l.fail("points_m", "required with trajectory: waypoints (list of [x, y])");
+    if (!pts.IsSequence() || pts.size() < 2) fail_at(pts, path, *l.source(), "expected at least 2 points [x, y]");
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const std::string ip = path + "." + std::to_string(i);
+      if (!pts[i].IsSequence() || pts[i].size() != 2) fail_at(pts[i], ip, *l.source(), "expected [x, y] in m");
+      c.points_m.emplace_back(read_number(pts[i][0], ip + ".0", *l.source(), Range::any()),
+                              read_number(pts[i][1], ip + ".1", *l.source(), Range::any()));
+    }
+    c.speed_mps = l.number("speed_mps", c.speed_mps, pos);
+    c.closed = l.boolean("closed", c.closed);
+  }
+  c.initial_heading_rad = l.number("initial_heading_rad", 0.0, Range::any());
+  l.finish();
+}
+
+void read_consensus(MapReader& root, Scenario& sc) {
+  MapReader c = root.map("consensus", true);
+  const PlantTraits traits = traits_of(sc.plant.model);
+  const std::string order = c.choice("order", consensus_order_name(traits.order), {"single", "double"});
+  sc.consensus.order = parse_consensus_order(order);
+  if (sc.consensus.order != traits.order) {
+    c.fail("order", "plant model " + sc.plant.model + " needs consensus.order: " +
+                        consensus_order_name(traits.order) + ", got " + order);
+  }
+  sc.consensus.kp = c.number("kp", 1.0, Range::non_negative());
+  if (sc.consensus.order == ConsensusOrder::kDouble) {
+    sc.consensus.kv = c.number("kv", 2.0, Range::non_negative());
+    sc.consensus.acceleration_feedforward = c.boolean("acceleration_feedforward", true);
+  }
+  c.finish();
+}
+
+void check_information_flow(const Scenario& sc) {
+  if (sc.consensus.kp == 0.0) {
+    if (sc.robot_count > 1 && !is_connected(sc.adjacency)) {
+      throw ScenarioError(sc.file + ": graph: without a leader term (consensus.kp = 0) the "
+                          "graph must be connected (directed: have a spanning tree)");
+    }
+    return;
+  }
+  if (!leader_reaches_all(sc.adjacency, sc.pinning())) {
+    throw ScenarioError(sc.file + ": graph.pinned: some robots receive no information from the "
+                        "leader, directly or through their in-neighbours");
+  }
+}
+
+}  // namespace
+
+long Scenario::steps() const { return std::lround(duration_s / dt_s); }
+
+Eigen::VectorXd Scenario::pinning() const {
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(robot_count);
+  if (pinned_all) {
+    b.setConstant(consensus.kp);
+  } else {
+    for (long i : pinned) b(i) = consensus.kp;
+  }
+  return b;
+}
+
+Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
+                        const std::vector<std::string>& overrides) {
+  auto source = std::make_shared<Source>();
+  source->file = file;
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::ParserException& e) {
+    throw ScenarioError(file + ":" + std::to_string(e.mark.line + 1) + ":" +
+                        std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+  }
+  for (const auto& o : overrides) apply_override(root, o, *source);
+
+  Scenario sc;
+  sc.file = file;
+  MapReader top(root, "", source);
+  sc.name = top.text("name", std::filesystem::path(file).stem().string());
+  sc.description = top.text("description", "");
+  sc.seed = static_cast<std::uint64_t>(top.integer("seed", 1, Range::closed(0, 9007199254740992.0)));
+
+  MapReader time = top.map("time");
+  sc.dt_s = time.number("dt_s", 0.01, Range::left_open(0.0, 10.0));
+  sc.duration_s = time.number("duration_s", Range::left_open(0.0, 1e7));
+  sc.substeps = time.integer("substeps", 1, Range::closed(1, 10000));
+  time.finish();
+  const double ratio = sc.duration_s / sc.dt_s;
+  if (std::abs(ratio - std::round(ratio)) > 1e-6 * std::max(1.0, ratio)) {
+    time.fail("duration_s", "must be a whole number of steps of dt_s (" +
+                                std::to_string(sc.duration_s) + " / " + std::to_string(sc.dt_s) + ")");
+  }
+
+  MapReader robots = top.map("robots");
+  sc.robot_count = robots.integer("count", Range::closed(1, 1000));
+  read_plant(robots, sc);
+  const PlantTraits traits = traits_of(sc.plant.model);
+  sc.tracker = robots.choice("tracker", traits.tracker, kTrackers);
+  if (sc.tracker != traits.tracker) {
+    robots.fail("tracker", "plant model " + sc.plant.model + " is driven by tracker " +
+                               traits.tracker + ", got " + sc.tracker);
+  }
+  read_initial(robots, sc);
+  robots.finish();
+
+  read_graph(top, sc);
+  read_formation(top, sc);
+  read_leader(top, sc);
+  read_consensus(top, sc);
+  check_information_flow(sc);
+
+  MapReader out = top.map("output", true);
+  sc.output_dir = out.text("dir", "runs");
+  sc.output_every = out.integer("every", 1, Range::closed(1, 1e9));
+  out.finish();
+  top.finish();
+  return sc;
+}
+
+Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides) {
+  std::ifstream in(file);
+  if (!in) throw ScenarioError(file + ": cannot open the scenario file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_scenario(text.str(), file, overrides);
+}
+
+namespace {
+
+void emit_signal(YAML::Emitter& e, const char* key, const SignalConfig& s) {
+  e << YAML::Key << key << YAML::Value << YAML::BeginMap << YAML::Key << "kind" << YAML::Value
+    << s.kind;
+  if (s.kind == "constant") {
+    e << YAML::Key << "value" << YAML::Value << s.offset;
+  } else if (s.kind == "sinusoid") {
+    e << YAML::Key << "offset" << YAML::Value << s.offset << YAML::Key << "amplitude"
+      << YAML::Value << s.amplitude << YAML::Key << "frequency_hz" << YAML::Value
+      << s.frequency_hz << YAML::Key << "phase_rad" << YAML::Value << s.phase_rad;
+  } else {
+    e << YAML::Key << "offset" << YAML::Value << s.offset << YAML::Key << "rms" << YAML::Value
+      << s.rms << YAML::Key << "max_frequency_hz" << YAML::Value << s.max_frequency_hz
+      << YAML::Key << "terms" << YAML::Value << s.terms;
+  }
+  e << YAML::EndMap;
+}
+
+void emit_vec(YAML::Emitter& e, const char* key, const Vec2& v) {
+  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << v.x() << v.y()
+    << YAML::EndSeq;
+}
+
+}  // namespace
+
+std::string to_yaml(const Scenario& sc) {
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << YAML::BeginMap;
+  e << YAML::Key << "name" << YAML::Value << sc.name;
+  e << YAML::Key << "description" << YAML::Value << sc.description;
+  e << YAML::Key << "seed" << YAML::Value << sc.seed;
+
+  e << YAML::Key << "time" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "dt_s" << YAML::Value << sc.dt_s;
+  e << YAML::Key << "duration_s" << YAML::Value << sc.duration_s;
+  e << YAML::Key << "substeps" << YAML::Value << sc.substeps;
+  e << YAML::EndMap;
+
+  e << YAML::Key << "robots" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "count" << YAML::Value << sc.robot_count;
+  e << YAML::Key << "plant" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "model" << YAML::Value << sc.plant.model;
+  if (sc.plant.model == "unicycle") {
+    e << YAML::Key << "a_m" << YAML::Value << sc.plant.unicycle.a_m;
+  } else if (sc.plant.model == "dynamic_wmr") {
+    const DynamicWmrParams& d = sc.plant.dynamic;
+    e << YAML::Key << "m_G_kg" << YAML::Value << d.m_G_kg << YAML::Key << "I_G_kgm2"
+      << YAML::Value << d.I_G_kgm2 << YAML::Key << "a_m" << YAML::Value << d.a_m << YAML::Key
+      << "b_m" << YAML::Value << d.b_m << YAML::Key << "r_m" << YAML::Value << d.r_m;
+  } else if (sc.plant.model == "slip_wmr") {
+    const SlipWmrParams& s = sc.plant.slip;
+    e << YAML::Key << "m_G_kg" << YAML::Value << s.m_G_kg << YAML::Key << "I_G_kgm2"
+      << YAML::Value << s.I_G_kgm2 << YAML::Key << "m_W_kg" << YAML::Value << s.m_W_kg
+      << YAML::Key << "I_W_kgm2" << YAML::Value << s.I_W_kgm2 << YAML::Key << "I_D_kgm2"
+      << YAML::Value << s.I_D_kgm2 << YAML::Key << "a_m" << YAML::Value << s.a_m << YAML::Key
+      << "b_m" << YAML::Value << s.b_m << YAML::Key << "r_m" << YAML::Value << s.r_m;
+    const SlipConfig& sl = sc.plant.slip_signals;
+    e << YAML::Key << "slip" << YAML::Value << YAML::BeginMap;
+    emit_signal(e, "gamma_rate_right_mps", sl.gamma_rate_right);
+    emit_signal(e, "gamma_rate_left_mps", sl.gamma_rate_left);
+    emit_signal(e, "eta_rate_mps", sl.eta_rate);
+    emit_signal(e, "torque_right_Nm", sl.torque_right);
+    emit_signal(e, "torque_left_Nm", sl.torque_left);
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap;
+  e << YAML::Key << "tracker" << YAML::Value << sc.tracker;
+  e << YAML::Key << "initial" << YAML::Value << YAML::BeginSeq;
+  for (const Pose2& p : sc.initial_poses) {
+    e << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value << p.x << YAML::Key
+      << "y" << YAML::Value << p.y << YAML::Key << "theta" << YAML::Value << p.theta
+      << YAML::EndMap;
+  }
+  e << YAML::EndSeq << YAML::EndMap;
+
+  e << YAML::Key << "graph" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "topology" << YAML::Value << "explicit";
+  e << YAML::Key << "directed" << YAML::Value << sc.directed;
+  e << YAML::Key << "adjacency" << YAML::Value << YAML::BeginSeq;
+  for (long i = 0; i < sc.robot_count; ++i) {
+    e << YAML::Flow << YAML::BeginSeq;
+    for (long j = 0; j < sc.robot_count; ++j) e << sc.adjacency(i, j);
+    e << YAML::EndSeq;
+  }
+  e << YAML::EndSeq;
+  e << YAML::Key << "pinned" << YAML::Value;
+  if (sc.pinned_all) {
+    e << "all";
+  } else {
+    e << YAML::Flow << YAML::BeginSeq;
+    for (long i : sc.pinned) e << i;
+    e << YAML::EndSeq;
+  }
+  e << YAML::EndMap;
+
+  e << YAML::Key << "formation" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "shape" << YAML::Value << "explicit";
+  e << YAML::Key << "rotate_with_leader" << YAML::Value << sc.rotate_with_leader;
+  e << YAML::Key << "offsets" << YAML::Value << YAML::BeginSeq;
+  for (const Vec2& o : sc.offsets) e << YAML::Flow << YAML::BeginSeq << o.x() << o.y() << YAML::EndSeq;
+  e << YAML::EndSeq << YAML::EndMap;
+
+  const LeaderConfig& l = sc.leader;
+  e << YAML::Key << "leader" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "trajectory" << YAML::Value << l.trajectory;
+  if (l.trajectory == "line") {
+    emit_vec(e, "start_m", l.start_m);
+    emit_vec(e, "velocity_mps", l.velocity_mps);
+  } else if (l.trajectory == "circle") {
+    emit_vec(e, "centre_m", l.centre_m);
+    e << YAML::Key << "radius_m" << YAML::Value << l.radius_m << YAML::Key << "rate_radps"
+      << YAML::Value << l.rate_radps << YAML::Key << "phase_rad" << YAML::Value << l.phase_rad;
+  } else if (l.trajectory == "square") {
+    emit_vec(e, "centre_m", l.centre_m);
+    e << YAML::Key << "side_m" << YAML::Value << l.side_m << YAML::Key << "speed_mps"
+      << YAML::Value << l.speed_mps;
+  } else if (l.trajectory == "hexagon") {
+    emit_vec(e, "centre_m", l.centre_m);
+    e << YAML::Key << "radius_m" << YAML::Value << l.radius_m << YAML::Key << "speed_mps"
+      << YAML::Value << l.speed_mps;
+  } else if (l.trajectory == "growing_circle") {
+    e << YAML::Key << "c0_m2" << YAML::Value << l.c0_m2 << YAML::Key << "c1_m2ps" << YAML::Value
+      << l.c1_m2ps << YAML::Key << "rate_radps" << YAML::Value << l.rate_radps << YAML::Key
+      << "phase_rad" << YAML::Value << l.phase_rad;
+  } else if (l.trajectory == "waypoints") {
+    e << YAML::Key << "points_m" << YAML::Value << YAML::BeginSeq;
+    for (const Vec2& p : l.points_m) e << YAML::Flow << YAML::BeginSeq << p.x() << p.y() << YAML::EndSeq;
+    e << YAML::EndSeq;
+    e << YAML::Key << "speed_mps" << YAML::Value << l.speed_mps << YAML::Key << "closed"
+      << YAML::Value << l.closed;
+  }
+  e << YAML::Key << "initial_heading_rad" << YAML::Value << l.initial_heading_rad;
+  e << YAML::EndMap;
+
+  e << YAML::Key << "consensus" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "order" << YAML::Value << consensus_order_name(sc.consensus.order);
+  e << YAML::Key << "kp" << YAML::Value << sc.consensus.kp;
+  if (sc.consensus.order == ConsensusOrder::kDouble) {
+    e << YAML::Key << "kv" << YAML::Value << sc.consensus.kv;
+    e << YAML::Key << "acceleration_feedforward" << YAML::Value
+      << sc.consensus.acceleration_feedforward;
+  }
+  e << YAML::EndMap;
+
+  e << YAML::Key << "output" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "dir" << YAML::Value << sc.output_dir;
+  e << YAML::Key << "every" << YAML::Value << sc.output_every;
+  e << YAML::EndMap;
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace formation::scenario

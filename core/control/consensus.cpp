@@ -1,0 +1,34 @@
+#include "core/control/consensus.hpp"
+
+#include <stdexcept>
+
+namespace formation {
+
+ConsensusOrder parse_consensus_order(const std::string& name) {
+  if (name == "single") return ConsensusOrder::kSingle;
+  if (name == "double") return ConsensusOrder::kDouble;
+  throw std::invalid_argument("unknown consensus order '" + name + "' (single | double)");
+}
+
+const char* consensus_order_name(ConsensusOrder order) {
+  return order == ConsensusOrder::kSingle ? "single" : "double";
+}
+
+Vec2 consensus_input(const ConsensusParams& params, const ConsensusSelf& self,
+                     std::span<const NeighbourTerm> neighbours, const Vec2* own_error_in_sum) {
+  const Vec2 e_i = self.p - self.desired.p;
+  const Vec2 e_i_sum = own_error_in_sum != nullptr ? *own_error_in_sum : e_i;
+  Vec2 coupling = Vec2::Zero();
+  for (const NeighbourTerm& n : neighbours) coupling += n.weight * (n.formation_error - e_i_sum);
+
+  if (params.order == ConsensusOrder::kSingle) {
+    // seed 000 eq. (25)
+    return self.desired.v - params.kp * e_i + coupling;
+  }
+  // seed 000 eq. (31), with the optional desired-acceleration feed-forward
+  Vec2 u = -params.kp * e_i + coupling - params.kv * (self.v - self.desired.v);
+  if (params.acceleration_feedforward) u += self.desired.a;
+  return u;
+}
+
+}  // namespace formation

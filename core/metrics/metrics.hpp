@@ -6,7 +6,7 @@
 /// sqrt(mean_i |e_i - mean(e)|^2) of the formation errors e_i = p_i - p_i^d.
 /// Over the run (seed 002 Table II, on the robot-averaged tracking error e(t)):
 /// MSE = mean_k mean_i |e_i|^2, IAE = int mean_i |e_i| dt, ISE = int mean_i |e_i|^2 dt,
-/// ITAE = int t mean_i |e_i| dt (rectangle rule over the recorded steps, weight dt).
+/// ITAE = int t mean_i |e_i| dt (trapezoidal rule over the recorded samples).
 
 #include <Eigen/Core>
 #include <optional>
@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/model/plant.hpp"
 #include "core/types.hpp"
 
 namespace formation {
@@ -58,22 +59,29 @@ struct Summary {
 
 class MetricsAccumulator {
  public:
-  /// dt_s is the recording interval; n_robots fixes the input bookkeeping.
+  /// dt_s is the step between samples; n_robots fixes the input bookkeeping.
   MetricsAccumulator(double dt_s, int n_robots);
 
-  /// Adds one recorded step. inputs[i] is robot i's plant input at that step.
-  void add(double t_s, const StepMetrics& m, std::span<const Eigen::VectorXd> inputs);
+  /// Adds the sample of step k (samples must come in order, k = 0, 1, ...). inputs[i] is robot
+  /// i's plant input applied over [t_k, t_k + dt] (zero-order hold); pass an empty span for the
+  /// final state, whose input is never applied.
+  void add(double t_s, const StepMetrics& m, std::span<const PlantInput> inputs);
+  /// steps = number of applied input intervals; sim_time_s = time of the last sample.
   Summary summary() const;
 
  private:
   double dt_;
   std::vector<double> times_;
+  std::vector<double> tracking_mean_;
   std::vector<double> tracking_rms_;
   std::vector<double> formation_rms_;
-  std::vector<Eigen::VectorXd> last_inputs_;
-  Summary s_;
-  double sum_formation_sq_ = 0.0;
-  double sum_tracking_sq_ = 0.0;
+  std::vector<PlantInput> last_inputs_;
+  std::vector<bool> has_last_input_;
+  long applied_steps_ = 0;
+  double max_formation_ = 0.0;
+  double max_tracking_ = 0.0;
+  double control_effort_ = 0.0;
+  double chattering_ = 0.0;
 };
 
 }  // namespace formation

@@ -1,0 +1,96 @@
+#include "core/sim/simulator.hpp"
+
+#include <stdexcept>
+#include <string>
+
+#include "core/graph.hpp"
+
+namespace formation {
+
+Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
+  const int n = robot_count();
+  if (n < 1) throw std::invalid_argument("Simulator needs at least one robot");
+  if (setup_.adjacency.rows() != n || setup_.adjacency.cols() != n) {
+    throw std::invalid_argument("adjacency is " + std::to_string(setup_.adjacency.rows()) + "x" +
+                                std::to_string(setup_.adjacency.cols()) + " but there are " +
+                                std::to_string(n) + " robots");
+  }
+  if (!setup_.trajectory) throw std::invalid_argument("Simulator needs a leader trajectory");
+  if (!(setup_.dt_s > 0.0) || setup_.substeps < 1 || setup_.steps < 0) {
+    throw std::invalid_argument("Simulator needs dt > 0, substeps >= 1 and steps >= 0");
+  }
+
+  in_neighbours_.resize(n);
+  in_weights_.resize(n);
+  states_.reserve(n);
+  std::size_t max_degree = 0;
+  for (int i = 0; i < n; ++i) {
+    const RobotSetup& r = setup_.robots[i];
+    if (!r.plant || !r.agent) throw std::invalid_argument("robot " + std::to_string(i) + " is incomplete");
+    for (int j : in_neighbours(setup_.adjacency, i)) {
+      if (j == i) continue;
+      in_neighbours_[i].push_back(j);
+      in_weights_[i].push_back(setup_.adjacency(i, j));
+    }
+    max_degree = std::max(max_degree, in_neighbours_[i].size());
+    states_.push_back(r.plant->initial_state(r.initial_pose));
+  }
+  edges_ = graph_edges(setup_.adjacency);
+  scratch_terms_.resize(max_degree);
+  positions_.resize(n);
+  desired_positions_.resize(n);
+  record_.robots.resize(n);
+  last_heading_ = setup_.initial_heading_rad;
+}
+
+void Simulator::evaluate() {
+  const int n = robot_count();
+  const double t = step_time(k_, setup_.dt_s);
+  record_.k = k_;
+  record_.t_s = t;
+  record_.leader = make_leader_state(t, setup_.trajectory->sample(t), last_heading_);
+  last_heading_ = record_.leader.heading_rad;
+
+  for (int i = 0; i < n; ++i) {
+    RobotRecord& rr = record_.robots[i];
+    const RobotSetup& r = setup_.robots[i];
+    rr.state = states_[i];
+    rr.output = r.plant->output(t, states_[i]);
+    rr.shared = r.agent->share(record_.leader, rr.output);
+    positions_[i] = rr.output.position;
+    desired_positions_[i] = rr.shared.desired.p;
+  }
+  for (int i = 0; i < n; ++i) {
+    RobotRecord& rr = record_.robots[i];
+    const std::size_t degree = in_neighbours_[i].size();
+    for (std::size_t k = 0; k < degree; ++k) {
+      const int j = in_neighbours_[i][k];
+      scratch_terms_[k].weight = in_weights_[i][k];
+      scratch_terms_[k].formation_error = record_.robots[j].shared.formation_error();
+    }
+    const AgentController& agent = *setup_.robots[i].agent;
+    rr.command = agent.consensus_command(
+        rr.shared, std::span<const NeighbourTerm>(scratch_terms_.data(), degree));
+    rr.input = agent.plant_input(t, states_[i], rr.command);
+  }
+  record_.metrics = compute_step_metrics(positions_, desired_positions_, edges_);
+}
+
+const StepRecord& Simulator::step() {
+  if (done()) throw std::logic_error("Simulator::step called after the last step");
+  evaluate();
+  const double t = record_.t_s;
+  for (int i = 0; i < robot_count(); ++i) {
+    states_[i] = rk4_step(*setup_.robots[i].plant, t, states_[i], record_.robots[i].input,
+                          setup_.dt_s, setup_.substeps);
+  }
+  ++k_;
+  return record_;
+}
+
+const StepRecord& Simulator::final_record() {
+  evaluate();
+  return record_;
+}
+
+}  // namespace formation

@@ -1,0 +1,19 @@
+# Seed 000, scenario 1: triangle formation on the line x_c = 3 + 0.75 t, y_c = -2 + 0.5 t.
+# Kinematic unicycles with feedback linearisation (eq. 28) and single-integrator consensus
+# (eq. 25-26): the seed's "traditional method" at the kinematic level.
+name: seed000-triangle-line
+description: "Seed 000 scenario 1: triangle, line trajectory, unicycle + kinematic FL"
+seed: 1
+time: {dt_s: 0.01, duration_s: 20, substeps: 1}
+robots:
+  count: 3
+  plant: {model: unicycle, a_m: 0.1}
+  tracker: kinematic_fl
+  initial:
+    - {x: 0.0, y: 0.0, theta: 0.0}
+    - {x: -1.0, y: 1.5, theta: 1.0}
+    - {x: 1.5, y: -3.0, theta: -0.5}
+graph: {topology: complete}
+formation: {shape: triangle, radius_m: 1.0}
+leader: {trajectory: line, start_m: [3.0, -2.0], velocity_mps: [0.75, 0.5]}
+consensus: {order: single, kp: 1.0}

@@ -1,0 +1,24 @@
+#pragma once
+/// Turns a validated Scenario into core objects. Every process (and `formation sim`) builds its
+/// pieces here, so they all run the same models with the same parameters and seeds.
+
+#include <memory>
+
+#include "core/control/agent.hpp"
+#include "core/model/plant.hpp"
+#include "core/signal.hpp"
+#include "core/sim/simulator.hpp"
+#include "core/trajectory.hpp"
+#include "scenario/scenario.hpp"
+
+namespace formation::scenario {
+
+/// Random signals draw from (scenario seed, stream); stream = 16 * robot + channel.
+Signal make_signal(const SignalConfig& config, std::uint64_t seed, std::uint64_t stream);
+std::unique_ptr<Plant> make_plant(const Scenario& scenario, int robot);
+std::unique_ptr<Tracker> make_tracker(const Scenario& scenario, int robot);
+std::unique_ptr<AgentController> make_agent(const Scenario& scenario, int robot);
+std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& leader);
+SimSetup make_sim_setup(const Scenario& scenario);
+
+}  // namespace formation::scenario

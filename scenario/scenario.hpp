@@ -1,0 +1,119 @@
+#pragma once
+/// A whole experiment, typed and validated. The schema, with units and defaults, is documented
+/// once in configs/README.md.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/control/consensus.hpp"
+#include "core/formation.hpp"
+#include "core/model/plants.hpp"
+#include "core/types.hpp"
+#include "scenario/yaml_reader.hpp"
+
+namespace formation::scenario {
+
+/// An exogenous signal as configured: constant, sinusoid or seeded random.
+struct SignalConfig {
+  std::string kind = "constant";  // constant | sinusoid | random
+  double offset = 0.0;            // constant value or mean
+  double amplitude = 0.0;         // sinusoid
+  double frequency_hz = 0.0;      // sinusoid
+  double phase_rad = 0.0;         // sinusoid
+  double rms = 0.0;               // random: RMS of the oscillating part
+  double max_frequency_hz = 1.0;  // random
+  long terms = 8;                 // random
+};
+
+struct SlipConfig {
+  SignalConfig gamma_rate_right;  // m/s
+  SignalConfig gamma_rate_left;   // m/s
+  SignalConfig eta_rate;          // m/s
+  SignalConfig torque_right;      // N m
+  SignalConfig torque_left;       // N m
+};
+
+struct PlantConfig {
+  std::string model;  // single_integrator | double_integrator | unicycle | dynamic_wmr | slip_wmr
+  UnicycleParams unicycle;
+  DynamicWmrParams dynamic;
+  SlipWmrParams slip;
+  SlipConfig slip_signals;
+};
+
+struct LeaderConfig {
+  std::string trajectory;  // line | circle | curve | square | hexagon | growing_circle | waypoints
+  Vec2 start_m = Vec2::Zero();          // line
+  Vec2 velocity_mps = Vec2(1.0, 0.0);   // line
+  Vec2 centre_m = Vec2::Zero();         // circle, square, hexagon
+  double radius_m = 1.0;                // circle, hexagon
+  double rate_radps = 0.5;              // circle, growing_circle
+  double phase_rad = 0.0;               // circle, growing_circle
+  double side_m = 2.0;                  // square
+  double speed_mps = 0.5;               // square, hexagon, waypoints
+  double c0_m2 = 1.0;                   // growing_circle
+  double c1_m2ps = 0.2;                 // growing_circle
+  std::vector<Vec2> points_m;           // waypoints
+  bool closed = false;                  // waypoints
+  double initial_heading_rad = 0.0;     // heading while the leader stands still
+};
+
+struct Scenario {
+  std::string file;  // where it was read from
+  std::string name;
+  std::string description;
+  std::uint64_t seed = 1;
+
+  double dt_s = 0.01;
+  double duration_s = 0.0;
+  long substeps = 1;
+
+  long robot_count = 0;
+  PlantConfig plant;
+  std::string tracker;  // direct | kinematic_fl | dynamic_fl
+  std::vector<Pose2> initial_poses;
+  std::string initial_layout = "list";  // list | circle | line (how the poses were given)
+  double initial_radius_m = 0.0;        // circle layout
+  double initial_spacing_m = 0.0;       // line layout
+  Vec2 initial_centre_m = Vec2::Zero();
+  double initial_heading_rad = 0.0;
+
+  std::string topology;  // complete | ring | path | star | explicit
+  bool directed = false;
+  Eigen::MatrixXd adjacency;     // resolved
+  std::vector<long> pinned;      // agents that hear the leader (all by default)
+  bool pinned_all = true;
+
+  std::string shape;  // triangle | square | polygon | line | explicit
+  double formation_radius_m = 1.0;
+  double formation_spacing_m = 1.0;
+  bool rotate_with_leader = true;
+  std::vector<Vec2> offsets;  // resolved
+
+  LeaderConfig leader;
+  ConsensusParams consensus;
+
+  std::string output_dir = "runs";
+  long output_every = 1;
+
+  long steps() const;  // round(duration / dt)
+  /// Pinning gain of every agent: kp if pinned, else 0.
+  Eigen::VectorXd pinning() const;
+};
+
+/// Reads and validates a scenario file, applying `--set` overrides first. Throws ScenarioError
+/// with file:line:column, key path and what is accepted.
+Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides = {});
+
+/// Same from YAML text (file is used in messages only).
+Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
+                        const std::vector<std::string>& overrides = {});
+
+/// The fully resolved scenario as YAML: every key with its value, defaults filled in. Loading
+/// this text gives the same Scenario.
+std::string to_yaml(const Scenario& scenario);
+
+}  // namespace formation::scenario
