@@ -23,3 +23,8 @@ target_link_libraries(test_scenario PRIVATE formation_scenario)
 formation_add_test(test_cli test_cli.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli formation)
+
+# The plot script's own test (Debian's python3 with matplotlib).
+add_test(NAME plot_script COMMAND /usr/bin/python3 -m unittest -v test_plot_run
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools)
+set_tests_properties(plot_script PROPERTIES TIMEOUT 300)

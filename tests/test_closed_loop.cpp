@@ -1,1 +1,169 @@
+// Closed-loop tests: every seed 000 scenario converges in `formation sim`'s engine, and the
+// point-plant loops match the linear theory of the consensus laws.
+
 #include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <string>
+
+#include "core/graph.hpp"
+#include "core/sim/simulator.hpp"
+#include "scenario/build.hpp"
+#include "scenario/scenario.hpp"
+
+namespace formation {
+namespace {
+
+Summary run(const scenario::Scenario& sc) {
+  Simulator sim(scenario::make_sim_setup(sc));
+  MetricsAccumulator acc(sc.dt_s, static_cast<int>(sc.robot_count));
+  std::vector<PlantInput> inputs(sc.robot_count);
+  while (!sim.done()) {
+    const StepRecord& r = sim.step();
+    for (int i = 0; i < sim.robot_count(); ++i) inputs[i] = r.robots[i].input;
+    acc.add(r.t_s, r.metrics, inputs);
+  }
+  const StepRecord& f = sim.final_record();
+  acc.add(f.t_s, f.metrics, {});
+  return acc.summary();
+}
+
+std::string config(const std::string& name) {
+  return std::string(FORMATION_SOURCE_DIR) + "/configs/" + name + ".yaml";
+}
+
+struct SeedCase {
+  const char* file;
+  double final_bound_m;  // final formation and tracking error bound
+};
+
+class SeedScenario : public ::testing::TestWithParam<SeedCase> {};
+
+TEST_P(SeedScenario, Converges) {
+  const SeedCase c = GetParam();
+  const scenario::Scenario sc = scenario::load_scenario(config(c.file));
+  const Summary s = run(sc);
+  EXPECT_EQ(s.steps, sc.steps());
+  EXPECT_GT(s.max_formation_error, 0.5) << "robots must start off formation";
+  EXPECT_LT(s.final_formation_error, c.final_bound_m);
+  EXPECT_LT(s.final_tracking_error, c.final_bound_m);
+  ASSERT_TRUE(s.settling_time_s.has_value());
+  EXPECT_LT(*s.settling_time_s, 0.5 * sc.duration_s);
+}
+
+// Bounds: line and circle converge to rounding (< 1e-6 m); on the curve the zero-order hold
+// of a time-varying acceleration leaves a small O(dt) residual (about 1.4e-4 m measured).
+INSTANTIATE_TEST_SUITE_P(Seed000, SeedScenario,
+                         ::testing::Values(SeedCase{"seed000_triangle_line", 1e-6},
+                                           SeedCase{"seed000_triangle_circle", 1e-6},
+                                           SeedCase{"seed000_square_line", 1e-6},
+                                           SeedCase{"seed000_square_circle", 1e-6},
+                                           SeedCase{"seed000_square_curve", 1e-3},
+                                           SeedCase{"default", 1e-6}),
+                         [](const auto& info) { return std::string(info.param.file); });
+
+// Without the desired-acceleration feed-forward the seed's eq. (31) lags a circling leader:
+// the error settles to a nonzero constant. This is why the feed-forward is on by default.
+TEST(ClosedLoop, DoubleIntegratorLawWithoutFeedForwardLagsOnTheCircle) {
+  const scenario::Scenario with = scenario::load_scenario(config("seed000_square_circle"));
+  const scenario::Scenario without = scenario::load_scenario(
+      config("seed000_square_circle"), {"consensus.acceleration_feedforward=false"});
+  const Summary a = run(with);
+  const Summary b = run(without);
+  EXPECT_LT(a.final_tracking_error, 1e-6);
+  // Steady state of e'' + kv e' + kp e = -a_d on a circle of radius R_i, rate w:
+  // |e| = |a_d| / |kp - w^2 + j kv w| with |a_d| = w^2 R_i; here R_i in {2, 4}, so |e| > 0.05 m.
+  EXPECT_GT(b.final_tracking_error, 0.05);
+}
+
+// Double-integrator points, ring of 4. Sampled with a held input, the stacked errors follow
+// x+ = x + dt v + dt^2/2 u, v+ = v + dt u, u = -(kp I + L) x - kv v exactly (RK4 is exact
+// for a double integrator with constant input), and the continuous law
+// e'' = -kv e' - (kp I + L) e to O(dt). Check both at t = 5 s.
+TEST(ClosedLoop, DoubleIntegratorPointsMatchTheModalSolution) {
+  const std::string yaml = R"(
+time: {dt_s: 0.001, duration_s: 5}
+robots:
+  count: 4
+  plant: {model: double_integrator}
+  initial: [{x: 1, y: 0}, {x: -0.5, y: 0}, {x: 2, y: 0}, {x: 0, y: 0}]
+graph: {topology: ring}
+formation: {shape: explicit, offsets: [[0, 0], [0, 0], [0, 0], [0, 0]]}
+leader: {trajectory: line, start_m: [0, 0], velocity_mps: [0, 0]}
+consensus: {order: double, kp: 0.5, kv: 1.5}
+)";
+  const scenario::Scenario sc = scenario::parse_scenario(yaml, "inline.yaml");
+  Simulator sim(scenario::make_sim_setup(sc));
+  while (!sim.done()) sim.step();
+  const StepRecord& f = sim.final_record();
+
+  Eigen::MatrixXd m = laplacian(sc.adjacency);
+  m.diagonal().array() += 0.5;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m);
+  Eigen::VectorXd x0(4);
+  x0 << 1.0, -0.5, 2.0, 0.0;
+  const Eigen::VectorXd z0 = es.eigenvectors().transpose() * x0;
+  Eigen::VectorXd z(4);
+  const double t = 5.0;
+  const double kv = 1.5;
+  for (int k = 0; k < 4; ++k) {
+    // z'' + kv z' + lambda z = 0, z(0) = z0, z'(0) = 0
+    const double lambda = es.eigenvalues()(k);
+    const double disc = kv * kv - 4.0 * lambda;
+    if (disc < 0) {
+      const double sigma = -kv / 2.0;
+      const double w = std::sqrt(-disc) / 2.0;
+      z(k) = z0(k) * std::exp(sigma * t) * (std::cos(w * t) - sigma / w * std::sin(w * t));
+    } else {
+      const double r1 = (-kv + std::sqrt(disc)) / 2.0;
+      const double r2 = (-kv - std::sqrt(disc)) / 2.0;
+      z(k) = z0(k) * (r2 * std::exp(r1 * t) - r1 * std::exp(r2 * t)) / (r2 - r1);
+    }
+  }
+  const Eigen::VectorXd x = es.eigenvectors() * z;
+
+  Eigen::VectorXd xd = x0;
+  Eigen::VectorXd vd = Eigen::VectorXd::Zero(4);
+  const double dt = sc.dt_s;
+  for (long k = 0; k < sc.steps(); ++k) {
+    const Eigen::VectorXd u = -m * xd - kv * vd;
+    xd += dt * vd + 0.5 * dt * dt * u;
+    vd += dt * u;
+  }
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(f.robots[i].output.position.x(), xd(i), 1e-12) << "robot " << i;
+    EXPECT_NEAR(f.robots[i].output.position.x(), x(i), 2e-4) << "robot " << i;
+    EXPECT_NEAR(f.robots[i].output.position.y(), 0.0, 1e-15);
+  }
+}
+
+// The slip WMR driven by the slip-blind dynamic FL: with no slip it converges; with slip and a
+// torque disturbance the error stays bounded but does not vanish (what ADP + DOB of seed 000
+// is for, issue 5).
+TEST(ClosedLoop, SlipWmrWithFeedbackLinearisation) {
+  const std::string base = R"(
+time: {dt_s: 0.01, duration_s: 30, substeps: 2}
+robots:
+  count: 4
+  plant: {model: slip_wmr}
+  initial: {layout: circle, radius_m: 0.5, centre_m: [0, 1]}
+graph: {topology: ring}
+formation: {shape: square, radius_m: 1.0}
+leader: {trajectory: curve}
+consensus: {order: double, kp: 1.0, kv: 2.0}
+)";
+  const Summary clean = run(scenario::parse_scenario(base, "slip.yaml"));
+  EXPECT_LT(clean.final_formation_error, 1e-3);
+  const Summary slipping = run(scenario::parse_scenario(
+      base, "slip.yaml",
+      {"robots.plant.slip.gamma_rate_right_mps={kind: sinusoid, amplitude: 0.03, frequency_hz: 0.3}",
+       "robots.plant.slip.eta_rate_mps={kind: random, rms: 0.02, max_frequency_hz: 0.5}",
+       "robots.plant.slip.torque_left_Nm=0.05"}));
+  EXPECT_GT(slipping.final_tracking_error, 10.0 * clean.final_tracking_error);
+  EXPECT_LT(slipping.max_tracking_error, clean.max_tracking_error + 1.0);  // bounded
+  EXPECT_GT(slipping.rms_tracking_error, clean.rms_tracking_error);
+}
+
+}  // namespace
+}  // namespace formation
