@@ -22,6 +22,9 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
+find_package(spdlog REQUIRED)
 
 # The git commit is recorded in every manifest.json.
 execute_process(COMMAND git rev-parse --short=12 HEAD
@@ -35,6 +38,8 @@ endif()
 add_subdirectory(core)
 add_subdirectory(scenario)
 add_subdirectory(io)
+add_subdirectory(idl)
+add_subdirectory(dds)
 add_subdirectory(launcher)
 
 include(CTest)

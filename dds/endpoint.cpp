@@ -1,0 +1,82 @@
+#include "dds/endpoint.hpp"
+
+#include <cmath>
+
+namespace formation::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+
+eprosima::fastrtps::Duration_t duration(double s) {
+  const auto sec = static_cast<int32_t>(std::floor(s));
+  const auto nsec = static_cast<uint32_t>(std::llround((s - sec) * 1e9));
+  return eprosima::fastrtps::Duration_t(sec, nsec);
+}
+
+template <class Qos>
+void apply_common(Qos& qos, const EndpointQos& q) {
+  qos.reliability().kind = q.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  qos.durability().kind = q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  if (q.keep_all) {
+    qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  } else {
+    qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    qos.history().depth = q.depth;
+  }
+  if (q.deadline_s > 0.0) qos.deadline().period = duration(q.deadline_s);
+  if (q.liveliness_lease_s > 0.0) {
+    qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    qos.liveliness().lease_duration = duration(q.liveliness_lease_s);
+    qos.liveliness().announcement_period = duration(q.liveliness_lease_s / 4.0);
+  }
+  // Keyed types: size the instance table (Fast DDS 2.9 defaults to 10 instances).
+  const int per_instance = q.keep_all ? 100000 : q.depth;
+  qos.resource_limits().max_instances = q.max_instances;
+  qos.resource_limits().max_samples_per_instance = per_instance;
+  qos.resource_limits().max_samples = q.keep_all ? 200000 : per_instance * q.max_instances;
+  qos.resource_limits().allocated_samples = 64;
+}
+
+}  // namespace
+
+EndpointQos lockstep_qos(int max_instances) {
+  EndpointQos q;
+  q.max_instances = max_instances;
+  return q;
+}
+
+EndpointQos realtime_qos(double deadline_s, double liveliness_lease_s, int max_instances) {
+  EndpointQos q;
+  q.reliable = false;
+  q.keep_all = false;
+  q.depth = 1;
+  q.deadline_s = deadline_s;
+  q.liveliness_lease_s = liveliness_lease_s;
+  q.max_instances = max_instances;
+  return q;
+}
+
+EndpointQos control_qos(int max_instances) {
+  EndpointQos q;
+  q.transient_local = true;
+  q.max_instances = max_instances;
+  return q;
+}
+
+fdds::DataWriterQos writer_qos(const EndpointQos& q) {
+  fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
+  apply_common(qos, q);
+  if (q.reliable) qos.reliability().max_blocking_time = duration(q.max_blocking_s);
+  // Publish from the calling thread: one hand-off fewer per sample.
+  qos.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
+  return qos;
+}
+
+fdds::DataReaderQos reader_qos(const EndpointQos& q) {
+  fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
+  apply_common(qos, q);
+  return qos;
+}
+
+}  // namespace formation::dds

@@ -1,0 +1,156 @@
+#pragma once
+/// Typed DDS writers and readers. A reader's listener only copies: it takes every valid sample
+/// and hands it to a callback that stores it in the process's mailbox (STYLE 6); all control
+/// runs in the process loop.
+
+#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+#include <atomic>
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+#include "dds/participant.hpp"
+
+namespace formation::dds {
+
+/// QoS of one endpoint, the same for its writer and readers.
+struct EndpointQos {
+  bool reliable = true;
+  bool keep_all = true;   // false: keep last `depth`
+  int depth = 1;
+  bool transient_local = false;
+  double deadline_s = 0.0;            // 0: none
+  double liveliness_lease_s = 0.0;    // 0: infinite (automatic liveliness)
+  int max_instances = 1;              // keyed readers default to 10 in Fast DDS 2.9: set it
+  double max_blocking_s = 30.0;       // reliable writers block this long on a full history
+};
+
+/// Lockstep data: reliable, keep all, volatile.
+EndpointQos lockstep_qos(int max_instances = 1);
+/// Realtime state: best effort, keep last 1, deadline, liveliness lease.
+EndpointQos realtime_qos(double deadline_s, double liveliness_lease_s, int max_instances = 1);
+/// Control and status: reliable, keep all, transient local (late joiners still get them).
+EndpointQos control_qos(int max_instances);
+
+eprosima::fastdds::dds::DataWriterQos writer_qos(const EndpointQos& q);
+eprosima::fastdds::dds::DataReaderQos reader_qos(const EndpointQos& q);
+
+/// Counts matched readers.
+class MatchCounter : public eprosima::fastdds::dds::DataWriterListener {
+ public:
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
+    matched_.store(s.current_count);
+  }
+  int matched() const { return matched_.load(); }
+
+ private:
+  std::atomic<int> matched_{0};
+};
+
+template <class PubSubType>
+class Writer {
+ public:
+  using Msg = typename PubSubType::type;
+
+  Writer(Participant& p, const std::string& topic, const EndpointQos& q) : publisher_(p.publisher()) {
+    writer_ = publisher_->create_datawriter(p.topic<PubSubType>(topic), writer_qos(q), &listener_);
+    if (writer_ == nullptr) throw std::runtime_error("cannot create DDS writer on " + topic);
+    topic_ = topic;
+  }
+  ~Writer() {
+    if (writer_ != nullptr) publisher_->delete_datawriter(writer_);
+  }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  /// False if the middleware refused the sample (e.g. a full history past max_blocking_s).
+  bool write(Msg& m) { return writer_->write(&m); }
+  int matched() const { return listener_.matched(); }
+  const std::string& topic() const { return topic_; }
+  eprosima::fastdds::dds::DataWriter* get() { return writer_; }
+
+ private:
+  eprosima::fastdds::dds::Publisher* publisher_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  MatchCounter listener_;
+  std::string topic_;
+};
+
+/// Reader health as seen by its listener.
+struct ReaderStatus {
+  std::atomic<int> matched{0};
+  std::atomic<int> alive_writers{0};
+  std::atomic<long> liveliness_lost{0};   // writers that stopped asserting liveliness
+  std::atomic<long> deadline_missed{0};
+};
+
+template <class PubSubType>
+class Reader {
+ public:
+  using Msg = typename PubSubType::type;
+  using Callback = std::function<void(const Msg&, const eprosima::fastdds::dds::SampleInfo&)>;
+
+  Reader(Participant& p, const std::string& topic, const EndpointQos& q, Callback on_sample)
+      : subscriber_(p.subscriber()), listener_(std::move(on_sample), status_) {
+    reader_ = subscriber_->create_datareader(p.topic<PubSubType>(topic), reader_qos(q), &listener_);
+    if (reader_ == nullptr) throw std::runtime_error("cannot create DDS reader on " + topic);
+    topic_ = topic;
+  }
+  ~Reader() {
+    if (reader_ != nullptr) subscriber_->delete_datareader(reader_);
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  int matched() const { return status_.matched.load(); }
+  const ReaderStatus& status() const { return status_; }
+  const std::string& topic() const { return topic_; }
+
+ private:
+  class Listener : public eprosima::fastdds::dds::DataReaderListener {
+   public:
+    Listener(Callback cb, ReaderStatus& status) : cb_(std::move(cb)), status_(status) {}
+    void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+      eprosima::fastdds::dds::SampleInfo info;
+      while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+        if (info.valid_data) cb_(sample_, info);
+      }
+    }
+    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+      status_.matched.store(s.current_count);
+    }
+    void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {
+      status_.alive_writers.store(s.alive_count);
+      if (s.not_alive_count_change > 0) status_.liveliness_lost += s.not_alive_count_change;
+    }
+    void on_requested_deadline_missed(
+        eprosima::fastdds::dds::DataReader*,
+        const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& s) override {
+      status_.deadline_missed += s.total_count_change;
+    }
+
+   private:
+    Callback cb_;
+    ReaderStatus& status_;
+    Msg sample_;
+  };
+
+  eprosima::fastdds::dds::Subscriber* subscriber_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  ReaderStatus status_;
+  Listener listener_;
+  std::string topic_;
+};
+
+}  // namespace formation::dds

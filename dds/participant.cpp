@@ -1,0 +1,147 @@
+#include "dds/participant.hpp"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <random>
+#include <stdexcept>
+
+namespace formation::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+
+Transport parse_transport(const std::string& name) {
+  if (name == "shm") return Transport::kShm;
+  if (name == "udp") return Transport::kUdp;
+  if (name == "lan") return Transport::kLan;
+  throw std::invalid_argument("unknown transport '" + name + "' (shm | udp | lan)");
+}
+
+const char* transport_name(Transport t) {
+  switch (t) {
+    case Transport::kShm:
+      return "shm";
+    case Transport::kUdp:
+      return "udp";
+    case Transport::kLan:
+      return "lan";
+  }
+  return "?";
+}
+
+int random_domain_id() {
+  std::random_device rd;
+  return static_cast<int>(rd() % 233);
+}
+
+namespace {
+
+rtps::Locator_t udp_locator(const std::string& address, uint32_t port) {
+  rtps::Locator_t l;
+  l.kind = LOCATOR_KIND_UDPv4;
+  rtps::IPLocator::setIPv4(l, address);
+  l.port = port;
+  return l;
+}
+
+void add_discovery_server(fdds::DomainParticipantQos& qos, const std::string& server) {
+  const auto colon = server.rfind(':');
+  if (colon == std::string::npos) {
+    throw std::invalid_argument("discovery server must be ip:port, got '" + server + "'");
+  }
+  rtps::RemoteServerAttributes remote;
+  remote.ReadguidPrefix("44.53.00.5f.45.50.52.4f.53.49.4d.41");  // Fast DDS default server 0
+  remote.metatrafficUnicastLocatorList.push_back(
+      udp_locator(server.substr(0, colon), static_cast<uint32_t>(std::stoul(server.substr(colon + 1)))));
+  qos.wire_protocol().builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+  qos.wire_protocol().builtin.discovery_config.m_DiscoveryServers.push_back(remote);
+}
+
+}  // namespace
+
+fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
+  fdds::DomainParticipantQos qos = fdds::PARTICIPANT_QOS_DEFAULT;
+  qos.name(o.name);
+  qos.transport().use_builtin_transports = false;
+  auto& builtin = qos.wire_protocol().builtin;
+  builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(10, 0);
+  builtin.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(1, 0);
+
+  switch (o.transport) {
+    case Transport::kShm: {
+      auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+      shm->segment_size(2 * 1024 * 1024);
+      qos.transport().user_transports.push_back(shm);
+      break;
+    }
+    case Transport::kUdp: {
+      auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+      udp->interfaceWhiteList = {"127.0.0.1"};
+      udp->maxInitialPeersRange = static_cast<uint32_t>(o.max_participants);
+      qos.transport().user_transports.push_back(udp);
+      // Explicit unicast locators on loopback (port 0: chosen by Fast DDS from the domain and
+      // participant id). Setting them disables the default multicast discovery locator.
+      builtin.metatrafficUnicastLocatorList.clear();
+      builtin.metatrafficMulticastLocatorList.clear();
+      builtin.metatrafficUnicastLocatorList.push_back(udp_locator("127.0.0.1", 0));
+      qos.wire_protocol().default_unicast_locator_list.clear();
+      qos.wire_protocol().default_multicast_locator_list.clear();
+      qos.wire_protocol().default_unicast_locator_list.push_back(udp_locator("127.0.0.1", 0));
+      builtin.initialPeersList.clear();
+      builtin.initialPeersList.push_back(udp_locator("127.0.0.1", 0));
+      if (!o.discovery_server.empty()) add_discovery_server(qos, o.discovery_server);
+      break;
+    }
+    case Transport::kLan: {
+      if (o.lan_interface.empty()) {
+        throw std::invalid_argument("the lan transport needs --interface ADDRESS");
+      }
+      auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+      udp->interfaceWhiteList = {o.lan_interface};
+      udp->maxInitialPeersRange = static_cast<uint32_t>(o.max_participants);
+      qos.transport().user_transports.push_back(udp);
+      if (!o.discovery_server.empty()) add_discovery_server(qos, o.discovery_server);
+      break;
+    }
+  }
+  return qos;
+}
+
+Participant::Participant(const ParticipantOptions& options) : options_(options) {
+  if (options.domain_id < 0 || options.domain_id > 232) {
+    throw std::invalid_argument("domain id must be in 0-232, got " + std::to_string(options.domain_id));
+  }
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  participant_ = factory->create_participant(options.domain_id, participant_qos(options));
+  if (participant_ == nullptr) throw std::runtime_error("cannot create the DDS participant");
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    factory->delete_participant(participant_);
+    throw std::runtime_error("cannot create the DDS publisher/subscriber");
+  }
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::make_topic(const std::string& name, fdds::TypeSupport type) {
+  const std::string type_name = type.get_type_name();
+  if (participant_->find_type(type_name).empty() &&
+      type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("cannot register DDS type " + type_name);
+  }
+  fdds::Topic* t = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw std::runtime_error("cannot create DDS topic " + name);
+  topics_[name] = t;
+  return t;
+}
+
+}  // namespace formation::dds

@@ -1,0 +1,17 @@
+# Message types generated from formation.idl by fastddsgen at build time (never committed).
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+set(IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(IDL_SOURCES ${IDL_OUT}/formation.cxx ${IDL_OUT}/formationPubSubTypes.cxx)
+add_custom_command(
+  OUTPUT ${IDL_SOURCES} ${IDL_OUT}/formation.h ${IDL_OUT}/formationPubSubTypes.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${IDL_OUT}
+  COMMAND ${FASTDDSGEN} -replace -d ${IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/formation.idl
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/formation.idl
+  COMMENT "fastddsgen formation.idl"
+  VERBATIM)
+add_library(formation_idl STATIC ${IDL_SOURCES})
+target_include_directories(formation_idl PUBLIC ${IDL_OUT})
+target_link_libraries(formation_idl PUBLIC fastrtps fastcdr)
+# Generated code is not ours to keep warning-free.
+target_compile_options(formation_idl PRIVATE -w)
+set_target_properties(formation_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
