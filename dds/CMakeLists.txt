@@ -2,6 +2,7 @@
 add_library(formation_dds STATIC
   participant.cpp
   endpoint.cpp
+  node.cpp
 )
 target_include_directories(formation_dds PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(formation_dds PUBLIC formation_idl fastrtps fastcdr)
+target_link_libraries(formation_dds PUBLIC formation_idl formation_scenario fastrtps fastcdr CLI11::CLI11 spdlog::spdlog)

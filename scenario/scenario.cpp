@@ -387,6 +387,11 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   read_consensus(top, sc);
   check_information_flow(sc);
 
+  MapReader rt = top.map("realtime", true);
+  sc.stale_timeout_s = rt.number("stale_timeout_s", 5.0 * sc.dt_s, Range::left_open(0.0, 3600.0));
+  sc.stale_neighbour = rt.choice("stale_neighbour", "hold", {"hold", "drop", "halt"});
+  rt.finish();
+
   MapReader out = top.map("output", true);
   sc.output_dir = out.text("dir", "runs");
   sc.output_every = out.integer("every", 1, Range::closed(1, 1e9));
@@ -547,6 +552,11 @@ std::string to_yaml(const Scenario& sc) {
     e << YAML::Key << "acceleration_feedforward" << YAML::Value
       << sc.consensus.acceleration_feedforward;
   }
+  e << YAML::EndMap;
+
+  e << YAML::Key << "realtime" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "stale_timeout_s" << YAML::Value << sc.stale_timeout_s;
+  e << YAML::Key << "stale_neighbour" << YAML::Value << sc.stale_neighbour;
   e << YAML::EndMap;
 
   e << YAML::Key << "output" << YAML::Value << YAML::BeginMap;

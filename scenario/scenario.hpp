@@ -96,6 +96,12 @@ struct Scenario {
   LeaderConfig leader;
   ConsensusParams consensus;
 
+  /// Realtime mode (formation run --mode realtime): input older than stale_timeout_s is stale.
+  /// A stale neighbour is held (use its last state), dropped (its term leaves the sum) or halts
+  /// the robot; a stale plant state or command always halts the robot (zero command).
+  double stale_timeout_s = 0.05;
+  std::string stale_neighbour = "hold";  // hold | drop | halt
+
   std::string output_dir = "runs";
   long output_every = 1;
 

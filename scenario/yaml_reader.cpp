@@ -43,7 +43,8 @@ std::string scalar_text(const YAML::Node& n) {
 
 bool is_overridden(const std::string& path, const Source& source) {
   for (const auto& p : source.overridden) {
-    if (path == p || path.rfind(p + ".", 0) == 0) return true;
+    // The path was set on the command line, lies below a set path, or was created by one.
+    if (path == p || path.rfind(p + ".", 0) == 0 || p.rfind(path + ".", 0) == 0) return true;
   }
   return false;
 }
@@ -131,12 +132,24 @@ YAML::Node MapReader::get(const std::string& key) {
   return node_[key];
 }
 
+void MapReader::missing(const std::string& key, const std::string& message) const {
+  // A misspelled required key is reported as the unknown key it is, at its own line.
+  for (const auto& kv : node_) {
+    const std::string other = kv.first.Scalar();
+    if (used_.count(other) != 0 || other == key) continue;
+    if (edit_distance(other, key) <= 2) {
+      fail_at(kv.first, path_of(other), *source_, "unknown key (did you mean '" + key + "'?)");
+    }
+  }
+  fail(key, message);
+}
+
 void MapReader::fail(const std::string& key, const std::string& message) const {
   fail_at(node_[key].IsDefined() ? node_[key] : node_, path_of(key), *source_, message);
 }
 
 double MapReader::number(const std::string& key, Range range) {
-  if (!has(key)) fail(key, "required key is missing (expected " + range.describe() + ")");
+  if (!has(key)) missing(key, "required key is missing (expected " + range.describe() + ")");
   return read_number(get(key), path_of(key), *source_, range);
 }
 
@@ -177,7 +190,7 @@ bool MapReader::boolean(const std::string& key, bool fallback) {
 }
 
 std::string MapReader::text(const std::string& key) {
-  if (!has(key)) fail(key, "required key is missing");
+  if (!has(key)) missing(key, "required key is missing");
   const YAML::Node n = get(key);
   if (!n.IsScalar()) fail(key, "expected a string, got " + scalar_text(n));
   return n.Scalar();
@@ -192,7 +205,7 @@ std::string MapReader::text(const std::string& key, const std::string& fallback)
 }
 
 std::string MapReader::choice(const std::string& key, const std::vector<std::string>& choices) {
-  if (!has(key)) fail(key, "required key is missing (one of: " + join(choices) + ")");
+  if (!has(key)) missing(key, "required key is missing (one of: " + join(choices) + ")");
   const std::string v = text(key);
   if (std::find(choices.begin(), choices.end(), v) == choices.end()) {
     fail(key, "unknown value '" + v + "': expected one of " + join(choices));
@@ -230,7 +243,7 @@ std::vector<double> MapReader::numbers(const std::string& key, std::size_t count
 MapReader MapReader::map(const std::string& key, bool allow_missing) {
   const YAML::Node n = get(key);
   if (!n.IsDefined() || n.IsNull()) {
-    if (!allow_missing) fail(key, "required section is missing");
+    if (!allow_missing) missing(key, "required section is missing");
     return MapReader(YAML::Node(YAML::NodeType::Map), path_of(key), source_, true);
   }
   return MapReader(n, path_of(key), source_, allow_missing);

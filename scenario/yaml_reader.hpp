@@ -80,6 +80,7 @@ class MapReader {
 
  private:
   YAML::Node get(const std::string& key);
+  [[noreturn]] void missing(const std::string& key, const std::string& message) const;
   YAML::Node node_;
   std::string path_;
   std::shared_ptr<const Source> source_;

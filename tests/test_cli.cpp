@@ -1,1 +1,378 @@
+// Smoke and behaviour tests of the `formation` executable: help, validate, scenario errors
+// (exit 2, file:line and key path, no run directory), the run directory written by `sim`,
+// determinism, --set, `graph` and `plot`.
+
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kSourceDir = FORMATION_SOURCE_DIR;
+const fs::path kFormation = fs::path(FORMATION_BIN_DIR) / "formation";
+const fs::path kTriangleLine = kSourceDir / "configs" / "seed000_triangle_line.yaml";
+
+constexpr const char* kStatesHeader =
+    "step,t_s,robot,x_m,y_m,theta_rad,vx_mps,vy_mps,xd_m,yd_m,ux,uy,in0,in1";
+
+struct Result {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(read_text(p)); }
+
+/// Replaces the first occurrence of `from` (which must exist) by `to`.
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << "'" << from << "' not in the config";
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+class FormationCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/formation_test_cli_XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    tmp_ = tmpl;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    if (!tmp_.empty()) fs::remove_all(tmp_, ec);
+  }
+
+  /// Runs formation with args from the source directory; stdout and stderr go to files.
+  Result run(const std::vector<std::string>& args) {
+    const fs::path out = tmp_ / ("out" + std::to_string(calls_) + ".txt");
+    const fs::path err = tmp_ / ("err" + std::to_string(calls_) + ".txt");
+    ++calls_;
+    std::string cmd = "cd ";
+    cmd += quote(kSourceDir.string());
+    cmd += " && ";
+    cmd += quote(kFormation.string());
+    for (const auto& a : args) {
+      cmd += ' ';
+      cmd += quote(a);
+    }
+    cmd += " >";
+    cmd += quote(out.string());
+    cmd += " 2>";
+    cmd += quote(err.string());
+    const int status = std::system(cmd.c_str());
+    Result r;
+    r.exit_code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
+    r.out = read_text(out);
+    r.err = read_text(err);
+    return r;
+  }
+
+  /// `formation sim <scenario> --out <dir> --quiet [extra...]`, expected to succeed.
+  fs::path sim(const fs::path& scenario, const std::string& name,
+               const std::vector<std::string>& extra = {}) {
+    const fs::path dir = tmp_ / name;
+    std::vector<std::string> args = {"sim", scenario.string(), "--out", dir.string(), "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const Result r = run(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return dir;
+  }
+
+  /// Writes a copy of the triangle-line config with one text replacement.
+  fs::path broken_config(const std::string& from, const std::string& to) {
+    const fs::path p = tmp_ / "bad.yaml";
+    write_text(p, replaced(read_text(kTriangleLine), from, to));
+    return p;
+  }
+
+  /// Runs sim on a bad config and checks exit 2 and that nothing was written.
+  Result expect_rejected(const fs::path& scenario, const std::vector<std::string>& extra = {}) {
+    const fs::path out = tmp_ / "run";
+    const fs::path base = tmp_ / "runs";
+    std::vector<std::string> args = {"sim",
+                                     scenario.string(),
+                                     "--out",
+                                     out.string(),
+                                     "--quiet",
+                                     "--set",
+                                     "output.dir=" + base.string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const Result r = run(args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_FALSE(fs::exists(base));
+    EXPECT_NE(r.err.find("formation: "), std::string::npos) << r.err;
+    return r;
+  }
+
+  fs::path tmp_;
+  int calls_ = 0;
+};
+
+void expect_contains(const std::string& text, const std::string& part) {
+  EXPECT_NE(text.find(part), std::string::npos) << "expected '" << part << "' in:\n" << text;
+}
+
+// --- help -------------------------------------------------------------------------------------
+
+TEST_F(FormationCli, HelpListsSubcommandsAndOptions) {
+  const Result top = run({"--help"});
+  EXPECT_EQ(top.exit_code, 0) << top.err;
+  for (const char* s : {"sim", "validate", "graph", "plot", "--version"})
+    expect_contains(top.out, s);
+
+  const std::vector<std::pair<std::string, std::vector<std::string>>> commands = {
+      {"sim", {"scenario", "--out", "--set", "--quiet", "--plot"}},
+      {"validate", {"scenario", "--set", "--print"}},
+      {"graph", {"scenario", "--set"}},
+      {"plot", {"run_dir", "--snapshots"}},
+  };
+  for (const auto& [command, options] : commands) {
+    SCOPED_TRACE(command);
+    const Result r = run({command, "--help"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    for (const auto& o : options) expect_contains(r.out, o);
+  }
+}
+
+TEST_F(FormationCli, BadCommandLineExitsTwo) {
+  EXPECT_EQ(run({}).exit_code, 2);
+  EXPECT_EQ(run({"simulate"}).exit_code, 2);
+  EXPECT_EQ(run({"sim", (tmp_ / "missing.yaml").string()}).exit_code, 2);
+  EXPECT_EQ(run({"plot", (tmp_ / "no_such_run").string()}).exit_code, 2);
+}
+
+// --- validate and scenario errors -------------------------------------------------------------
+
+TEST_F(FormationCli, ValidateDefaultConfig) {
+  const Result r = run({"validate", "configs/default.yaml"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  expect_contains(r.out, "configs/default.yaml: ok");
+  expect_contains(r.out, "4 robots");
+}
+
+TEST_F(FormationCli, ValidateEveryConfig) {
+  for (const auto& entry : fs::directory_iterator(kSourceDir / "configs")) {
+    if (entry.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const Result r = run({"validate", entry.path().string()});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+  }
+}
+
+// A misspelled key must be reported by its own (misspelled) name.
+TEST_F(FormationCli, MisspelledKeyIsRejectedBeforeAnyOutput) {
+  const fs::path bad = broken_config("duration_s: 20", "duraton_s: 20");
+  const Result r = expect_rejected(bad);
+  expect_contains(r.err, bad.string() + ":7:");
+  expect_contains(r.err, "time.duraton_s");
+}
+
+TEST_F(FormationCli, MisspelledOptionalKeyIsRejectedBeforeAnyOutput) {
+  const fs::path bad = broken_config("substeps: 1", "substep: 1");
+  const Result r = expect_rejected(bad);
+  expect_contains(r.err, bad.string() + ":7:");
+  expect_contains(r.err, "time.substep");
+  expect_contains(r.err, "did you mean 'substeps'");
+}
+
+TEST_F(FormationCli, WrongTypeIsRejected) {
+  const fs::path bad = broken_config("dt_s: 0.01", "dt_s: fast");
+  const Result r = expect_rejected(bad);
+  expect_contains(r.err, bad.string() + ":7:");
+  expect_contains(r.err, "time.dt_s");
+  expect_contains(r.err, "expected a number");
+}
+
+TEST_F(FormationCli, OutOfRangeIsRejected) {
+  const fs::path bad = broken_config("count: 3", "count: 0");
+  const Result r = expect_rejected(bad);
+  expect_contains(r.err, bad.string() + ":9:");
+  expect_contains(r.err, "robots.count");
+  expect_contains(r.err, "out of range");
+}
+
+TEST_F(FormationCli, MissingKeyIsRejected) {
+  const fs::path bad = broken_config("graph: {topology: complete}", "graph: {directed: false}");
+  const Result r = expect_rejected(bad);
+  expect_contains(r.err, bad.string() + ":");
+  expect_contains(r.err, "graph.topology");
+  expect_contains(r.err, "required key is missing");
+}
+
+TEST_F(FormationCli, BadOverrideIsRejected) {
+  const Result r = expect_rejected(kTriangleLine, {"--set", "robots.count=0"});
+  expect_contains(r.err, "--set robots.count");
+  expect_contains(r.err, "out of range");
+  const Result malformed = expect_rejected(kTriangleLine, {"--set", "time.dt_s"});
+  expect_contains(malformed.err, "--set time.dt_s");
+}
+
+// --- sim and the run directory ----------------------------------------------------------------
+
+TEST_F(FormationCli, SimWritesRunDirectory) {
+  const fs::path dir = sim(kTriangleLine, "r");
+  constexpr long kSteps = 2000;  // 20 s / 0.01 s
+  constexpr long kRobots = 3;
+
+  EXPECT_TRUE(fs::is_directory(dir / "logs"));
+  EXPECT_TRUE(fs::is_directory(dir / "plots"));
+  ASSERT_TRUE(fs::exists(dir / "scenario.yaml"));
+  expect_contains(read_text(dir / "scenario.yaml"), "name: seed000-triangle-line");
+
+  ASSERT_TRUE(fs::exists(dir / "manifest.json"));
+  const nlohmann::json manifest = read_json(dir / "manifest.json");
+  EXPECT_EQ(manifest.at("seed"), 1);
+  EXPECT_EQ(manifest.at("mode"), "sim");
+  ASSERT_TRUE(manifest.at("git_commit").is_string());
+  EXPECT_FALSE(manifest.at("git_commit").get<std::string>().empty());
+  EXPECT_EQ(manifest.at("steps"), kSteps);
+  ASSERT_TRUE(manifest.at("robots").is_array());
+  ASSERT_EQ(manifest.at("robots").size(), static_cast<std::size_t>(kRobots));
+  for (const auto& robot : manifest.at("robots")) EXPECT_EQ(robot.at("plant"), "unicycle");
+
+  const std::vector<std::string> states = lines_of(read_text(dir / "states.csv"));
+  ASSERT_FALSE(states.empty());
+  EXPECT_EQ(states.front(), kStatesHeader);
+  EXPECT_EQ(static_cast<long>(states.size()) - 1, (kSteps + 1) * kRobots);
+  EXPECT_EQ(states.back().rfind("2000,20,2,", 0), 0u) << states.back();
+
+  const std::vector<std::string> metrics = lines_of(read_text(dir / "metrics.csv"));
+  ASSERT_FALSE(metrics.empty());
+  EXPECT_EQ(metrics.front().rfind("step,t_s,", 0), 0u) << metrics.front();
+  EXPECT_EQ(static_cast<long>(metrics.size()) - 1, kSteps + 1);
+
+  const nlohmann::json summary = read_json(dir / "summary.json");
+  for (const char* key : {"rms_formation_error", "max_formation_error", "final_formation_error",
+                          "rms_tracking_error", "mse", "iae", "ise", "itae", "settling_time_s",
+                          "control_effort", "steps", "sim_time_s", "wall_time_s"}) {
+    EXPECT_TRUE(summary.contains(key)) << key;
+  }
+  EXPECT_EQ(summary.at("steps"), kSteps);
+  EXPECT_DOUBLE_EQ(summary.at("sim_time_s").get<double>(), 20.0);
+  EXPECT_LT(summary.at("final_formation_error").get<double>(), 1e-6);
+  EXPECT_GE(summary.at("wall_time_s").get<double>(), 0.0);
+}
+
+TEST_F(FormationCli, SimIsDeterministic) {
+  const fs::path a = sim(kTriangleLine, "a");
+  const fs::path b = sim(kTriangleLine, "b");
+  EXPECT_EQ(read_text(a / "states.csv"), read_text(b / "states.csv"));
+  EXPECT_EQ(read_text(a / "metrics.csv"), read_text(b / "metrics.csv"));
+  nlohmann::json sa = read_json(a / "summary.json");
+  nlohmann::json sb = read_json(b / "summary.json");
+  sa.erase("wall_time_s");
+  sb.erase("wall_time_s");
+  EXPECT_EQ(sa, sb);
+  EXPECT_EQ(read_text(a / "scenario.yaml"), read_text(b / "scenario.yaml"));
+}
+
+TEST_F(FormationCli, SetOverrideAndResolvedScenarioReproduceTheRun) {
+  const fs::path first = sim(kTriangleLine, "short", {"--set", "time.duration_s=2"});
+  const nlohmann::json summary = read_json(first / "summary.json");
+  EXPECT_EQ(summary.at("steps"), 200);
+  EXPECT_DOUBLE_EQ(summary.at("sim_time_s").get<double>(), 2.0);
+  const std::string states = read_text(first / "states.csv");
+  EXPECT_EQ(static_cast<long>(lines_of(states).size()) - 1, 201 * 3);
+
+  const fs::path again = sim(first / "scenario.yaml", "again");
+  EXPECT_EQ(read_text(again / "states.csv"), states);
+  EXPECT_EQ(read_text(again / "scenario.yaml"), read_text(first / "scenario.yaml"));
+
+  // validate --print gives the same resolved text as the run directory holds.
+  const Result printed =
+      run({"validate", kTriangleLine.string(), "--print", "--set", "time.duration_s=2"});
+  EXPECT_EQ(printed.exit_code, 0) << printed.err;
+  EXPECT_EQ(printed.out, read_text(first / "scenario.yaml"));
+}
+
+TEST_F(FormationCli, OutOnAnExistingRunIsRefused) {
+  const fs::path dir = sim(kTriangleLine, "r", {"--set", "time.duration_s=0.1"});
+  const std::string states = read_text(dir / "states.csv");
+  const Result r = run({"sim", kTriangleLine.string(), "--out", dir.string(), "--quiet"});
+  EXPECT_EQ(r.exit_code, 2);
+  expect_contains(r.err, dir.string());
+  expect_contains(r.err, "already holds a run");
+  EXPECT_EQ(read_text(dir / "states.csv"), states);
+}
+
+// --- graph and plot ---------------------------------------------------------------------------
+
+TEST_F(FormationCli, GraphPrintsRingSpectrumAndDelayMargin) {
+  const Result r = run({"graph", "configs/seed000_square_line.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> lines = lines_of(r.out);
+
+  std::vector<double> eig;
+  for (const auto& line : lines) {
+    if (line.rfind("eig(L):", 0) != 0) continue;
+    std::istringstream in(line.substr(7));
+    for (double v; in >> v;) eig.push_back(v);
+  }
+  ASSERT_EQ(eig.size(), 4u) << r.out;
+  const double expected[] = {0.0, 2.0, 2.0, 4.0};
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(eig[k], expected[k], 1e-9) << r.out;
+
+  char margin[32];
+  std::snprintf(margin, sizeof margin, "%.6g", std::numbers::pi / 8.0);
+  ASSERT_STREQ(margin, "0.392699");
+  bool found = false;
+  for (const auto& line : lines) {
+    if (line.find("delay margin, no leader") == std::string::npos) continue;
+    found = true;
+    expect_contains(line, std::string("= ") + margin + " s");
+  }
+  EXPECT_TRUE(found) << r.out;
+}
+
+TEST_F(FormationCli, PlotWritesPngs) {
+  const fs::path dir = sim(kTriangleLine, "r", {"--set", "time.duration_s=2"});
+  const Result r = run({"plot", dir.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  for (const char* name : {"xy.png", "errors.png", "inputs.png", "consensus.png"}) {
+    const fs::path png = dir / "plots" / name;
+    ASSERT_TRUE(fs::exists(png)) << png;
+    EXPECT_EQ(read_text(png).substr(0, 8), "\x89PNG\r\n\x1a\n") << png;
+  }
+}
+
+}  // namespace

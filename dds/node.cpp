@@ -1,0 +1,188 @@
+#include "dds/node.hpp"
+
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <ctime>
+#include <thread>
+
+#include "dds/topics.hpp"
+
+namespace formation::dds {
+
+namespace {
+volatile std::sig_atomic_t g_signal = 0;
+void on_signal(int sig) { g_signal = sig; }
+}  // namespace
+
+TimeMode parse_time_mode(const std::string& name) {
+  if (name == "lockstep") return TimeMode::kLockstep;
+  if (name == "realtime") return TimeMode::kRealtime;
+  throw std::invalid_argument("unknown mode '" + name + "' (lockstep | realtime)");
+}
+
+void install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool signal_received() { return g_signal != 0; }
+
+double steady_now_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
+  app.add_option("--scenario", o.scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  if (with_id) app.add_option("--id", o.id, "Robot index (0-based)")->required()->check(CLI::NonNegativeNumber);
+  app.add_option("--domain", o.domain, "DDS domain id (0-232)")->required()->check(CLI::Range(0, 232));
+  app.add_option("--mode", o.mode, "Time mode")->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--transport", o.transport, "shm (default) | udp (loopback) | lan (needs --interface)")
+      ->check(CLI::IsMember({"shm", "udp", "lan"}));
+  app.add_option("--interface", o.interface, "lan transport: address of the interface to use");
+  app.add_option("--discovery-server", o.discovery_server, "Fast DDS discovery server ip:port (udp/lan)");
+  app.add_option("--set", o.overrides, "Override a scenario key: key.path=value (repeatable)");
+  app.add_option("--run-dir", o.run_dir, "Run directory (monitor output; stats of the others)");
+  app.add_option("--max-participants", o.max_participants,
+                 "Participants of the run (udp initial-peer range; default 2 N + 4)");
+  app.add_option("--match-timeout", o.match_timeout_s, "Seconds to wait for peers and start");
+  app.add_option("--step-timeout", o.step_timeout_s, "Seconds to wait for the inputs of one lockstep step");
+}
+
+void setup_logging(const std::string& name) {
+  auto logger = spdlog::stderr_logger_mt(name);
+  logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
+  logger->flush_on(spdlog::level::info);
+  spdlog::set_default_logger(logger);
+}
+
+Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id)
+    : options_(options), name_(std::move(name)), robot_id_(robot_id) {
+  scenario_ = scenario::load_scenario(options.scenario, options.overrides);
+  mode_ = parse_time_mode(options.mode);
+  if (options.id < 0 || (robot_id != kLeaderId && options.id >= scenario_.robot_count)) {
+    throw std::invalid_argument("--id " + std::to_string(options.id) + " is out of range: the scenario has " +
+                                std::to_string(scenario_.robot_count) + " robots");
+  }
+  ParticipantOptions po;
+  po.domain_id = options.domain;
+  po.transport = parse_transport(options.transport);
+  po.name = name_;
+  po.max_participants = options.max_participants > 0
+                            ? options.max_participants
+                            : static_cast<int>(2 * scenario_.robot_count + 4);
+  po.lan_interface = options.interface;
+  po.discovery_server = options.discovery_server;
+  participant_ = std::make_unique<Participant>(po);
+
+  const int processes = static_cast<int>(2 * scenario_.robot_count + 8);
+  status_writer_ = std::make_unique<Writer<msg::StatusPubSubType>>(*participant_, status_topic(),
+                                                                    control_qos(processes));
+  control_reader_ = std::make_unique<Reader<msg::ControlPubSubType>>(
+      *participant_, control_topic(), control_qos(processes),
+      [this](const msg::Control& c, const eprosima::fastdds::dds::SampleInfo&) {
+        if (c.robot_id() != kLeaderId && c.robot_id() != robot_id_) return;
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          switch (static_cast<ControlKind>(c.kind())) {
+            case ControlKind::kStart:
+              started_ = true;
+              // The launcher sends the wall-clock start; convert to this host's steady clock.
+              start_time_s_ = c.send_time_s();
+              break;
+            case ControlKind::kStop:
+              stop_ = true;
+              break;
+            case ControlKind::kFault:
+              faults_.push_back(c.text());
+              break;
+          }
+        }
+        cv_.notify_all();
+      });
+  status_reader_ = std::make_unique<Reader<msg::StatusPubSubType>>(
+      *participant_, status_topic(), control_qos(processes),
+      [this](const msg::Status& s, const eprosima::fastdds::dds::SampleInfo&) {
+        if (s.state() != static_cast<std::uint32_t>(StatusState::kProgress) &&
+            s.state() != static_cast<std::uint32_t>(StatusState::kDone)) {
+          return;
+        }
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          progress_[s.name()] = s.state() == static_cast<std::uint32_t>(StatusState::kDone)
+                                    ? std::numeric_limits<long long>::max()
+                                    : s.step();
+        }
+        cv_.notify_all();
+      });
+}
+
+Node::~Node() = default;
+
+void Node::report(StatusState state, long long step, const std::string& text) {
+  msg::Status s;
+  s.name(name_);
+  s.robot_id(robot_id_);
+  s.state(static_cast<std::uint32_t>(state));
+  s.step(step);
+  s.send_time_s(steady_now_s());
+  s.text(text);
+  status_writer_->write(s);
+}
+
+bool Node::wait_until(const std::function<bool()>& pred, double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!pred()) {
+    if (stop_ || signal_received()) return false;
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    cv_.wait_for(lock, std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
+bool Node::await_start(const std::function<bool()>& matched,
+                       const std::function<std::string()>& describe_missing) {
+  const double t0 = steady_now_s();
+  // Matches are counted by the listeners outside the node mutex: poll them.
+  while (!matched()) {
+    if (stop_requested()) return false;
+    if (steady_now_s() - t0 > options_.match_timeout_s) {
+      spdlog::error("timed out after {:.1f} s waiting for peers: {}", options_.match_timeout_s,
+                    describe_missing());
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  spdlog::info("all expected peers matched after {:.3f} s", steady_now_s() - t0);
+  report(StatusState::kReady, 0);
+  const double remaining = options_.match_timeout_s - (steady_now_s() - t0);
+  if (!wait_until([this] { return started_; }, std::max(remaining, 1.0))) {
+    if (!stop_requested()) spdlog::error("timed out waiting for the start command");
+    return false;
+  }
+  return true;
+}
+
+bool Node::stop_requested() const { return stop_ || signal_received(); }
+
+std::vector<std::string> Node::take_fault_commands() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::string> out;
+  out.swap(faults_);
+  return out;
+}
+
+long long Node::progress_of(const std::string& name) const {
+  // Called with mutex_ held (from inside wait_until predicates).
+  auto it = progress_.find(name);
+  return it == progress_.end() ? -1 : it->second;
+}
+
+}  // namespace formation::dds

@@ -1,0 +1,126 @@
+#pragma once
+/// The skeleton every Formation process shares (STYLE 7-8): parse the common options, load the
+/// scenario, create the participant, report status to the launcher, wait for its start and
+/// stop commands, handle SIGINT/SIGTERM. The process-specific loop lives in each executable.
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "dds/endpoint.hpp"
+#include "dds/participant.hpp"
+#include "formationPubSubTypes.h"
+#include "scenario/scenario.hpp"
+
+namespace formation::dds {
+
+enum class TimeMode { kLockstep, kRealtime };
+TimeMode parse_time_mode(const std::string& name);  // lockstep | realtime
+
+/// Status states on formation/status.
+enum class StatusState : std::uint32_t { kReady = 0, kDone = 1, kFailed = 2, kProgress = 3 };
+/// Control kinds on formation/control.
+enum class ControlKind : std::uint32_t { kStart = 0, kStop = 1, kFault = 2 };
+
+/// Exit codes of the processes: 0 done, 1 runtime failure, 2 bad input, 3 timed out waiting.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitTimeout = 3;
+
+struct NodeOptions {
+  std::string scenario;
+  int id = 0;
+  int domain = -1;
+  std::string mode = "lockstep";
+  std::string transport = "shm";
+  std::string interface;  // lan only
+  std::string discovery_server;
+  std::vector<std::string> overrides;
+  std::string run_dir;    // monitor: where to write; others: where to write their stats
+  int max_participants = 0;  // 0: 2 N + 4
+  double match_timeout_s = 60.0;
+  double step_timeout_s = 30.0;
+};
+
+/// Adds --scenario, --id, --domain, --mode, --transport, ... to app.
+void add_node_options(CLI::App& app, NodeOptions& options, bool with_id);
+
+/// Installs SIGINT/SIGTERM handlers that set the process-wide stop flag.
+void install_signal_handlers();
+bool signal_received();
+
+/// Steady-clock seconds (CLOCK_MONOTONIC: comparable between processes of one host).
+double steady_now_s();
+
+class Node {
+ public:
+  /// Throws scenario::ScenarioError for a bad scenario, std::exception for DDS failures.
+  Node(const NodeOptions& options, std::string name, std::uint32_t robot_id);
+  ~Node();
+
+  const std::string& name() const { return name_; }
+  const scenario::Scenario& scenario() const { return scenario_; }
+  const NodeOptions& options() const { return options_; }
+  TimeMode mode() const { return mode_; }
+  Participant& participant() { return *participant_; }
+
+  /// Publishes this process's status.
+  void report(StatusState state, long long step, const std::string& text = "");
+
+  /// Blocks until pred() holds (checked under the node mutex whenever a sample arrives, and
+  /// every 20 ms), a stop is requested, or timeout_s passes. Returns pred().
+  bool wait_until(const std::function<bool()>& pred, double timeout_s);
+  std::mutex& mutex() { return mutex_; }
+  /// Call after storing a sample (with the mutex released).
+  void notify() { cv_.notify_all(); }
+
+  /// Waits until every endpoint's match predicate holds, then reports ready and waits for
+  /// the start command. Returns false on timeout or stop (with a log line naming what is
+  /// missing, via `describe_missing`).
+  bool await_start(const std::function<bool()>& matched,
+                   const std::function<std::string()>& describe_missing);
+  /// Steady-clock time at which the run starts (realtime: the launcher's start time).
+  double start_time_s() const { return start_time_s_; }
+
+  /// Stop requested by a signal or a stop command.
+  bool stop_requested() const;
+  /// Fault commands received (text) since the last call; for issue 4's live faults.
+  std::vector<std::string> take_fault_commands();
+
+  /// Status reports of other processes (the leader paces itself on the monitor's progress).
+  long long progress_of(const std::string& name) const;
+
+ private:
+  NodeOptions options_;
+  std::string name_;
+  std::uint32_t robot_id_;
+  scenario::Scenario scenario_;
+  TimeMode mode_;
+  std::unique_ptr<Participant> participant_;
+  std::unique_ptr<Writer<msg::StatusPubSubType>> status_writer_;
+  std::unique_ptr<Reader<msg::ControlPubSubType>> control_reader_;
+  std::unique_ptr<Reader<msg::StatusPubSubType>> status_reader_;
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  bool started_ = false;
+  std::atomic<bool> stop_{false};
+  double start_time_s_ = 0.0;
+  std::vector<std::string> faults_;
+  std::map<std::string, long long> progress_;
+};
+
+/// Per-process log file setup: spdlog to stderr (the launcher redirects it to
+/// RUN_DIR/logs/<name>.log), pattern with time and process name.
+void setup_logging(const std::string& name);
+
+}  // namespace formation::dds
