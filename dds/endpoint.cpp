@@ -1,5 +1,6 @@
 #include "dds/endpoint.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace formation::dds {
@@ -31,10 +32,12 @@ void apply_common(Qos& qos, const EndpointQos& q) {
     qos.liveliness().announcement_period = duration(q.liveliness_lease_s / 4.0);
   }
   // Keyed types: size the instance table (Fast DDS 2.9 defaults to 10 instances).
-  const int per_instance = q.keep_all ? 100000 : q.depth;
+  // Keep-all queues: room for a few hundred thousand samples in all, as lockstep never holds
+  // more than the leader's window plus a few steps per topic.
+  const int per_instance = q.keep_all ? std::max(1000, 200000 / std::max(1, q.max_instances)) : q.depth;
   qos.resource_limits().max_instances = q.max_instances;
   qos.resource_limits().max_samples_per_instance = per_instance;
-  qos.resource_limits().max_samples = q.keep_all ? 200000 : per_instance * q.max_instances;
+  qos.resource_limits().max_samples = per_instance * q.max_instances;
   qos.resource_limits().allocated_samples = 64;
 }
 

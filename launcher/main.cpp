@@ -2,10 +2,12 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstdio>
 #include <string>
 #include <vector>
 
 #include "launcher/commands.hpp"
+#include "launcher/run.hpp"
 
 int main(int argc, char** argv) {
   namespace cli = formation::cli;
@@ -25,6 +27,25 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--set", sim.overrides, "Override a scenario key: key.path=value (repeatable)");
   sim_cmd->add_flag("--quiet", sim.quiet, "No progress lines and no summary on the terminal");
   sim_cmd->add_flag("--plot", sim.plot, "Write the plots into <run>/plots when done");
+
+  cli::RunOptions run;
+  auto* run_cmd = app.add_subcommand(
+      "run", "Launch the distributed system: one process per plant and agent, a leader and a monitor over DDS");
+  run_cmd->add_option("scenario", run.scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  run_cmd->add_option("--out", run.out, "Run directory to write (default: <output.dir>/<name>-<utc>)");
+  run_cmd->add_option("--mode", run.mode, "lockstep (deterministic, default) | realtime (wall clock)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}));
+  run_cmd->add_option("--transport", run.transport, "shm (default) | udp (loopback only) | lan (needs --interface)")
+      ->check(CLI::IsMember({"shm", "udp", "lan"}));
+  run_cmd->add_option("--interface", run.interface, "lan transport: address of the interface to use");
+  run_cmd->add_option("--domain", run.domain, "DDS domain id 0-232 (default: random)")->check(CLI::Range(0, 232));
+  run_cmd->add_option("--set", run.overrides, "Override a scenario key: key.path=value (repeatable)");
+  run_cmd->add_flag("--quiet", run.quiet, "No progress lines and no summary on the terminal");
+  run_cmd->add_flag("--plot", run.plot, "Write the plots into <run>/plots when done");
+  run_cmd->add_option("--match-timeout", run.match_timeout_s, "Seconds to wait until every process has matched its peers")
+      ->check(CLI::PositiveNumber);
+  run_cmd->add_option("--step-timeout", run.step_timeout_s, "Lockstep: seconds a process waits for one step's inputs")
+      ->check(CLI::PositiveNumber);
 
   std::string validate_file;
   std::vector<std::string> validate_set;
@@ -56,7 +77,16 @@ int main(int argc, char** argv) {
   }
 
   sim.command_line = command_line;
+  run.command_line = command_line;
   if (*sim_cmd) return cli::run_sim(sim);
+  if (*run_cmd) {
+    try {
+      return cli::run_distributed(run);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation run: %s\n", e.what());
+      return cli::kExitFailure;
+    }
+  }
   if (*validate_cmd) return cli::run_validate(validate_file, validate_set, print_resolved);
   if (*graph_cmd) return cli::run_graph(graph_file, graph_set);
   if (*plot_cmd) return cli::run_plot(plot_dir, snapshots);

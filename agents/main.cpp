@@ -1,0 +1,313 @@
+// formation-agent --id I: robot I's controller (consensus layer + tracking controller).
+// Reads formation/leader, formation/robot<I>/plant_state and formation/robot<J>/agent_state for
+// its in-neighbours J only (a_IJ != 0); writes formation/robot<I>/agent_state and
+// formation/robot<I>/command. lockstep: step k waits for every input of step k; realtime:
+// the newest inputs at the control rate, with the scenario's stale-neighbour policy.
+
+#include <spdlog/spdlog.h>
+
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "core/control/agent.hpp"
+#include "core/graph.hpp"
+#include "core/sim/simulator.hpp"
+#include "dds/convert.hpp"
+#include "dds/node.hpp"
+#include "dds/realtime.hpp"
+#include "dds/topics.hpp"
+#include "scenario/build.hpp"
+
+namespace {
+
+using namespace formation;
+using namespace formation::dds;
+
+template <class Msg>
+struct Box {
+  std::map<long long, Msg> by_step;  // lockstep
+  Msg latest;                        // realtime
+  long long latest_step = -1;
+  double latest_received_s = -1.0;
+  long received = 0;
+  long invalid = 0;
+  Samples age_s;  // receive time - sample time (realtime)
+
+  template <class Valid>
+  void store(const Msg& m, bool lockstep, Valid valid) {
+    ++received;
+    if (!valid(m)) {
+      ++invalid;  // dropped, never used
+      return;
+    }
+    if (lockstep) {
+      by_step[m.step()] = m;
+    } else if (m.step() > latest_step) {
+      latest = m;
+      latest_step = m.step();
+      latest_received_s = steady_now_s();
+      age_s.add(latest_received_s - m.sample_time_s());
+    }
+  }
+};
+
+int run(const NodeOptions& options) {
+  const std::string name = "agent" + std::to_string(options.id);
+  Node node(options, name, static_cast<std::uint32_t>(options.id));
+  const scenario::Scenario& sc = node.scenario();
+  const int id = options.id;
+  const bool lockstep = node.mode() == TimeMode::kLockstep;
+  const auto agent = scenario::make_agent(sc, id);
+  const auto plant_model = scenario::make_plant(sc, id);  // for the state size only
+  const int state_dim = plant_model->state_dim();
+
+  std::vector<int> neighbours;
+  std::vector<double> weights;
+  for (int j : in_neighbours(sc.adjacency, id)) {
+    if (j == id) continue;
+    neighbours.push_back(j);
+    weights.push_back(sc.adjacency(id, j));
+  }
+  int out_degree = 0;
+  for (int j = 0; j < sc.robot_count; ++j) {
+    if (j != id && sc.adjacency(j, id) != 0.0) ++out_degree;
+  }
+
+  const EndpointQos qos = lockstep ? lockstep_qos() : realtime_qos(0.0, 0.5);
+  Box<msg::LeaderState> leader_box;
+  Box<msg::PlantState> plant_box;
+  std::vector<Box<msg::AgentState>> neighbour_box(neighbours.size());
+
+  Reader<msg::LeaderStatePubSubType> leader_reader(
+      node.participant(), leader_topic(), qos, [&](const msg::LeaderState& m, const auto&) {
+        {
+          std::lock_guard<std::mutex> lock(node.mutex());
+          leader_box.store(m, lockstep, [](const auto& s) { return is_valid(s); });
+        }
+        node.notify();
+      });
+  Reader<msg::PlantStatePubSubType> plant_reader(
+      node.participant(), plant_state_topic(id), qos, [&](const msg::PlantState& m, const auto&) {
+        {
+          std::lock_guard<std::mutex> lock(node.mutex());
+          plant_box.store(m, lockstep, [&](const auto& s) { return is_valid(s, state_dim); });
+        }
+        node.notify();
+      });
+  std::vector<std::unique_ptr<Reader<msg::AgentStatePubSubType>>> neighbour_readers;
+  for (std::size_t k = 0; k < neighbours.size(); ++k) {
+    neighbour_readers.push_back(std::make_unique<Reader<msg::AgentStatePubSubType>>(
+        node.participant(), agent_state_topic(neighbours[k]), qos,
+        [&, k](const msg::AgentState& m, const auto&) {
+          {
+            std::lock_guard<std::mutex> lock(node.mutex());
+            neighbour_box[k].store(m, lockstep, [](const auto& s) { return is_valid(s); });
+          }
+          node.notify();
+        }));
+  }
+  Writer<msg::AgentStatePubSubType> state_writer(node.participant(), agent_state_topic(id), qos);
+  Writer<msg::CommandPubSubType> command_writer(node.participant(), command_topic(id), qos);
+
+  // Readers of agent_state: the out-neighbours (and the monitor in realtime); of command:
+  // the plant and the monitor.
+  const int state_readers = out_degree + (lockstep ? 0 : 1);
+  auto matched = [&] {
+    if (leader_reader.matched() < 1 || plant_reader.matched() < 1) return false;
+    for (const auto& r : neighbour_readers) {
+      if (r->matched() < 1) return false;
+    }
+    return state_writer.matched() >= state_readers && command_writer.matched() >= 2;
+  };
+  auto missing = [&] {
+    std::string s;
+    if (leader_reader.matched() < 1) s += " formation/leader writer;";
+    if (plant_reader.matched() < 1) s += " " + plant_state_topic(id) + " writer;";
+    for (std::size_t k = 0; k < neighbours.size(); ++k) {
+      if (neighbour_readers[k]->matched() < 1) s += " " + agent_state_topic(neighbours[k]) + " writer;";
+    }
+    if (state_writer.matched() < state_readers) {
+      s += " " + agent_state_topic(id) + " readers " + std::to_string(state_writer.matched()) + "/" +
+           std::to_string(state_readers) + ";";
+    }
+    if (command_writer.matched() < 2) {
+      s += " " + command_topic(id) + " readers " + std::to_string(command_writer.matched()) + "/2;";
+    }
+    return "missing" + s;
+  };
+  if (!node.await_start(matched, missing)) return node.stop_requested() ? kExitOk : kExitTimeout;
+
+  const long steps = sc.steps();
+  std::vector<NeighbourTerm> terms;
+  terms.reserve(neighbours.size());
+  std::vector<msg::AgentState> last_neighbour(neighbours.size());
+  std::vector<bool> have_neighbour(neighbours.size(), false);
+  RateLoop loop(node.start_time_s(), sc.dt_s, 0.3 * sc.dt_s);  // after the plants' tick
+  long halts = 0;
+  long stale_neighbour_steps = 0;
+
+  for (long k = 0; k <= steps; ++k) {
+    msg::LeaderState lm;
+    msg::PlantState pm;
+    bool halt = false;
+    if (lockstep) {
+      if (!node.wait_until([&] { return leader_box.by_step.count(k) && plant_box.by_step.count(k); },
+                           options.step_timeout_s)) {
+        if (node.stop_requested()) return kExitOk;
+        spdlog::error("step {}: waiting for {}{}", k, leader_box.by_step.count(k) ? "" : "leader ",
+                      plant_box.by_step.count(k) ? "" : "plant" + std::to_string(id));
+        return kExitTimeout;
+      }
+      std::lock_guard<std::mutex> lock(node.mutex());
+      lm = leader_box.by_step[k];
+      pm = plant_box.by_step[k];
+      leader_box.by_step.erase(k);
+      plant_box.by_step.erase(k);
+    } else {
+      loop.wait_for_tick(k);
+      if (node.stop_requested()) break;
+      std::lock_guard<std::mutex> lock(node.mutex());
+      const double now = steady_now_s();
+      if (leader_box.latest_step < 0 || plant_box.latest_step < 0 ||
+          now - plant_box.latest_received_s > sc.stale_timeout_s ||
+          now - leader_box.latest_received_s > sc.stale_timeout_s) {
+        halt = true;  // stale or missing plant state or reference: the robot halts
+      }
+      lm = leader_box.latest;
+      pm = plant_box.latest;
+    }
+    const double t = step_time(k, sc.dt_s);
+    const LeaderState leader = from_msg(lm);
+    PlantState x;
+    state_of(pm, x);
+    const PlantOutput output = output_of(pm);
+    const AgentShared shared = agent->share(leader, output);
+
+    msg::AgentState sm = to_msg(shared, id, k, t);
+    sm.sample_time_s(pm.sample_time_s());
+    sm.send_time_s(steady_now_s());
+    state_writer.write(sm);
+
+    terms.clear();
+    if (lockstep) {
+      const bool all = node.wait_until(
+          [&] {
+            for (const auto& b : neighbour_box) {
+              if (!b.by_step.count(k)) return false;
+            }
+            return true;
+          },
+          options.step_timeout_s);
+      if (!all) {
+        if (node.stop_requested()) return kExitOk;
+        spdlog::error("step {}: neighbour states missing after {:.0f} s", k, options.step_timeout_s);
+        return kExitTimeout;
+      }
+      std::lock_guard<std::mutex> lock(node.mutex());
+      for (std::size_t j = 0; j < neighbours.size(); ++j) {
+        const AgentShared s = from_msg(neighbour_box[j].by_step[k]);
+        neighbour_box[j].by_step.erase(k);
+        terms.push_back({weights[j], s.formation_error()});
+      }
+    } else {
+      std::lock_guard<std::mutex> lock(node.mutex());
+      const double now = steady_now_s();
+      for (std::size_t j = 0; j < neighbours.size(); ++j) {
+        const auto& b = neighbour_box[j];
+        const bool fresh = b.latest_step >= 0 && now - b.latest_received_s <= sc.stale_timeout_s;
+        if (fresh) {
+          last_neighbour[j] = b.latest;
+          have_neighbour[j] = true;
+        } else {
+          ++stale_neighbour_steps;
+          if (sc.stale_neighbour == "halt") halt = true;
+          if (sc.stale_neighbour == "drop" || !have_neighbour[j]) continue;
+        }
+        if (have_neighbour[j]) terms.push_back({weights[j], from_msg(last_neighbour[j]).formation_error()});
+      }
+    }
+
+    msg::Command cm;
+    cm.robot_id(static_cast<std::uint32_t>(id));
+    cm.step(k);
+    cm.t_s(t);
+    cm.sample_time_s(pm.sample_time_s());
+    Vec2 command = Vec2::Zero();
+    PlantInput input = PlantInput::Zero(plant_model->input_dim());
+    if (!halt) {
+      command = agent->consensus_command(shared, terms);
+      input = agent->plant_input(t, x, command);
+      if (!input.allFinite()) {
+        input.setZero();  // never send a non-finite input
+        halt = true;
+      }
+    }
+    if (halt) ++halts;
+    cm.input(std::vector<double>(input.data(), input.data() + input.size()));
+    cm.ux(command.x());
+    cm.uy(command.y());
+    cm.x_m(output.position.x());
+    cm.y_m(output.position.y());
+    cm.theta_rad(output.heading_rad);
+    cm.vx_mps(output.velocity.x());
+    cm.vy_mps(output.velocity.y());
+    cm.xd_m(shared.desired.p.x());
+    cm.yd_m(shared.desired.p.y());
+    cm.halted(halt);
+    cm.send_time_s(steady_now_s());
+    command_writer.write(cm);
+    if (!lockstep) loop.finished_tick(k);
+  }
+
+  long invalid = leader_box.invalid + plant_box.invalid;
+  nlohmann::json links = nlohmann::json::array();
+  for (std::size_t j = 0; j < neighbours.size(); ++j) {
+    invalid += neighbour_box[j].invalid;
+    links.push_back({{"source", neighbours[j]},
+                     {"received", neighbour_box[j].received},
+                     {"invalid", neighbour_box[j].invalid},
+                     {"age_p50_s", neighbour_box[j].age_s.percentile(50)},
+                     {"age_p99_s", neighbour_box[j].age_s.percentile(99)}});
+  }
+  spdlog::info("done: {} halted steps, {} stale neighbour steps, {} invalid samples dropped", halts,
+               stale_neighbour_steps, invalid);
+  if (!options.run_dir.empty()) {
+    nlohmann::json j{{"name", name},
+                     {"ticks", loop.ticks()},
+                     {"deadline_misses", lockstep ? 0 : loop.deadline_misses()},
+                     {"halted_steps", halts},
+                     {"stale_neighbour_steps", stale_neighbour_steps},
+                     {"invalid_samples", invalid},
+                     {"plant_age_p50_s", plant_box.age_s.percentile(50)},
+                     {"plant_age_p99_s", plant_box.age_s.percentile(99)},
+                     {"links", links}};
+    write_stats(options.run_dir + "/logs/" + name + ".stats.json", j.dump());
+  }
+  state_writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
+  command_writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
+  node.report(StatusState::kDone, steps);
+  node.wait_until([] { return false; }, options.match_timeout_s);
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"formation-agent: one robot's controller in a Formation run"};
+  NodeOptions options;
+  add_node_options(app, options, true);
+  CLI11_PARSE(app, argc, argv);
+  install_signal_handlers();
+  setup_logging("agent" + std::to_string(options.id));
+  try {
+    return run(options);
+  } catch (const formation::scenario::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return kExitFailure;
+  }
+}

@@ -1,0 +1,50 @@
+#pragma once
+/// Fixed-rate loop on the steady clock (absolute schedule, no drift) with deadline accounting,
+/// and a small percentile helper for latency and age statistics.
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace formation::dds {
+
+class RateLoop {
+ public:
+  /// Tick k is due at start_s + phase_s + k period_s (steady clock, s).
+  RateLoop(double start_s, double period_s, double phase_s);
+  /// Sleeps until tick k is due. Returns false if the tick is already late by more than one
+  /// period (counted as a deadline miss; the tick still runs).
+  bool wait_for_tick(long k);
+  /// Call when the work of tick k is done: a finish past the next tick is a deadline miss.
+  void finished_tick(long k);
+  long deadline_misses() const { return misses_; }
+  long ticks() const { return ticks_; }
+  double due_s(long k) const { return start_ + phase_ + static_cast<double>(k) * period_; }
+
+ private:
+  double start_;
+  double period_;
+  double phase_;
+  long misses_ = 0;
+  long ticks_ = 0;
+  bool missed_this_tick_ = false;
+};
+
+/// Keeps samples (s) and reports percentiles (nearest rank).
+class Samples {
+ public:
+  void add(double v) { values_.push_back(v); }
+  std::size_t size() const { return values_.size(); }
+  double percentile(double p) const;
+  double mean() const;
+  double max() const;
+
+ private:
+  mutable std::vector<double> values_;
+};
+
+/// Writes {"name": ..., fields...} to path (a process's stats file in RUN_DIR/logs).
+void write_stats(const std::string& path, const std::string& json_text);
+
+}  // namespace formation::dds

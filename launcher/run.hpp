@@ -1,0 +1,28 @@
+#pragma once
+/// `formation run`: launches the distributed system (N plants, N agents, leader, monitor) as
+/// child processes, waits until every process has matched its peers, starts the run,
+/// supervises the children and cleans up after them.
+
+#include <string>
+#include <vector>
+
+namespace formation::cli {
+
+struct RunOptions {
+  std::string scenario;
+  std::string out;
+  std::string mode = "lockstep";
+  std::string transport = "shm";
+  std::string interface;
+  int domain = -1;  // -1: random
+  std::vector<std::string> overrides;
+  bool quiet = false;
+  bool plot = false;
+  double match_timeout_s = 60.0;
+  double step_timeout_s = 30.0;
+  std::string command_line;
+};
+
+int run_distributed(const RunOptions& options);
+
+}  // namespace formation::cli

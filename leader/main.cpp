@@ -1,0 +1,99 @@
+// formation-leader: publishes the virtual leader's state on formation/leader.
+// lockstep: every step k, at most kWindow steps ahead of the monitor's reported progress;
+// realtime: at the control rate on the steady clock.
+
+#include <spdlog/spdlog.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/formation.hpp"
+#include "core/sim/simulator.hpp"
+#include "dds/convert.hpp"
+#include "dds/node.hpp"
+#include "dds/realtime.hpp"
+#include "dds/topics.hpp"
+#include "scenario/build.hpp"
+
+namespace {
+
+using namespace formation;
+using namespace formation::dds;
+
+// The leader's reference is a pure function of k, so it may run ahead of the robots; the
+// window bounds the queues of a slow monitor.
+constexpr long long kWindow = 256;
+
+int run(const NodeOptions& options) {
+  Node node(options, "leader", kLeaderId);
+  const scenario::Scenario& sc = node.scenario();
+  const int n = static_cast<int>(sc.robot_count);
+  const bool lockstep = node.mode() == TimeMode::kLockstep;
+  const EndpointQos qos = lockstep ? lockstep_qos() : realtime_qos(0.0, 0.5);
+  Writer<msg::LeaderStatePubSubType> writer(node.participant(), leader_topic(), qos);
+  const auto trajectory = scenario::make_trajectory(sc.leader);
+
+  const int expected = n + 1;  // every agent and the monitor
+  if (!node.await_start([&] { return writer.matched() >= expected; },
+                        [&] { return "formation/leader has " + std::to_string(writer.matched()) +
+                                     " of " + std::to_string(expected) + " readers"; })) {
+    return node.stop_requested() ? kExitOk : kExitTimeout;
+  }
+
+  const long steps = sc.steps();
+  double heading = sc.leader.initial_heading_rad;
+  RateLoop loop(node.start_time_s(), sc.dt_s, 0.0);
+  long write_failures = 0;
+  for (long k = 0; k <= steps; ++k) {
+    if (lockstep) {
+      if (!node.wait_until([&] { return node.progress_of("monitor") >= k - kWindow; },
+                           options.step_timeout_s)) {
+        if (node.stop_requested()) return kExitOk;
+        spdlog::error("step {}: the monitor reported no progress for {:.0f} s", k, options.step_timeout_s);
+        return kExitTimeout;
+      }
+    } else {
+      loop.wait_for_tick(k);
+      if (node.stop_requested()) break;
+    }
+    const double t = step_time(k, sc.dt_s);
+    const LeaderState state = make_leader_state(t, trajectory->sample(t), heading);
+    heading = state.heading_rad;
+    msg::LeaderState m = to_msg(state, k);
+    m.sample_time_s(steady_now_s());
+    m.send_time_s(m.sample_time_s());
+    if (!writer.write(m)) ++write_failures;
+    if (!lockstep) loop.finished_tick(k);
+  }
+  spdlog::info("published {} leader states ({} write failures, {} deadline misses)", steps + 1,
+               write_failures, loop.deadline_misses());
+  if (!options.run_dir.empty()) {
+    nlohmann::json j{{"name", "leader"}, {"ticks", loop.ticks()},
+                     {"deadline_misses", lockstep ? 0 : loop.deadline_misses()},
+                     {"write_failures", write_failures}};
+    write_stats(options.run_dir + "/logs/leader.stats.json", j.dump());
+  }
+  writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
+  node.report(StatusState::kDone, steps);
+  node.wait_until([] { return false; }, options.match_timeout_s);  // until stop
+  return write_failures == 0 ? kExitOk : kExitFailure;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"formation-leader: the virtual leader of a Formation run"};
+  NodeOptions options;
+  add_node_options(app, options, false);
+  CLI11_PARSE(app, argc, argv);
+  install_signal_handlers();
+  setup_logging("leader");
+  try {
+    return run(options);
+  } catch (const formation::scenario::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return kExitFailure;
+  }
+}

@@ -1,0 +1,2 @@
+add_executable(formation-monitor main.cpp)
+target_link_libraries(formation-monitor PRIVATE formation_dds formation_scenario formation_core formation_io)

@@ -1,0 +1,287 @@
+// formation-monitor: hears the leader and every robot, computes the same metrics as
+// `formation sim` (shared code) and writes the run directory. Prints one progress line per
+// second unless --quiet. lockstep: records every step once all its commands are in (each
+// command carries the plant output and desired position it was computed from); realtime:
+// samples the newest plant states, commands and leader state at the control rate.
+
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "core/control/agent.hpp"
+#include "core/metrics/metrics.hpp"
+#include "core/sim/simulator.hpp"
+#include "dds/convert.hpp"
+#include "dds/node.hpp"
+#include "dds/realtime.hpp"
+#include "dds/topics.hpp"
+#include "io/run_dir.hpp"
+#include "scenario/build.hpp"
+
+namespace {
+
+using namespace formation;
+using namespace formation::dds;
+
+constexpr long kProgressEvery = 32;  // steps between progress reports to the leader
+
+struct Inbox {
+  std::map<long long, msg::LeaderState> leader;
+  std::vector<std::map<long long, msg::Command>> commands;
+  msg::LeaderState leader_latest;
+  long long leader_latest_step = -1;
+  std::vector<msg::Command> command_latest;
+  std::vector<msg::PlantState> plant_latest;
+  std::vector<long long> plant_latest_step;
+  long received = 0;
+  long invalid = 0;
+};
+
+int run(const NodeOptions& options, bool quiet) {
+  Node node(options, "monitor", kLeaderId);
+  const scenario::Scenario& sc = node.scenario();
+  const int n = static_cast<int>(sc.robot_count);
+  const bool lockstep = node.mode() == TimeMode::kLockstep;
+  if (options.run_dir.empty()) throw std::invalid_argument("the monitor needs --run-dir");
+
+  std::vector<std::unique_ptr<Plant>> plants;
+  std::vector<std::unique_ptr<AgentController>> agents;
+  io::RunInfo info;
+  info.mode = lockstep ? "lockstep" : "realtime";
+  info.command = "formation run";
+  info.tracker = sc.tracker;
+  for (int i = 0; i < n; ++i) {
+    plants.push_back(scenario::make_plant(sc, i));
+    agents.push_back(scenario::make_agent(sc, i));
+    info.plant_models.push_back(plants.back()->model_name());
+    info.input_names.push_back(plants.back()->input_names());
+    info.state_names.push_back(plants.back()->state_names());
+  }
+
+  Inbox inbox;
+  inbox.commands.resize(n);
+  inbox.command_latest.resize(n);
+  inbox.plant_latest.resize(n);
+  inbox.plant_latest_step.assign(n, -1);
+  const EndpointQos qos = lockstep ? lockstep_qos() : realtime_qos(3.0 * sc.dt_s, 0.5);
+
+  Reader<msg::LeaderStatePubSubType> leader_reader(
+      node.participant(), leader_topic(), qos, [&](const msg::LeaderState& m, const auto&) {
+        {
+          std::lock_guard<std::mutex> lock(node.mutex());
+          ++inbox.received;
+          if (!is_valid(m)) {
+            ++inbox.invalid;
+          } else if (lockstep) {
+            inbox.leader[m.step()] = m;
+          } else if (m.step() > inbox.leader_latest_step) {
+            inbox.leader_latest = m;
+            inbox.leader_latest_step = m.step();
+          }
+        }
+        node.notify();
+      });
+  std::vector<std::unique_ptr<Reader<msg::CommandPubSubType>>> command_readers;
+  std::vector<std::unique_ptr<Reader<msg::PlantStatePubSubType>>> plant_readers;
+  for (int i = 0; i < n; ++i) {
+    const int input_dim = plants[i]->input_dim();
+    const int state_dim = plants[i]->state_dim();
+    command_readers.push_back(std::make_unique<Reader<msg::CommandPubSubType>>(
+        node.participant(), command_topic(i), qos, [&, i, input_dim](const msg::Command& m, const auto&) {
+          {
+            std::lock_guard<std::mutex> lock(node.mutex());
+            ++inbox.received;
+            if (!is_valid(m, input_dim)) {
+              ++inbox.invalid;
+            } else if (lockstep) {
+              inbox.commands[i][m.step()] = m;
+            } else {
+              inbox.command_latest[i] = m;
+            }
+          }
+          node.notify();
+        }));
+    if (!lockstep) {
+      plant_readers.push_back(std::make_unique<Reader<msg::PlantStatePubSubType>>(
+          node.participant(), plant_state_topic(i), qos,
+          [&, i, state_dim](const msg::PlantState& m, const auto&) {
+            {
+              std::lock_guard<std::mutex> lock(node.mutex());
+              ++inbox.received;
+              if (!is_valid(m, state_dim)) {
+                ++inbox.invalid;
+              } else if (m.step() > inbox.plant_latest_step[i]) {
+                inbox.plant_latest[i] = m;
+                inbox.plant_latest_step[i] = m.step();
+              }
+            }
+            node.notify();
+          }));
+    }
+  }
+
+  auto matched = [&] {
+    if (leader_reader.matched() < 1) return false;
+    for (const auto& r : command_readers) {
+      if (r->matched() < 1) return false;
+    }
+    for (const auto& r : plant_readers) {
+      if (r->matched() < 1) return false;
+    }
+    return true;
+  };
+  auto missing = [&] {
+    std::string s = "missing writers:";
+    if (leader_reader.matched() < 1) s += " formation/leader";
+    for (int i = 0; i < n; ++i) {
+      if (command_readers[i]->matched() < 1) s += " " + command_topic(i);
+      if (!lockstep && plant_readers[i]->matched() < 1) s += " " + plant_state_topic(i);
+    }
+    return s;
+  };
+  // The run directory is written before the start so that a failed start leaves a trace.
+  io::RunRecorder recorder(options.run_dir, sc, info);
+  if (!node.await_start(matched, missing)) return node.stop_requested() ? kExitOk : kExitTimeout;
+
+  const long steps = sc.steps();
+  StepRecord rec;
+  rec.robots.resize(n);
+  const auto edges = graph_edges(sc.adjacency);
+  std::vector<Vec2> positions(n);
+  std::vector<Vec2> desired(n);
+  RateLoop loop(node.start_time_s(), sc.dt_s, 0.6 * sc.dt_s);
+  const double wall0 = steady_now_s();
+  double next_progress = wall0 + 1.0;
+  long received_at_last_line = 0;
+  long deadline_misses = 0;
+
+  for (long k = 0; k <= steps; ++k) {
+    rec.k = k;
+    rec.t_s = step_time(k, sc.dt_s);
+    if (lockstep) {
+      const bool ok = node.wait_until(
+          [&] {
+            if (!inbox.leader.count(k)) return false;
+            for (const auto& c : inbox.commands) {
+              if (!c.count(k)) return false;
+            }
+            return true;
+          },
+          options.step_timeout_s);
+      if (!ok) {
+        if (node.stop_requested()) return kExitOk;
+        spdlog::error("step {}: commands missing after {:.0f} s", k, options.step_timeout_s);
+        return kExitTimeout;
+      }
+      std::lock_guard<std::mutex> lock(node.mutex());
+      rec.leader = from_msg(inbox.leader[k]);
+      inbox.leader.erase(k);
+      for (int i = 0; i < n; ++i) {
+        const msg::Command c = inbox.commands[i][k];
+        inbox.commands[i].erase(k);
+        RobotRecord& r = rec.robots[i];
+        r.output.position = Vec2(c.x_m(), c.y_m());
+        r.output.velocity = Vec2(c.vx_mps(), c.vy_mps());
+        r.output.heading_rad = c.theta_rad();
+        r.shared.p = r.output.position;
+        r.shared.v = r.output.velocity;
+        r.shared.desired.p = Vec2(c.xd_m(), c.yd_m());
+        r.command = Vec2(c.ux(), c.uy());
+        r.input.resize(static_cast<Eigen::Index>(c.input().size()));
+        for (std::size_t j = 0; j < c.input().size(); ++j) r.input(static_cast<Eigen::Index>(j)) = c.input()[j];
+      }
+    } else {
+      loop.wait_for_tick(k);
+      if (node.stop_requested()) break;
+      std::lock_guard<std::mutex> lock(node.mutex());
+      if (inbox.leader_latest_step < 0) {
+        loop.finished_tick(k);
+        continue;  // nothing to measure yet
+      }
+      rec.leader = from_msg(inbox.leader_latest);
+      for (int i = 0; i < n; ++i) {
+        RobotRecord& r = rec.robots[i];
+        if (inbox.plant_latest_step[i] >= 0) r.output = output_of(inbox.plant_latest[i]);
+        r.shared = agents[i]->share(rec.leader, r.output);
+        const msg::Command& c = inbox.command_latest[i];
+        r.command = Vec2(c.ux(), c.uy());
+        r.input = PlantInput::Zero(plants[i]->input_dim());
+        for (std::size_t j = 0; j < c.input().size() && j < static_cast<std::size_t>(r.input.size()); ++j) {
+          r.input(static_cast<Eigen::Index>(j)) = c.input()[j];
+        }
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      positions[i] = rec.robots[i].output.position;
+      desired[i] = rec.robots[i].shared.desired.p;
+    }
+    rec.metrics = compute_step_metrics(positions, desired, edges);
+    recorder.record(rec, k % sc.output_every == 0 || k == steps, k < steps);
+    if (lockstep && (k % kProgressEvery == 0 || k == steps)) node.report(StatusState::kProgress, k);
+    if (!lockstep) loop.finished_tick(k);
+
+    const double now = steady_now_s();
+    if (now >= next_progress) {
+      next_progress += 1.0;
+      long received = 0;
+      {
+        std::lock_guard<std::mutex> lock(node.mutex());
+        received = inbox.received;
+      }
+      deadline_misses = leader_reader.status().deadline_missed.load();
+      for (const auto& r : command_readers) deadline_misses += r->status().deadline_missed.load();
+      for (const auto& r : plant_readers) deadline_misses += r->status().deadline_missed.load();
+      if (!quiet) {
+        std::printf("t %7.2f / %.2f s  formation rms %.4g m  tracking rms %.4g m  %ld msg/s  deadline misses %ld\n",
+                    rec.t_s, sc.duration_s, rec.metrics.formation_rms_m, rec.metrics.tracking_rms_m,
+                    received - received_at_last_line, deadline_misses);
+        std::fflush(stdout);
+      }
+      received_at_last_line = received;
+    }
+  }
+  const double wall = steady_now_s() - wall0;
+  recorder.finish(wall);
+  deadline_misses = leader_reader.status().deadline_missed.load();
+  for (const auto& r : command_readers) deadline_misses += r->status().deadline_missed.load();
+  for (const auto& r : plant_readers) deadline_misses += r->status().deadline_missed.load();
+  nlohmann::json j{{"name", "monitor"},
+                   {"ticks", loop.ticks()},
+                   {"deadline_misses", lockstep ? 0 : loop.deadline_misses()},
+                   {"requested_deadline_missed", deadline_misses},
+                   {"received", inbox.received},
+                   {"invalid_samples", inbox.invalid},
+                   {"wall_time_s", wall}};
+  write_stats(options.run_dir + "/logs/monitor.stats.json", j.dump());
+  spdlog::info("done: {} steps in {:.3f} s ({:.0f} steps/s), {} samples, {} invalid", steps, wall,
+               steps / std::max(wall, 1e-9), inbox.received, inbox.invalid);
+  node.report(StatusState::kDone, steps);
+  node.wait_until([] { return false; }, options.match_timeout_s);
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"formation-monitor: measures a Formation run and writes its run directory"};
+  NodeOptions options;
+  bool quiet = false;
+  add_node_options(app, options, false);
+  app.add_flag("--quiet", quiet, "No progress lines");
+  CLI11_PARSE(app, argc, argv);
+  install_signal_handlers();
+  setup_logging("monitor");
+  try {
+    return run(options, quiet);
+  } catch (const formation::scenario::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return kExitFailure;
+  }
+}
