@@ -86,7 +86,7 @@ int run(const NodeOptions& options) {
           std::lock_guard<std::mutex> lock(node.mutex());
           leader_box.store(m, lockstep, [](const auto& s) { return is_valid(s); });
         }
-        node.notify();
+        if (lockstep) node.notify_step(m.step());
       });
   Reader<msg::PlantStatePubSubType> plant_reader(
       node.participant(), plant_state_topic(id), qos, [&](const msg::PlantState& m, const auto&) {
@@ -94,7 +94,7 @@ int run(const NodeOptions& options) {
           std::lock_guard<std::mutex> lock(node.mutex());
           plant_box.store(m, lockstep, [&](const auto& s) { return is_valid(s, state_dim); });
         }
-        node.notify();
+        if (lockstep) node.notify_step(m.step());
       });
   std::vector<std::unique_ptr<Reader<msg::AgentStatePubSubType>>> neighbour_readers;
   for (std::size_t k = 0; k < neighbours.size(); ++k) {
@@ -105,7 +105,7 @@ int run(const NodeOptions& options) {
             std::lock_guard<std::mutex> lock(node.mutex());
             neighbour_box[k].store(m, lockstep, [](const auto& s) { return is_valid(s); });
           }
-          node.notify();
+          if (lockstep) node.notify_step(m.step());
         }));
   }
   Writer<msg::AgentStatePubSubType> state_writer(node.participant(), agent_state_topic(id), qos);
@@ -139,6 +139,12 @@ int run(const NodeOptions& options) {
   };
   if (!node.await_start(matched, missing)) return node.stop_requested() ? kExitOk : kExitTimeout;
 
+  // Recorded for the graph-matching test: readers exist exactly for the in-neighbours, so
+  // agent_state writers match exactly the out-neighbours (plus the monitor in realtime).
+  const int matched_state_readers = state_writer.matched();
+  std::vector<int> matched_neighbour_writers;
+  for (const auto& r : neighbour_readers) matched_neighbour_writers.push_back(r->matched());
+
   const long steps = sc.steps();
   std::vector<NeighbourTerm> terms;
   terms.reserve(neighbours.size());
@@ -149,6 +155,7 @@ int run(const NodeOptions& options) {
   long stale_neighbour_steps = 0;
 
   for (long k = 0; k <= steps; ++k) {
+    node.set_working_step(k);
     msg::LeaderState lm;
     msg::PlantState pm;
     bool halt = false;
@@ -282,11 +289,12 @@ int run(const NodeOptions& options) {
                      {"invalid_samples", invalid},
                      {"plant_age_p50_s", plant_box.age_s.percentile(50)},
                      {"plant_age_p99_s", plant_box.age_s.percentile(99)},
-                     {"links", links}};
+                     {"links", links},
+                     {"in_neighbours", neighbours},
+                     {"agent_state_readers_matched", matched_state_readers},
+                     {"neighbour_writers_matched", matched_neighbour_writers}};
     write_stats(options.run_dir + "/logs/" + name + ".stats.json", j.dump());
   }
-  state_writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
-  command_writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
   node.report(StatusState::kDone, steps);
   node.wait_until([] { return false; }, options.match_timeout_s);
   return kExitOk;

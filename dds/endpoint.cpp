@@ -70,7 +70,12 @@ EndpointQos control_qos(int max_instances) {
 fdds::DataWriterQos writer_qos(const EndpointQos& q) {
   fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
   apply_common(qos, q);
-  if (q.reliable) qos.reliability().max_blocking_time = duration(q.max_blocking_s);
+  if (q.reliable) {
+    qos.reliability().max_blocking_time = duration(q.max_blocking_s);
+    // Fast DDS defaults to a 3 s heartbeat: a lost datagram (udp) would stall lockstep that
+    // long before it is repaired.
+    qos.reliable_writer_qos().times.heartbeatPeriod = duration(0.1);
+  }
   // Publish from the calling thread: one hand-off fewer per sample.
   qos.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
   return qos;

@@ -3,6 +3,8 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <malloc.h>
+
 #include <csignal>
 #include <ctime>
 #include <thread>
@@ -56,6 +58,12 @@ void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
 }
 
 void setup_logging(const std::string& name) {
+  // Lockstep allocates and frees small messages every step; glibc would then grow and trim
+  // the heap top with brk() each time, and every trim flushes the TLB of every core (an IPI,
+  // expensive in a VM). Keep the heap instead.
+  mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
+  mallopt(M_TOP_PAD, 16 * 1024 * 1024);
+  mallopt(M_MMAP_THRESHOLD, 64 * 1024 * 1024);
   auto logger = spdlog::stderr_logger_mt(name);
   logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
   logger->flush_on(spdlog::level::info);

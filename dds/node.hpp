@@ -83,6 +83,13 @@ class Node {
   std::mutex& mutex() { return mutex_; }
   /// Call after storing a sample (with the mutex released).
   void notify() { cv_.notify_all(); }
+  /// Lockstep: wakes the loop only for a sample it may be waiting for (step <= the step it
+  /// works on). Samples published ahead (the leader's window) cost no context switch.
+  void notify_step(long long step) {
+    if (step <= working_step_.load(std::memory_order_relaxed)) cv_.notify_all();
+  }
+  /// The step the loop is working on (see notify_step).
+  void set_working_step(long long step) { working_step_.store(step, std::memory_order_relaxed); }
 
   /// Waits until every endpoint's match predicate holds, then reports ready and waits for
   /// the start command. Returns false on timeout or stop (with a log line naming what is
@@ -112,6 +119,7 @@ class Node {
   std::unique_ptr<Reader<msg::StatusPubSubType>> status_reader_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
+  std::atomic<long long> working_step_{0};
   bool started_ = false;
   std::atomic<bool> stop_{false};
   double start_time_s_ = 0.0;

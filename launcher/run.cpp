@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -106,6 +107,57 @@ void clean_shared_memory(const fs::path& log) {
   }
   int status = 0;
   if (pid > 0) waitpid(pid, &status, 0);
+}
+
+/// Paths under /dev/shm that some live process has mapped or open.
+std::set<std::string> shm_in_use() {
+  std::set<std::string> used;
+  std::error_code ec;
+  for (const auto& proc : fs::directory_iterator("/proc", ec)) {
+    const std::string pid = proc.path().filename().string();
+    if (pid.empty() || !std::isdigit(static_cast<unsigned char>(pid[0]))) continue;
+    std::ifstream maps(proc.path() / "maps");
+    std::string line;
+    while (std::getline(maps, line)) {
+      const auto pos = line.find("/dev/shm/");
+      if (pos != std::string::npos) used.insert(line.substr(pos, line.find(" (deleted)") == std::string::npos ? std::string::npos : line.find(" (deleted)") - pos));
+    }
+    std::error_code fd_ec;
+    for (const auto& fd : fs::directory_iterator(proc.path() / "fd", fd_ec)) {
+      std::error_code link_ec;
+      const std::string target = fs::read_symlink(fd.path(), link_ec).string();
+      if (!link_ec && target.rfind("/dev/shm/", 0) == 0) used.insert(target);
+    }
+  }
+  return used;
+}
+
+/// Removes this domain's Fast DDS shared-memory port files (fastrtps_port<P>, its _sl lock and
+/// its sem.*_mutex; P in the domain's port range 7400 + 250 d ...) that no live process uses.
+/// The domain is this run's own, so what is left of it after the run is ours. Returns the
+/// number of files removed.
+int clean_domain_shm(int domain) {
+  const int base = 7400 + 250 * domain;
+  const std::set<std::string> used = shm_in_use();
+  int removed = 0;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/dev/shm", ec)) {
+    const std::string name = e.path().filename().string();
+    std::string rest;
+    if (name.rfind("fastrtps_port", 0) == 0) {
+      rest = name.substr(13);
+    } else if (name.rfind("sem.fastrtps_port", 0) == 0) {
+      rest = name.substr(17);
+    } else {
+      continue;
+    }
+    const int port = std::atoi(rest.c_str());
+    if (port < base || port >= base + 250) continue;
+    if (used.count(e.path().string()) != 0) continue;
+    std::error_code rm_ec;
+    if (fs::remove(e.path(), rm_ec)) ++removed;
+  }
+  return removed;
 }
 
 double percentile_of(std::vector<double> v, double p) {
@@ -241,6 +293,9 @@ int run_distributed(const RunOptions& o) {
   const fs::path launcher_log = dir / "logs" / "launcher.log";
 
   dds::install_signal_handlers();
+  // A crashed earlier run on this domain can leave a locked discovery port behind, after
+  // which nobody discovers anybody: clear what no live process uses.
+  clean_domain_shm(domain);
   const double launch_t0 = dds::steady_now_s();
   dds::ParticipantOptions po;
   po.domain_id = domain;
@@ -258,8 +313,9 @@ int run_distributed(const RunOptions& o) {
   const int processes = 2 * n + 2;
   std::mutex mutex;
   std::map<std::string, std::uint32_t> states;
-  dds::Writer<msg::ControlPubSubType> control(*participant, dds::control_topic(), dds::control_qos(processes + 8));
-  dds::Reader<msg::StatusPubSubType> status(
+  auto control = std::make_unique<dds::Writer<msg::ControlPubSubType>>(
+      *participant, dds::control_topic(), dds::control_qos(processes + 8));
+  auto status = std::make_unique<dds::Reader<msg::StatusPubSubType>>(
       *participant, dds::status_topic(), dds::control_qos(processes + 8),
       [&](const msg::Status& s, const auto&) {
         std::lock_guard<std::mutex> lock(mutex);
@@ -324,7 +380,7 @@ int run_distributed(const RunOptions& o) {
     c.robot_id(dds::kLeaderId);
     c.kind(static_cast<std::uint32_t>(kind));
     c.send_time_s(t);
-    control.write(c);
+    control->write(c);
   };
   auto begin_stop = [&] {
     if (phase == Phase::kStopping) return;
@@ -417,8 +473,14 @@ int run_distributed(const RunOptions& o) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+  status.reset();  // endpoints before their participant
+  control.reset();
   participant.reset();
   clean_shared_memory(launcher_log);
+  {
+    std::ofstream log(launcher_log, std::ios::app);
+    log << "removed " << clean_domain_shm(domain) << " shared-memory port files of domain " << domain << "\n";
+  }
 
   if (!failure.empty()) {
     std::fprintf(stderr, "formation run: %s\n", failure.c_str());

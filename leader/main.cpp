@@ -72,7 +72,6 @@ int run(const NodeOptions& options) {
                      {"write_failures", write_failures}};
     write_stats(options.run_dir + "/logs/leader.stats.json", j.dump());
   }
-  writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
   node.report(StatusState::kDone, steps);
   node.wait_until([] { return false; }, options.match_timeout_s);  // until stop
   return write_failures == 0 ? kExitOk : kExitFailure;

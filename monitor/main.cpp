@@ -83,7 +83,7 @@ int run(const NodeOptions& options, bool quiet) {
             inbox.leader_latest_step = m.step();
           }
         }
-        node.notify();
+        if (lockstep) node.notify_step(m.step());
       });
   std::vector<std::unique_ptr<Reader<msg::CommandPubSubType>>> command_readers;
   std::vector<std::unique_ptr<Reader<msg::PlantStatePubSubType>>> plant_readers;
@@ -103,7 +103,7 @@ int run(const NodeOptions& options, bool quiet) {
               inbox.command_latest[i] = m;
             }
           }
-          node.notify();
+          if (lockstep) node.notify_step(m.step());
         }));
     if (!lockstep) {
       plant_readers.push_back(std::make_unique<Reader<msg::PlantStatePubSubType>>(
@@ -160,6 +160,7 @@ int run(const NodeOptions& options, bool quiet) {
   long deadline_misses = 0;
 
   for (long k = 0; k <= steps; ++k) {
+    node.set_working_step(k);
     rec.k = k;
     rec.t_s = step_time(k, sc.dt_s);
     if (lockstep) {

@@ -61,7 +61,7 @@ int run(const NodeOptions& options) {
             inbox.latest_received_s = steady_now_s();
           }
         }
-        node.notify();
+        if (lockstep) node.notify_step(c.step());
       });
 
   // lockstep: agent i reads the state; realtime: the monitor reads it too.
@@ -92,6 +92,7 @@ int run(const NodeOptions& options) {
   bool halted = false;
 
   for (long k = 0; k <= steps; ++k) {
+    node.set_working_step(k);
     const double t = step_time(k, sc.dt_s);
     if (lockstep) {
       publish(k, t);
@@ -158,7 +159,6 @@ int run(const NodeOptions& options) {
                      {"latency_max_s", latency_s.max()}};
     write_stats(options.run_dir + "/logs/" + name + ".stats.json", j.dump());
   }
-  writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
   node.report(StatusState::kDone, steps);
   node.wait_until([] { return false; }, options.match_timeout_s);
   return kExitOk;
