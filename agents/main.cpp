@@ -75,7 +75,7 @@ int run(const NodeOptions& options) {
     if (j != id && sc.adjacency(j, id) != 0.0) ++out_degree;
   }
 
-  const EndpointQos qos = lockstep ? lockstep_qos() : realtime_qos(0.0, 0.5);
+  const EndpointQos qos = lockstep ? lockstep_qos() : realtime_qos(3.0 * sc.dt_s, 0.5);
   Box<msg::LeaderState> leader_box;
   Box<msg::PlantState> plant_box;
   std::vector<Box<msg::AgentState>> neighbour_box(neighbours.size());
@@ -94,7 +94,11 @@ int run(const NodeOptions& options) {
           std::lock_guard<std::mutex> lock(node.mutex());
           plant_box.store(m, lockstep, [&](const auto& s) { return is_valid(s, state_dim); });
         }
-        if (lockstep) node.notify_step(m.step());
+        if (lockstep) {
+          node.notify_step(m.step());
+        } else {
+          node.notify();  // realtime: the plant state triggers the control step
+        }
       });
   std::vector<std::unique_ptr<Reader<msg::AgentStatePubSubType>>> neighbour_readers;
   for (std::size_t k = 0; k < neighbours.size(); ++k) {
@@ -111,9 +115,9 @@ int run(const NodeOptions& options) {
   Writer<msg::AgentStatePubSubType> state_writer(node.participant(), agent_state_topic(id), qos);
   Writer<msg::CommandPubSubType> command_writer(node.participant(), command_topic(id), qos);
 
-  // Readers of agent_state: the out-neighbours (and the monitor in realtime); of command:
+  // Readers of agent_state: the out-neighbours (the monitor measures plant states); of command:
   // the plant and the monitor.
-  const int state_readers = out_degree + (lockstep ? 0 : 1);
+  const int state_readers = out_degree;
   auto matched = [&] {
     if (leader_reader.matched() < 1 || plant_reader.matched() < 1) return false;
     for (const auto& r : neighbour_readers) {
@@ -140,7 +144,7 @@ int run(const NodeOptions& options) {
   if (!node.await_start(matched, missing)) return node.stop_requested() ? kExitOk : kExitTimeout;
 
   // Recorded for the graph-matching test: readers exist exactly for the in-neighbours, so
-  // agent_state writers match exactly the out-neighbours (plus the monitor in realtime).
+  // agent_state writers match exactly the out-neighbours.
   const int matched_state_readers = state_writer.matched();
   std::vector<int> matched_neighbour_writers;
   for (const auto& r : neighbour_readers) matched_neighbour_writers.push_back(r->matched());
@@ -150,8 +154,12 @@ int run(const NodeOptions& options) {
   terms.reserve(neighbours.size());
   std::vector<msg::AgentState> last_neighbour(neighbours.size());
   std::vector<bool> have_neighbour(neighbours.size(), false);
-  RateLoop loop(node.start_time_s(), sc.dt_s, 0.3 * sc.dt_s);  // after the plants' tick
+  long deadline_misses = 0;
   long halts = 0;
+  if (!lockstep) {
+    RateLoop start(node.start_time_s(), sc.dt_s, 0.0);
+    start.wait_for_tick(0);  // the plants start their clocks then
+  }
   long stale_neighbour_steps = 0;
 
   for (long k = 0; k <= steps; ++k) {
@@ -173,15 +181,24 @@ int run(const NodeOptions& options) {
       leader_box.by_step.erase(k);
       plant_box.by_step.erase(k);
     } else {
-      loop.wait_for_tick(k);
+      // Realtime: triggered by the plant's state of tick k (the controller runs as soon as
+      // its sensor data is in); the robot halts if it does not come within the stale timeout.
+      const bool fresh_state = node.wait_until([&] { return plant_box.latest_step >= k; },
+                                               sc.dt_s + sc.stale_timeout_s);
       if (node.stop_requested()) break;
       std::lock_guard<std::mutex> lock(node.mutex());
+      if (plant_box.latest_step > k) k = static_cast<long>(plant_box.latest_step);  // catch up
+      if (!fresh_state) {
+        ++deadline_misses;
+        if (deadline_misses <= 5) spdlog::warn("step {}: no plant state within {:.3f} s: robot halts", k, sc.dt_s + sc.stale_timeout_s);
+      }
       const double now = steady_now_s();
       if (leader_box.latest_step < 0 || plant_box.latest_step < 0 ||
           now - plant_box.latest_received_s > sc.stale_timeout_s ||
           now - leader_box.latest_received_s > sc.stale_timeout_s) {
         halt = true;  // stale or missing plant state or reference: the robot halts
       }
+      if (!fresh_state) halt = true;
       lm = leader_box.latest;
       pm = plant_box.latest;
     }
@@ -265,7 +282,11 @@ int run(const NodeOptions& options) {
     cm.halted(halt);
     cm.send_time_s(steady_now_s());
     command_writer.write(cm);
-    if (!lockstep) loop.finished_tick(k);
+    // Realtime deadline: the command must be out within one period of the state it uses.
+    if (!lockstep && cm.send_time_s() - pm.sample_time_s() > sc.dt_s) {
+      ++deadline_misses;
+      if (deadline_misses <= 5) spdlog::warn("step {}: command {:.2f} ms after its state (period {:.1f} ms)", k, 1e3 * (cm.send_time_s() - pm.sample_time_s()), 1e3 * sc.dt_s);
+    }
   }
 
   long invalid = leader_box.invalid + plant_box.invalid;
@@ -282,8 +303,8 @@ int run(const NodeOptions& options) {
                stale_neighbour_steps, invalid);
   if (!options.run_dir.empty()) {
     nlohmann::json j{{"name", name},
-                     {"ticks", loop.ticks()},
-                     {"deadline_misses", lockstep ? 0 : loop.deadline_misses()},
+                     {"ticks", lockstep ? 0 : steps + 1},
+                     {"deadline_misses", deadline_misses},
                      {"halted_steps", halts},
                      {"stale_neighbour_steps", stale_neighbour_steps},
                      {"invalid_samples", invalid},

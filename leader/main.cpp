@@ -28,7 +28,7 @@ int run(const NodeOptions& options) {
   const scenario::Scenario& sc = node.scenario();
   const int n = static_cast<int>(sc.robot_count);
   const bool lockstep = node.mode() == TimeMode::kLockstep;
-  const EndpointQos qos = lockstep ? lockstep_qos() : realtime_qos(0.0, 0.5);
+  const EndpointQos qos = lockstep ? lockstep_qos() : realtime_qos(3.0 * sc.dt_s, 0.5);
   Writer<msg::LeaderStatePubSubType> writer(node.participant(), leader_topic(), qos);
   const auto trajectory = scenario::make_trajectory(sc.leader);
 

@@ -1,10 +1,11 @@
 // formation-plant --id I: simulates robot I's body. Publishes formation/robot<I>/plant_state,
 // applies formation/robot<I>/command. lockstep: integrates step k -> k+1 once command k is in;
-// realtime: integrates at the control rate with the newest command held, and halts the robot
-// (zero input) when the command is stale or invalid.
+// realtime: integrates at the control rate, switching to each command the moment it arrives,
+// and halts the robot (zero input) when the command is stale or invalid.
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -21,10 +22,14 @@ namespace {
 using namespace formation;
 using namespace formation::dds;
 
+struct Arrival {
+  double received_s;
+  msg::Command command;
+};
+
 struct Inbox {
   std::map<long long, msg::Command> commands;  // lockstep: by step
-  msg::Command latest;                          // realtime: newest
-  double latest_received_s = -1.0;
+  std::vector<Arrival> arrivals;               // realtime: since the last tick, in order
   long long latest_step = -1;
   long invalid = 0;
 };
@@ -40,7 +45,7 @@ int run(const NodeOptions& options) {
   const int input_dim = plant->input_dim();
 
   Inbox inbox;
-  const EndpointQos qos = lockstep ? lockstep_qos() : realtime_qos(0.0, 0.5);
+  const EndpointQos qos = lockstep ? lockstep_qos() : realtime_qos(3.0 * sc.dt_s, 0.5);
   Writer<msg::PlantStatePubSubType> writer(node.participant(), plant_state_topic(id), qos);
   Reader<msg::CommandPubSubType> reader(
       node.participant(), command_topic(id), qos,
@@ -56,9 +61,8 @@ int run(const NodeOptions& options) {
           } else if (lockstep) {
             inbox.commands[c.step()] = c;
           } else if (c.step() > inbox.latest_step) {
-            inbox.latest = c;
             inbox.latest_step = c.step();
-            inbox.latest_received_s = steady_now_s();
+            inbox.arrivals.push_back({steady_now_s(), c});
           }
         }
         if (lockstep) node.notify_step(c.step());
@@ -88,7 +92,7 @@ int run(const NodeOptions& options) {
   long applied_commands = 0;
   Samples latency_s;
   RateLoop loop(node.start_time_s(), sc.dt_s, 0.0);
-  long long last_applied_step = -1;
+  double last_command_s = -1e9;
   bool halted = false;
 
   for (long k = 0; k <= steps; ++k) {
@@ -115,33 +119,47 @@ int run(const NodeOptions& options) {
     } else {
       loop.wait_for_tick(k);
       if (node.stop_requested()) break;
-      publish(k, t);
-      if (k == steps) break;
-      msg::Command c;
-      double received = -1.0;
-      {
-        std::lock_guard<std::mutex> lock(node.mutex());
-        c = inbox.latest;
-        received = inbox.latest_received_s;
+      if (k > 0) {
+        // Integrate the interval that just ended, switching the input at the moment each
+        // command arrived (a motor controller applies a command as soon as it has it).
+        std::vector<Arrival> arrivals;
+        {
+          std::lock_guard<std::mutex> lock(node.mutex());
+          arrivals.swap(inbox.arrivals);
+        }
+        const double interval_start = loop.due_s(k - 1);
+        const double t0 = step_time(k - 1, sc.dt_s);
+        double done_fraction = 0.0;
+        auto advance = [&](double to_fraction) {
+          if (to_fraction <= done_fraction) return;
+          x = rk4_step(*plant, t0 + done_fraction * sc.dt_s, x, u, (to_fraction - done_fraction) * sc.dt_s,
+                       static_cast<int>(sc.substeps));
+          done_fraction = to_fraction;
+        };
+        for (const Arrival& a : arrivals) {
+          advance(std::clamp((a.received_s - interval_start) / sc.dt_s, 0.0, 1.0));
+          if (a.command.halted()) {
+            u.setZero();
+            continue;
+          }
+          for (int j = 0; j < input_dim; ++j) u(j) = a.command.input()[j];
+          // End-to-end: the plant state this command was computed from -> applied here.
+          latency_s.add(a.received_s - a.command.sample_time_s());
+          last_command_s = a.received_s;
+          ++applied_commands;
+          halted = false;
+        }
+        advance(1.0);
       }
-      const double now = steady_now_s();
-      const bool stale = received < 0.0 || now - received > sc.stale_timeout_s;
-      if (stale || c.halted()) {
-        if (!halted && received >= 0.0) spdlog::warn("step {}: command stale or halted: robot halts", k);
-        u.setZero();  // halt: zero command
+      // A command older than the stale timeout is not trusted for the next interval.
+      // (Before the first command the robot simply stands still: not counted as a halt.)
+      if (applied_commands > 0 && steady_now_s() - last_command_s > sc.stale_timeout_s && k < steps) {
+        if (!halted) spdlog::warn("step {}: command stale: robot halts", k);
+        u.setZero();
         ++halts;
         halted = true;
-      } else {
-        halted = false;
-        for (int j = 0; j < input_dim; ++j) u(j) = c.input()[j];
-        if (c.step() != last_applied_step) {
-          // End-to-end: the plant state this command was computed from -> applied here.
-          latency_s.add(now - c.sample_time_s());
-          last_applied_step = c.step();
-          ++applied_commands;
-        }
       }
-      x = rk4_step(*plant, t, x, u, sc.dt_s, static_cast<int>(sc.substeps));
+      publish(k, t);
       loop.finished_tick(k);
     }
   }

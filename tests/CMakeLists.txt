@@ -28,3 +28,12 @@ add_dependencies(test_cli formation)
 add_test(NAME plot_script COMMAND /usr/bin/python3 -m unittest -v test_plot_run
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools)
 set_tests_properties(plot_script PROPERTIES TIMEOUT 300)
+
+# DDS: loopback-only proof of the transport profiles.
+formation_add_test(test_dds test_dds.cpp)
+target_link_libraries(test_dds PRIVATE formation_dds)
+
+# Multi-process tests through `formation run`.
+formation_add_test(test_run test_run.cpp)
+target_link_libraries(test_run PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(test_run formation formation-leader formation-plant formation-agent formation-monitor)

@@ -1,0 +1,152 @@
+// The transport profiles are loopback-only: proved on the sockets this process really opens.
+
+#include <gtest/gtest.h>
+
+#include <dirent.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dds/endpoint.hpp"
+#include "dds/participant.hpp"
+#include "formationPubSubTypes.h"
+
+namespace formation::dds {
+namespace {
+
+/// Socket inodes held by this process.
+std::set<std::string> my_socket_inodes() {
+  std::set<std::string> inodes;
+  DIR* d = opendir("/proc/self/fd");
+  if (d == nullptr) return inodes;
+  while (dirent* e = readdir(d)) {
+    char target[256] = {};
+    const std::string path = std::string("/proc/self/fd/") + e->d_name;
+    const ssize_t len = readlink(path.c_str(), target, sizeof target - 1);
+    if (len <= 0) continue;
+    const std::string t(target, static_cast<std::size_t>(len));
+    if (t.rfind("socket:[", 0) == 0) inodes.insert(t.substr(8, t.size() - 9));
+  }
+  closedir(d);
+  return inodes;
+}
+
+struct BoundSocket {
+  std::string table;
+  std::string local;  // hex address:port as in /proc/net/*
+};
+
+/// This process's sockets in /proc/self/net/{udp,udp6,tcp,tcp6}.
+std::vector<BoundSocket> my_sockets() {
+  const std::set<std::string> inodes = my_socket_inodes();
+  std::vector<BoundSocket> out;
+  for (const char* table : {"udp", "udp6", "tcp", "tcp6"}) {
+    std::ifstream in(std::string("/proc/self/net/") + table);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      std::istringstream ls(line);
+      std::string sl, local, remote, st, queues, tr, retr, uid, timeout, inode;
+      ls >> sl >> local >> remote >> st >> queues >> tr >> retr >> uid >> timeout >> inode;
+      if (inodes.count(inode)) out.push_back({table, local});
+    }
+  }
+  return out;
+}
+
+/// Multicast groups joined on any interface (hex, as in /proc/net/igmp).
+std::set<std::string> igmp_groups() {
+  std::set<std::string> groups;
+  std::ifstream in("/proc/net/igmp");
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::string first;
+    ls >> first;
+    if (first.size() == 8 && line.find('\t') == 0) groups.insert(first);
+  }
+  return groups;
+}
+
+/// Writer and reader in two participants of one profile; true if a sample got through.
+bool exchange(Transport transport, int domain, std::vector<BoundSocket>& sockets) {
+  ParticipantOptions o;
+  o.domain_id = domain;
+  o.transport = transport;
+  o.max_participants = 4;
+  o.name = "proof-writer";
+  Participant pw(o);
+  o.name = "proof-reader";
+  Participant pr(o);
+  std::atomic<int> got{0};
+  Writer<msg::LeaderStatePubSubType> w(pw, "formation/leader", lockstep_qos());
+  Reader<msg::LeaderStatePubSubType> r(pr, "formation/leader", lockstep_qos(),
+                                       [&](const msg::LeaderState& m, const auto&) {
+                                         if (m.step() == 42) ++got;
+                                       });
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while ((w.matched() < 1 || r.matched() < 1) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  msg::LeaderState m;
+  m.step(42);
+  w.write(m);
+  while (got.load() == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  sockets = my_sockets();
+  return got.load() == 1;
+}
+
+TEST(LoopbackOnly, SharedMemoryProfileOpensNoSocket) {
+  const auto groups_before = igmp_groups();
+  ASSERT_FALSE(groups_before.empty()) << "cannot read /proc/net/igmp (all-hosts group missing)";
+  std::vector<BoundSocket> sockets;
+  ASSERT_TRUE(exchange(Transport::kShm, 201, sockets)) << "the sample did not arrive over shm";
+  EXPECT_TRUE(sockets.empty()) << "shm profile opened " << sockets.size() << " sockets, e.g. "
+                               << (sockets.empty() ? "" : sockets[0].table + " " + sockets[0].local);
+  EXPECT_EQ(igmp_groups(), groups_before) << "a multicast group was joined";
+}
+
+TEST(LoopbackOnly, UdpProfileBindsOnlyTo127001AndJoinsNoMulticastGroup) {
+  const auto groups_before = igmp_groups();
+  ASSERT_FALSE(groups_before.empty()) << "cannot read /proc/net/igmp (all-hosts group missing)";
+  std::vector<BoundSocket> sockets;
+  ASSERT_TRUE(exchange(Transport::kUdp, 202, sockets)) << "the sample did not arrive over udp";
+  ASSERT_FALSE(sockets.empty()) << "the udp profile should have opened sockets";
+  for (const auto& s : sockets) {
+    EXPECT_EQ(s.table, "udp") << "unexpected " << s.table << " socket " << s.local;
+    // 0100007F is 127.0.0.1 in /proc/net/udp's little-endian hex; 00000000 would be 0.0.0.0.
+    EXPECT_EQ(s.local.substr(0, 8), "0100007F") << "socket bound to " << s.local;
+  }
+  EXPECT_EQ(igmp_groups(), groups_before) << "a multicast group was joined";
+}
+
+TEST(LoopbackOnly, UdpQosHasNoMulticastLocator) {
+  ParticipantOptions o;
+  o.transport = Transport::kUdp;
+  o.max_participants = 42;
+  const auto qos = participant_qos(o);
+  EXPECT_FALSE(qos.transport().use_builtin_transports);
+  EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
+  EXPECT_TRUE(qos.wire_protocol().default_multicast_locator_list.empty());
+  ASSERT_EQ(qos.transport().user_transports.size(), 1u);
+  EXPECT_EQ(qos.transport().user_transports[0]->max_initial_peers_range(), 42u);
+}
+
+TEST(Participant, RejectsDomainOutOfRange) {
+  ParticipantOptions o;
+  o.domain_id = 233;
+  EXPECT_THROW(Participant p(o), std::invalid_argument);
+  EXPECT_THROW(parse_transport("tcp"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace formation::dds

@@ -1,0 +1,223 @@
+// Multi-process tests through `formation run` (each on its own DDS domain id). Lockstep is
+// used wherever timing is not under test; waits are bounded and generous.
+
+#include <gtest/gtest.h>
+
+#include <dirent.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBin = FORMATION_BIN_DIR;
+const std::string kSrc = FORMATION_SOURCE_DIR;
+
+std::string temp_dir() {
+  char tmpl[] = "/tmp/formation-run-test-XXXXXX";
+  const char* d = mkdtemp(tmpl);
+  return d ? d : "/tmp";
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Runs a shell command; returns its exit code, stdout+stderr in `output`.
+int sh(const std::string& cmd, std::string& output) {
+  const std::string log = temp_dir() + "/out.txt";
+  const int status = std::system((cmd + " > " + log + " 2>&1").c_str());
+  output = read_file(log);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+nlohmann::json summary(const fs::path& run) {
+  return nlohmann::json::parse(read_file(run / "summary.json"));
+}
+
+/// PIDs of live processes whose command line contains every needle.
+std::vector<pid_t> processes_with(const std::vector<std::string>& needles) {
+  std::vector<pid_t> pids;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.empty() || !std::isdigit(static_cast<unsigned char>(name[0]))) continue;
+    std::string cmd = read_file(e.path() / "cmdline");
+    for (char& c : cmd) {
+      if (c == '\0') c = ' ';
+    }
+    bool all = !cmd.empty();
+    for (const auto& n : needles) all = all && cmd.find(n) != std::string::npos;
+    // A zombie still lists its cmdline as empty; count only live ones.
+    if (all) pids.push_back(static_cast<pid_t>(std::stoi(name)));
+  }
+  return pids;
+}
+
+void expect_same_as_sim(const std::string& config, int domain, const std::string& transport) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + config + " --quiet --out " + dir + "/sim", out), 0) << out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/" + config + " --quiet --domain " +
+                   std::to_string(domain) + " --transport " + transport + " --out " + dir + "/run",
+               out),
+            0)
+      << out;
+  EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/run/states.csv"));
+  EXPECT_EQ(read_file(dir + "/sim/metrics.csv"), read_file(dir + "/run/metrics.csv"));
+  const auto a = summary(dir + "/sim");
+  const auto b = summary(dir + "/run");
+  for (const auto& [key, value] : a.items()) {
+    if (key == "wall_time_s") continue;
+    ASSERT_TRUE(b.contains(key)) << key;
+    EXPECT_EQ(value, b[key]) << key;  // same doubles, bit for bit
+  }
+  EXPECT_EQ(b["mode"], "lockstep");
+  EXPECT_EQ(b["halted_steps"], 0);
+  fs::remove_all(dir);
+}
+
+TEST(FormationRun, LockstepEqualsSimDefaultScenario) {
+  expect_same_as_sim("default.yaml", 150, "shm");
+}
+
+TEST(FormationRun, LockstepEqualsSimTriangleLineOverUdp) {
+  expect_same_as_sim("seed000_triangle_line.yaml", 151, "udp");
+}
+
+TEST(FormationRun, RealtimeConvergesOnTheDefaultScenario) {
+  const std::string dir = temp_dir();
+  std::string out;
+  // 20 s at 100 Hz in real time; the robots start 2.5 m off.
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain 152 " +
+                   "--set time.duration_s=20 --out " + dir + "/rt",
+               out),
+            0)
+      << out;
+  const auto s = summary(dir + "/rt");
+  EXPECT_EQ(s["mode"], "realtime");
+  EXPECT_GT(s["max_formation_error"].get<double>(), 1.0);
+  // Realtime loops sample each other up to a period late; the loop still converges.
+  EXPECT_LT(s["final_formation_error"].get<double>(), 0.05);
+  EXPECT_LT(s["final_tracking_error"].get<double>(), 0.1);
+  EXPECT_TRUE(s.contains("deadline_miss_ratio"));
+  EXPECT_GT(s["latency_p50_s"].get<double>(), 0.0);
+  fs::remove_all(dir);
+}
+
+TEST(FormationRun, TwentyAgentsFortyTwoProcessesConverge) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/ring20.yaml --quiet --domain 153 --out " + dir + "/r20",
+               out),
+            0)
+      << out;
+  const auto s = summary(dir + "/r20");
+  EXPECT_EQ(s["steps"], 1500);
+  EXPECT_LT(s["final_formation_error"].get<double>(), 1e-3);
+  int logs = 0;
+  for (const auto& e : fs::directory_iterator(dir + "/r20/logs")) {
+    if (e.path().extension() == ".log" && e.path().filename() != "launcher.log") ++logs;
+  }
+  EXPECT_EQ(logs, 42);
+  fs::remove_all(dir);
+}
+
+// The graph as DDS sees it: on a directed graph agent j's agent_state writer matches exactly
+// the agents i with a_ij != 0 (lockstep: the monitor does not read agent_state).
+TEST(FormationRun, AgentReadersMatchExactlyTheInNeighbours) {
+  const std::string dir = temp_dir();
+  std::string out;
+  const std::string adjacency = "[[0,1,0,0,0],[0,0,1,0,0],[1,0,0,0,1],[0,1,1,0,0],[0,0,0,1,0]]";
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/seed000_square_line.yaml --quiet --domain 154 " +
+                   "--set robots.count=5 --set robots.initial='{layout: circle, radius_m: 1}' " +
+                   "--set formation.shape=polygon --set graph.topology=explicit --set graph.directed=true " +
+                   "--set 'graph.adjacency=" + adjacency + "' --set time.duration_s=1 --out " + dir + "/g",
+               out),
+            0)
+      << out;
+  const int a[5][5] = {{0, 1, 0, 0, 0}, {0, 0, 1, 0, 0}, {1, 0, 0, 0, 1}, {0, 1, 1, 0, 0}, {0, 0, 0, 1, 0}};
+  for (int j = 0; j < 5; ++j) {
+    const auto stats = nlohmann::json::parse(read_file(dir + "/g/logs/agent" + std::to_string(j) + ".stats.json"));
+    int out_degree = 0;
+    std::vector<int> in;
+    for (int i = 0; i < 5; ++i) {
+      out_degree += a[i][j];
+      if (a[j][i]) in.push_back(i);
+    }
+    EXPECT_EQ(stats["agent_state_readers_matched"].get<int>(), out_degree) << "agent " << j;
+    EXPECT_EQ(stats["in_neighbours"].get<std::vector<int>>(), in) << "agent " << j;
+    for (int m : stats["neighbour_writers_matched"]) EXPECT_EQ(m, 1) << "agent " << j;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(FormationRun, KilledAgentIsReportedAndNothingIsLeftBehind) {
+  const std::string dir = temp_dir();
+  const std::string domain = "155";
+  const std::string cmd = kBin + "/formation run " + kSrc + "/configs/default.yaml --quiet --domain " + domain +
+                          " --set time.duration_s=100000 --out " + dir + "/k > " + dir + "/out.txt 2>&1";
+  const pid_t launcher = fork();
+  ASSERT_GE(launcher, 0);
+  if (launcher == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait (bounded) until the run is under way: the monitor has written rows.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::vector<pid_t> agent;
+  while (std::chrono::steady_clock::now() < deadline) {
+    agent = processes_with({"formation-agent", "--domain " + domain, "--id 2"});
+    std::error_code ec;
+    if (!agent.empty() && fs::exists(dir + "/k/metrics.csv") && fs::file_size(dir + "/k/metrics.csv", ec) > 4096) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(agent.size(), 1u) << "agent2 of this run not found";
+  ASSERT_EQ(kill(agent[0], SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_NE(WEXITSTATUS(status), 0);
+  const std::string out = read_file(dir + "/out.txt");
+  EXPECT_NE(out.find("agent2 (pid " + std::to_string(agent[0]) + ") was killed by signal 9"), std::string::npos) << out;
+  EXPECT_TRUE(processes_with({"--domain " + domain, "formation-"}).empty()) << "processes left behind";
+  // No shared-memory port file of this domain is left (ports 7400 + 250 d ...).
+  const int base = 7400 + 250 * std::stoi(domain);
+  for (const auto& e : fs::directory_iterator("/dev/shm")) {
+    const std::string n = e.path().filename().string();
+    const auto pos = n.find("fastrtps_port");
+    if (pos == std::string::npos) continue;
+    const int port = std::atoi(n.c_str() + pos + 13);
+    EXPECT_FALSE(port >= base && port < base + 250) << "stale " << n;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(FormationRun, BadScenarioExitsTwoBeforeLaunching) {
+  const std::string dir = temp_dir();
+  std::string out;
+  EXPECT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/default.yaml --domain 156 --set consensus.kp=-1 --out " +
+                   dir + "/bad",
+               out),
+            2);
+  EXPECT_NE(out.find("consensus.kp"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir + "/bad"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
