@@ -11,6 +11,7 @@ add_library(formation_core STATIC
   control/agent.cpp
   metrics/metrics.cpp
   sim/simulator.cpp
+  network/link_model.cpp
 )
 target_include_directories(formation_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(formation_core PUBLIC Eigen3::Eigen)

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <set>
 #include <thread>
 
@@ -160,6 +161,21 @@ int clean_domain_shm(int domain) {
   return removed;
 }
 
+/// Proportional set size of a process (KiB), from /proc/<pid>/smaps_rollup; -1 if unknown.
+long pss_kib(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/smaps_rollup");
+  std::string key;
+  long value = -1;
+  while (in >> key) {
+    if (key == "Pss:") {
+      in >> value;
+      return value;
+    }
+    in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+  }
+  return -1;
+}
+
 double percentile_of(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -169,7 +185,7 @@ double percentile_of(std::vector<double> v, double p) {
 
 /// Merges the processes' stats files into summary.json.
 void merge_stats(const fs::path& dir, const RunOptions& o, int domain, double matched_s,
-                 long steps) {
+                 long steps, const std::map<std::string, long>& pss) {
   const fs::path summary_path = dir / "summary.json";
   nlohmann::json summary;
   {
@@ -217,6 +233,17 @@ void merge_stats(const fs::path& dir, const RunOptions& o, int domain, double ma
   summary["halted_steps"] = halted;
   summary["invalid_samples_dropped"] = invalid;
   summary["neighbour_samples_received"] = received;
+  if (!pss.empty()) {
+    long total = 0;
+    long max = 0;
+    for (const auto& [name, kib] : pss) {
+      total += kib;
+      max = std::max(max, kib);
+    }
+    summary["pss_kib_mean"] = static_cast<double>(total) / static_cast<double>(pss.size());
+    summary["pss_kib_max"] = max;
+    summary["pss_kib_total"] = total;
+  }
   if (o.mode == "lockstep") {
     summary["steps_per_s"] = monitor_wall > 0 ? steps / monitor_wall : 0.0;
   } else {
@@ -368,6 +395,7 @@ int run_distributed(const RunOptions& o) {
     std::fflush(stdout);
   }
 
+  std::map<std::string, long> pss;
   enum class Phase { kStarting, kRunning, kStopping };
   Phase phase = Phase::kStarting;
   int exit_code = kExitOk;
@@ -456,7 +484,16 @@ int run_distributed(const RunOptions& o) {
       auto it = states.find("monitor");
       monitor_done = it != states.end() && it->second == static_cast<std::uint32_t>(StatusState::kDone);
     }
-    if (phase == Phase::kRunning && monitor_done) begin_stop();
+    if (phase == Phase::kRunning && monitor_done) {
+      // Memory of every process at the end of the run, before they tear down.
+      for (const auto& c : children) {
+        if (!c.exited) {
+          const long kib = pss_kib(c.pid);
+          if (kib >= 0) pss[c.name] = kib;
+        }
+      }
+      begin_stop();
+    }
     if (phase == Phase::kStopping) {
       const double since = now - stop_sent_s;
       if (since > 0.5 && !killed) {
@@ -489,7 +526,7 @@ int run_distributed(const RunOptions& o) {
     }
     return exit_code;
   }
-  merge_stats(dir, o, domain, matched_s, sc.steps());
+  merge_stats(dir, o, domain, matched_s, sc.steps(), pss);
   if (!o.quiet) print_run_summary(dir);
   std::fflush(stdout);
   if (o.plot) return run_plot(dir.string(), 5);
