@@ -7,6 +7,7 @@
 #include <fastrtps/utils/IPLocator.h>
 
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 namespace formation::dds {
@@ -54,7 +55,7 @@ void add_discovery_server(fdds::DomainParticipantQos& qos, const std::string& se
     throw std::invalid_argument("discovery server must be ip:port, got '" + server + "'");
   }
   rtps::RemoteServerAttributes remote;
-  remote.ReadguidPrefix("44.53.00.5f.45.50.52.4f.53.49.4d.41");  // Fast DDS default server 0
+  remote.ReadguidPrefix(kDiscoveryServerPrefix);
   remote.metatrafficUnicastLocatorList.push_back(
       udp_locator(server.substr(0, colon), static_cast<uint32_t>(std::stoul(server.substr(colon + 1)))));
   qos.wire_protocol().builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
@@ -92,8 +93,18 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
       qos.wire_protocol().default_multicast_locator_list.clear();
       qos.wire_protocol().default_unicast_locator_list.push_back(udp_locator("127.0.0.1", 0));
       builtin.initialPeersList.clear();
-      builtin.initialPeersList.push_back(udp_locator("127.0.0.1", 0));
-      if (!o.discovery_server.empty()) add_discovery_server(qos, o.discovery_server);
+      if (o.is_discovery_server) {
+        // The run's own server: listens on loopback only, at a port the launcher chose.
+        builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::SERVER;
+        std::istringstream(kDiscoveryServerPrefix) >> qos.wire_protocol().prefix;
+        builtin.metatrafficUnicastLocatorList.clear();
+        builtin.metatrafficUnicastLocatorList.push_back(
+            udp_locator("127.0.0.1", static_cast<uint32_t>(o.discovery_port)));
+      } else if (!o.discovery_server.empty()) {
+        add_discovery_server(qos, o.discovery_server);
+      } else {
+        builtin.initialPeersList.push_back(udp_locator("127.0.0.1", 0));
+      }
       break;
     }
     case Transport::kLan: {

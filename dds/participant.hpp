@@ -33,9 +33,16 @@ struct ParticipantOptions {
   int max_participants = 64;
   /// lan only: the interface address to use (e.g. 192.168.1.10).
   std::string lan_interface;
-  /// Optional Fast DDS discovery server "ip:port" (udp/lan); empty: simple discovery.
+  /// Discovery through a Fast DDS discovery server at "ip:port" (udp/lan) instead of simple
+  /// (announce-to-all) discovery; empty: simple discovery.
   std::string discovery_server;
+  /// This participant is that server (udp: listening on 127.0.0.1:discovery_port).
+  bool is_discovery_server = false;
+  int discovery_port = 0;
 };
+
+/// GUID prefix of the run's discovery server (Fast DDS's default for server id 0).
+inline constexpr const char* kDiscoveryServerPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
 
 /// Domain ids are 0-232 (Fast DDS port mapping); a random one unless the user gives one.
 int random_domain_id();

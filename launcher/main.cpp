@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--interface", run.interface, "lan transport: address of the interface to use");
   run_cmd->add_option("--domain", run.domain, "DDS domain id 0-232 (default: random)")->check(CLI::Range(0, 232));
   run_cmd->add_option("--set", run.overrides, "Override a scenario key: key.path=value (repeatable)");
+  run_cmd->add_flag("--discovery-server", run.discovery_server,
+                    "udp: discover through a Fast DDS discovery server run by the launcher (loopback)");
   run_cmd->add_flag("--quiet", run.quiet, "No progress lines and no summary on the terminal");
   run_cmd->add_flag("--plot", run.plot, "Write the plots into <run>/plots when done");
   run_cmd->add_option("--match-timeout", run.match_timeout_s, "Seconds to wait until every process has matched its peers")

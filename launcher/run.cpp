@@ -330,6 +330,18 @@ int run_distributed(const RunOptions& o) {
   po.name = "launcher";
   po.max_participants = 2 * n + 4;
   po.lan_interface = o.interface;
+  // With --discovery-server the launcher's participant is the discovery server of the run
+  // (loopback only); every child is its client.
+  std::string server_address;
+  if (o.discovery_server) {
+    if (o.transport != "udp") {
+      std::fprintf(stderr, "formation run: --discovery-server needs --transport udp\n");
+      return kExitBadInput;
+    }
+    po.is_discovery_server = true;
+    po.discovery_port = 11811 + domain;  // one port per domain: concurrent runs do not clash
+    server_address = "127.0.0.1:" + std::to_string(po.discovery_port);
+  }
   std::unique_ptr<dds::Participant> participant;
   try {
     participant = std::make_unique<dds::Participant>(po);
@@ -380,6 +392,9 @@ int run_distributed(const RunOptions& o) {
     }
     if (!o.interface.empty()) {
       for (auto& c : children) c.args.insert(c.args.end(), {"--interface", o.interface});
+    }
+    if (!server_address.empty()) {
+      for (auto& c : children) c.args.insert(c.args.end(), {"--discovery-server", server_address});
     }
   }
   for (auto& c : children) {

@@ -16,6 +16,7 @@ struct RunOptions {
   std::string interface;
   int domain = -1;  // -1: random
   std::vector<std::string> overrides;
+  bool discovery_server = false;  // udp: discovery through a server run by the launcher
   bool quiet = false;
   bool plot = false;
   double match_timeout_s = 60.0;

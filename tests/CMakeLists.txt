@@ -36,5 +36,5 @@ target_link_libraries(test_dds PRIVATE formation_dds)
 
 # Multi-process tests through `formation run`.
 formation_add_test(test_run test_run.cpp)
-target_link_libraries(test_run PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(test_run PRIVATE nlohmann_json::nlohmann_json formation_dds)
 add_dependencies(test_run formation formation-leader formation-plant formation-agent formation-monitor)

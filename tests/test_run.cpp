@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -18,6 +19,11 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "dds/endpoint.hpp"
+#include "dds/participant.hpp"
+#include "dds/topics.hpp"
+#include "formationPubSubTypes.h"
 
 namespace {
 
@@ -98,6 +104,67 @@ TEST(FormationRun, LockstepEqualsSimDefaultScenario) {
 
 TEST(FormationRun, LockstepEqualsSimTriangleLineOverUdp) {
   expect_same_as_sim("seed000_triangle_line.yaml", 151, "udp");
+}
+
+TEST(FormationRun, LockstepOverUdpWithDiscoveryServerEqualsSim) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/seed000_square_line.yaml --quiet --out " + dir + "/sim", out), 0) << out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/seed000_square_line.yaml --quiet --transport udp " +
+                   "--discovery-server --domain 157 --out " + dir + "/run",
+               out),
+            0)
+      << out;
+  EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/run/states.csv"));
+  fs::remove_all(dir);
+}
+
+// A rogue writer floods robot 0's command topic with non-finite commands during a realtime
+// run: the plant drops and counts every one of them and the formation still converges.
+TEST(FormationRun, NonFiniteCommandsAreDroppedAndCounted) {
+  const std::string dir = temp_dir();
+  const int domain = 158;
+  const std::string cmd = kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
+                          std::to_string(domain) + " --set time.duration_s=12 --out " + dir + "/nan > " + dir +
+                          "/out.txt 2>&1";
+  const pid_t launcher = fork();
+  ASSERT_GE(launcher, 0);
+  if (launcher == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  long sent = 0;
+  {
+    formation::dds::ParticipantOptions po;
+    po.domain_id = domain;
+    po.name = "rogue";
+    formation::dds::Participant rogue(po);
+    formation::dds::Writer<formation::msg::CommandPubSubType> w(
+        rogue, formation::dds::command_topic(0), formation::dds::realtime_qos(0.03, 0.5));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (w.matched() < 1 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    formation::msg::Command bad;
+    bad.robot_id(0);
+    bad.input({std::nan(""), 1.0});
+    for (int i = 0; i < 300; ++i) {  // 3 s
+      bad.step(1000000 + i);
+      if (w.write(bad)) ++sent;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << read_file(dir + "/out.txt");
+  const auto plant = nlohmann::json::parse(read_file(dir + "/nan/logs/plant0.stats.json"));
+  EXPECT_GT(plant["invalid_commands"].get<long>(), 0) << "sent " << sent;
+  EXPECT_LE(plant["invalid_commands"].get<long>(), sent);
+  const auto s = summary(dir + "/nan");
+  EXPECT_GE(s["invalid_samples_dropped"].get<long>(), plant["invalid_commands"].get<long>());
+  EXPECT_LT(s["final_formation_error"].get<double>(), 0.05);
+  fs::remove_all(dir);
 }
 
 TEST(FormationRun, RealtimeConvergesOnTheDefaultScenario) {
