@@ -13,6 +13,7 @@
 
 #include "core/control/agent.hpp"
 #include "core/graph.hpp"
+#include "core/sim/runtime.hpp"
 #include "core/sim/simulator.hpp"
 #include "dds/convert.hpp"
 #include "dds/node.hpp"
@@ -39,8 +40,8 @@ struct Box {
   void store(const Msg& m, bool lockstep, Valid valid) {
     ++received;
     if (!valid(m)) {
-      ++invalid;  // dropped, never used
-      return;
+      ++invalid;  // never used: realtime drops it here; lockstep passes it on to the runtime,
+      if (!lockstep) return;  // which refuses non-finite data exactly as `formation sim` does
     }
     if (lockstep) {
       by_step[m.step()] = m;
@@ -149,6 +150,10 @@ int run(const NodeOptions& options) {
   std::vector<int> matched_neighbour_writers;
   for (const auto& r : neighbour_readers) matched_neighbour_writers.push_back(r->matched());
 
+  AgentRuntime runtime(id, scenario::make_agent(sc, id), neighbours, weights,
+                       scenario::make_agent_links(sc, id), scenario::make_network_options(sc),
+                       plant_model->input_dim());
+  std::vector<AgentShared> shares(neighbours.size());
   const long steps = sc.steps();
   std::vector<NeighbourTerm> terms;
   terms.reserve(neighbours.size());
@@ -207,7 +212,9 @@ int run(const NodeOptions& options) {
     PlantState x;
     state_of(pm, x);
     const PlantOutput output = output_of(pm);
-    const AgentShared shared = agent->share(leader, output);
+    // lockstep: the same runtime as `formation sim` decides what the links deliver.
+    const AgentShared shared =
+        lockstep ? runtime.share(k, leader, PlantSample{x, output}) : agent->share(leader, output);
 
     msg::AgentState sm = to_msg(shared, id, k, t);
     sm.sample_time_s(pm.sample_time_s());
@@ -231,9 +238,8 @@ int run(const NodeOptions& options) {
       }
       std::lock_guard<std::mutex> lock(node.mutex());
       for (std::size_t j = 0; j < neighbours.size(); ++j) {
-        const AgentShared s = from_msg(neighbour_box[j].by_step[k]);
+        shares[j] = from_msg(neighbour_box[j].by_step[k]);
         neighbour_box[j].by_step.erase(k);
-        terms.push_back({weights[j], s.formation_error()});
       }
     } else {
       std::lock_guard<std::mutex> lock(node.mutex());
@@ -249,7 +255,9 @@ int run(const NodeOptions& options) {
           if (sc.stale_neighbour == "halt") halt = true;
           if (sc.stale_neighbour == "drop" || !have_neighbour[j]) continue;
         }
-        if (have_neighbour[j]) terms.push_back({weights[j], from_msg(last_neighbour[j]).formation_error()});
+        if (have_neighbour[j]) {
+          terms.push_back({weights[j], from_msg(last_neighbour[j]).formation_error(), std::nullopt});
+        }
       }
     }
 
@@ -260,7 +268,12 @@ int run(const NodeOptions& options) {
     cm.sample_time_s(pm.sample_time_s());
     Vec2 command = Vec2::Zero();
     PlantInput input = PlantInput::Zero(plant_model->input_dim());
-    if (!halt) {
+    if (lockstep) {
+      const CommandSample c = runtime.compute(k, shares);
+      command = c.command;
+      input = c.input;
+      halt = c.halted;
+    } else if (!halt) {
       command = agent->consensus_command(shared, terms);
       input = agent->plant_input(t, x, command);
       if (!input.allFinite()) {
@@ -289,7 +302,27 @@ int run(const NodeOptions& options) {
     }
   }
 
-  long invalid = leader_box.invalid + plant_box.invalid;
+  long invalid = leader_box.invalid + plant_box.invalid + runtime.invalid_samples();
+  // links.csv rows: lockstep from the link model (as `formation sim`), realtime from what
+  // DDS delivered (neighbours publish every step, so a missing step is a lost sample).
+  nlohmann::json link_rows = nlohmann::json::array();
+  for (std::size_t j = 0; j < neighbours.size(); ++j) {
+    if (lockstep) {
+      const auto& l = runtime.neighbour_link(j);
+      const auto& c = l.counters();
+      link_rows.push_back({{"from", neighbours[j]}, {"to", id}, {"sent", c.sent}, {"delivered", c.delivered},
+                           {"dropped", c.dropped}, {"delayed", c.delayed},
+                           {"age_mean_s", l.age_mean_steps() * sc.dt_s},
+                           {"age_p50_s", l.age_percentile_steps(50) * sc.dt_s},
+                           {"age_p99_s", l.age_percentile_steps(99) * sc.dt_s}});
+    } else {
+      const auto& b = neighbour_box[j];
+      const long sent = std::max<long>(b.latest_step + 1, b.received);
+      link_rows.push_back({{"from", neighbours[j]}, {"to", id}, {"sent", sent}, {"delivered", b.received},
+                           {"dropped", sent - b.received}, {"delayed", 0}, {"age_mean_s", b.age_s.mean()},
+                           {"age_p50_s", b.age_s.percentile(50)}, {"age_p99_s", b.age_s.percentile(99)}});
+    }
+  }
   nlohmann::json links = nlohmann::json::array();
   for (std::size_t j = 0; j < neighbours.size(); ++j) {
     invalid += neighbour_box[j].invalid;
@@ -311,6 +344,7 @@ int run(const NodeOptions& options) {
                      {"plant_age_p50_s", plant_box.age_s.percentile(50)},
                      {"plant_age_p99_s", plant_box.age_s.percentile(99)},
                      {"links", links},
+                     {"link_rows", link_rows},
                      {"in_neighbours", neighbours},
                      {"agent_state_readers_matched", matched_state_readers},
                      {"neighbour_writers_matched", matched_neighbour_writers}};

@@ -137,7 +137,14 @@ def run_command(cmd: list[str], timeout_s: float) -> tuple[int, str, float]:
     except KeyboardInterrupt:
         stop_group(signal.SIGINT)
         raise
-    return proc.returncode, out or "", time.monotonic() - t0
+    wall = time.monotonic() - t0
+    if proc.returncode != 0:
+        # The launcher's children die with it (PR_SET_PDEATHSIG); make sure of it anyway.
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+    return proc.returncode, out or "", wall
 
 
 def failing_logs(output: str, run_dir: Path) -> list[Path]:
@@ -153,6 +160,20 @@ def failing_logs(output: str, run_dir: Path) -> list[Path]:
             p = run_dir / "logs" / (line.split()[0] + ".log")
             if p.is_file() and p not in logs:
                 logs.append(p)
+    if not logs:
+        # Nobody blamed (e.g. the launcher itself died): the logs that report a problem.
+        marks = ("[error]", "[critical]", "Assertion", "terminate called", "Segmentation", "[warning]")
+        for p in sorted((run_dir / "logs").glob("*.log")):
+            if p.name == "launcher.log":
+                continue
+            try:
+                text = p.read_text(errors="replace")
+            except OSError:
+                continue
+            if any(m in text for m in marks):
+                logs.append(p)
+            if len(logs) >= 3:
+                break
     return logs
 
 
@@ -188,7 +209,9 @@ def one_run(mode: str, n: int, args, domain: int, work: Path, label: str) -> dic
         msg = [f"bench_run: {label} failed ({problem})",
                f"  command (in {ROOT}):", f"    {shown}",
                "  output:", "\n".join("    " + l for l in output.strip().splitlines()[-20:]) or "    (none)",
-               f"  tail of {out / 'logs' / 'launcher.log'}:", tail(out / "logs" / "launcher.log")]
+               f"  tail of {out / 'logs' / 'launcher.log'}:",
+               tail(out / "logs" / "launcher.log") if (out / "logs" / "launcher.log").is_file()
+               else "    (not written: the launcher writes it while shutting down, so it died before that)"]
         for p in failing_logs(output, out):
             msg += [f"  tail of {p}:", tail(p)]
         msg.append(f"  run directory kept: {out}")

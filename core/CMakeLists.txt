@@ -12,6 +12,7 @@ add_library(formation_core STATIC
   metrics/metrics.cpp
   sim/simulator.cpp
   network/link_model.cpp
+  sim/runtime.cpp
 )
 target_include_directories(formation_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(formation_core PUBLIC Eigen3::Eigen)

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <ctime>
 #include <fstream>
@@ -135,8 +136,8 @@ void RunRecorder::record(const StepRecord& step, bool write_rows, bool applied) 
     line_ += ',';
     line_ += std::to_string(i);
     for (double v : {r.output.position.x(), r.output.position.y(), r.output.heading_rad,
-                     r.output.velocity.x(), r.output.velocity.y(), r.shared.desired.p.x(),
-                     r.shared.desired.p.y(), r.command.x(), r.command.y()}) {
+                     r.output.velocity.x(), r.output.velocity.y(), r.desired.p.x(),
+                     r.desired.p.y(), r.command.x(), r.command.y()}) {
       line_ += ',';
       append(line_, v);
     }
@@ -158,6 +159,56 @@ void RunRecorder::record(const StepRecord& step, bool write_rows, bool applied) 
   }
   line_ += '\n';
   std::fwrite(line_.data(), 1, line_.size(), metrics_);
+}
+
+LinkTotals write_links_csv(const fs::path& dir, const std::vector<LinkRow>& rows) {
+  std::ofstream out(dir / "links.csv");
+  out << "from,to,sent,delivered,dropped,delayed,delivery_ratio,age_mean_s,age_p50_s,age_p99_s\n";
+  LinkTotals t;
+  std::uint64_t sent = 0;
+  std::uint64_t delivered = 0;
+  double age_sum = 0.0;
+  for (const LinkRow& r : rows) {
+    const double ratio = r.sent ? static_cast<double>(r.delivered) / static_cast<double>(r.sent) : 1.0;
+    out << r.from << ',' << r.to << ',' << r.sent << ',' << r.delivered << ',' << r.dropped << ','
+        << r.delayed << ',' << format_double(ratio) << ',' << format_double(r.age_mean_s) << ','
+        << format_double(r.age_p50_s) << ',' << format_double(r.age_p99_s) << '\n';
+    sent += r.sent;
+    delivered += r.delivered;
+    age_sum += r.age_mean_s;
+    t.age_p99_s = std::max(t.age_p99_s, r.age_p99_s);
+  }
+  if (sent) t.delivery_ratio = static_cast<double>(delivered) / static_cast<double>(sent);
+  if (!rows.empty()) t.age_mean_s = age_sum / static_cast<double>(rows.size());
+  return t;
+}
+
+void add_link_totals(const fs::path& dir, const LinkTotals& t) {
+  nlohmann::json j;
+  {
+    std::ifstream in(dir / "summary.json");
+    j = nlohmann::json::parse(in, nullptr, false);
+  }
+  if (j.is_discarded()) return;
+  j["delivery_ratio"] = t.delivery_ratio;
+  j["age_mean_s"] = t.age_mean_s;
+  j["age_p99_s"] = t.age_p99_s;
+  write_text(dir / "summary.json", j.dump(2) + "\n");
+}
+
+std::vector<LinkRow> link_rows(const Simulator& sim, double dt_s) {
+  std::vector<LinkRow> rows;
+  for (int i = 0; i < sim.robot_count(); ++i) {
+    const AgentRuntime& a = sim.agent_runtime(i);
+    for (std::size_t k = 0; k < a.in_neighbours().size(); ++k) {
+      const auto& link = a.neighbour_link(k);
+      const auto& c = link.counters();
+      rows.push_back({a.in_neighbours()[k], i, c.sent, c.delivered, c.dropped, c.delayed,
+                      link.age_mean_steps() * dt_s, static_cast<double>(link.age_percentile_steps(50)) * dt_s,
+                      static_cast<double>(link.age_percentile_steps(99)) * dt_s});
+    }
+  }
+  return rows;
 }
 
 std::string summary_json(const Summary& s, double wall_time_s) {

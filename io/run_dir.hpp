@@ -4,6 +4,7 @@
 /// `formation run` both write it through RunRecorder, so every tool reads either.
 
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -60,6 +61,31 @@ class RunRecorder {
   std::vector<PlantInput> inputs_;
   std::string line_;
 };
+
+/// One row of links.csv: an in-link of an agent (a neighbour's agent_state).
+struct LinkRow {
+  int from = 0;
+  int to = 0;
+  std::uint64_t sent = 0;
+  std::uint64_t delivered = 0;
+  std::uint64_t dropped = 0;
+  std::uint64_t delayed = 0;
+  double age_mean_s = 0.0;
+  double age_p50_s = 0.0;
+  double age_p99_s = 0.0;
+};
+/// Writes links.csv and returns the aggregate {delivery_ratio, age_mean_s, age_p99_s} for
+/// summary.json (age_p99_s: the worst link's p99).
+struct LinkTotals {
+  double delivery_ratio = 1.0;
+  double age_mean_s = 0.0;
+  double age_p99_s = 0.0;
+};
+LinkTotals write_links_csv(const std::filesystem::path& dir, const std::vector<LinkRow>& rows);
+/// Adds delivery_ratio, age_mean_s, age_p99_s to RUN_DIR/summary.json.
+void add_link_totals(const std::filesystem::path& dir, const LinkTotals& totals);
+/// Rows of every in-link of a finished simulation.
+std::vector<LinkRow> link_rows(const Simulator& sim, double dt_s);
 
 /// summary.json text for a summary (keys documented in configs/README.md).
 std::string summary_json(const Summary& summary, double wall_time_s);

@@ -120,6 +120,7 @@ int run_sim(const SimOptions& o) {
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     summary = recorder.finish(wall);
+    io::add_link_totals(dir, io::write_links_csv(dir, io::link_rows(sim, sc.dt_s)));
     if (!o.quiet) print_summary(summary, wall, dir);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "formation sim: %s\n", e.what());

@@ -542,6 +542,20 @@ int run_distributed(const RunOptions& o) {
     return exit_code;
   }
   merge_stats(dir, o, domain, matched_s, sc.steps(), pss);
+  {
+    // links.csv from the agents' link rows, in the order `formation sim` writes them.
+    std::vector<io::LinkRow> rows;
+    for (int i = 0; i < n; ++i) {
+      std::ifstream in(dir / "logs" / ("agent" + std::to_string(i) + ".stats.json"));
+      const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+      if (j.is_discarded() || !j.contains("link_rows")) continue;
+      for (const auto& r : j["link_rows"]) {
+        rows.push_back({r["from"], r["to"], r["sent"], r["delivered"], r["dropped"], r["delayed"],
+                        r["age_mean_s"], r["age_p50_s"], r["age_p99_s"]});
+      }
+    }
+    io::add_link_totals(dir, io::write_links_csv(dir, rows));
+  }
   if (!o.quiet) print_run_summary(dir);
   std::fflush(stdout);
   if (o.plot) return run_plot(dir.string(), 5);

@@ -1,7 +1,7 @@
 // formation-monitor: hears the leader and every robot, computes the same metrics as
 // `formation sim` (shared code) and writes the run directory. Prints one progress line per
-// second unless --quiet. lockstep: records every step once all its commands are in (each
-// command carries the plant output and desired position it was computed from); realtime:
+// second unless --quiet. lockstep: records every step once its plant states and commands are
+// in (positions from the plants, desired positions from the leader: the truth); realtime:
 // samples the newest plant states, commands and leader state at the control rate.
 
 #include <spdlog/spdlog.h>
@@ -32,6 +32,7 @@ constexpr long kProgressEvery = 32;  // steps between progress reports to the le
 struct Inbox {
   std::map<long long, msg::LeaderState> leader;
   std::vector<std::map<long long, msg::Command>> commands;
+  std::vector<std::map<long long, msg::PlantState>> plants;
   msg::LeaderState leader_latest;
   long long leader_latest_step = -1;
   std::vector<msg::Command> command_latest;
@@ -64,6 +65,7 @@ int run(const NodeOptions& options, bool quiet) {
 
   Inbox inbox;
   inbox.commands.resize(n);
+  inbox.plants.resize(n);
   inbox.command_latest.resize(n);
   inbox.plant_latest.resize(n);
   inbox.plant_latest_step.assign(n, -1);
@@ -95,26 +97,26 @@ int run(const NodeOptions& options, bool quiet) {
           {
             std::lock_guard<std::mutex> lock(node.mutex());
             ++inbox.received;
-            if (!is_valid(m, input_dim)) {
-              ++inbox.invalid;
-            } else if (lockstep) {
+            if (!is_valid(m, input_dim)) ++inbox.invalid;
+            if (lockstep) {
               inbox.commands[i][m.step()] = m;
-            } else {
+            } else if (is_valid(m, input_dim)) {
               inbox.command_latest[i] = m;
             }
           }
           if (lockstep) node.notify_step(m.step());
         }));
-    if (!lockstep) {
+    {
       plant_readers.push_back(std::make_unique<Reader<msg::PlantStatePubSubType>>(
           node.participant(), plant_state_topic(i), qos,
           [&, i, state_dim](const msg::PlantState& m, const auto&) {
             {
               std::lock_guard<std::mutex> lock(node.mutex());
               ++inbox.received;
-              if (!is_valid(m, state_dim)) {
-                ++inbox.invalid;
-              } else if (m.step() > inbox.plant_latest_step[i]) {
+              if (!is_valid(m, state_dim)) ++inbox.invalid;
+              if (lockstep) {
+                inbox.plants[i][m.step()] = m;  // recorded as is, like `formation sim` does
+              } else if (is_valid(m, state_dim) && m.step() > inbox.plant_latest_step[i]) {
                 inbox.plant_latest[i] = m;
                 inbox.plant_latest_step[i] = m.step();
               }
@@ -139,7 +141,7 @@ int run(const NodeOptions& options, bool quiet) {
     if (leader_reader.matched() < 1) s += " formation/leader";
     for (int i = 0; i < n; ++i) {
       if (command_readers[i]->matched() < 1) s += " " + command_topic(i);
-      if (!lockstep && plant_readers[i]->matched() < 1) s += " " + plant_state_topic(i);
+      if (plant_readers[i]->matched() < 1) s += " " + plant_state_topic(i);
     }
     return s;
   };
@@ -170,6 +172,9 @@ int run(const NodeOptions& options, bool quiet) {
             for (const auto& c : inbox.commands) {
               if (!c.count(k)) return false;
             }
+            for (const auto& p : inbox.plants) {
+              if (!p.count(k)) return false;
+            }
             return true;
           },
           options.step_timeout_s);
@@ -185,12 +190,10 @@ int run(const NodeOptions& options, bool quiet) {
         const msg::Command c = inbox.commands[i][k];
         inbox.commands[i].erase(k);
         RobotRecord& r = rec.robots[i];
-        r.output.position = Vec2(c.x_m(), c.y_m());
-        r.output.velocity = Vec2(c.vx_mps(), c.vy_mps());
-        r.output.heading_rad = c.theta_rad();
-        r.shared.p = r.output.position;
-        r.shared.v = r.output.velocity;
-        r.shared.desired.p = Vec2(c.xd_m(), c.yd_m());
+        // The truth: the plant's own state and the desired state from the leader's.
+        r.output = output_of(inbox.plants[i][k]);
+        inbox.plants[i].erase(k);
+        r.desired = agents[i]->desired(rec.leader);
         r.command = Vec2(c.ux(), c.uy());
         r.input.resize(static_cast<Eigen::Index>(c.input().size()));
         for (std::size_t j = 0; j < c.input().size(); ++j) r.input(static_cast<Eigen::Index>(j)) = c.input()[j];
@@ -207,7 +210,7 @@ int run(const NodeOptions& options, bool quiet) {
       for (int i = 0; i < n; ++i) {
         RobotRecord& r = rec.robots[i];
         if (inbox.plant_latest_step[i] >= 0) r.output = output_of(inbox.plant_latest[i]);
-        r.shared = agents[i]->share(rec.leader, r.output);
+        r.desired = agents[i]->desired(rec.leader);
         const msg::Command& c = inbox.command_latest[i];
         r.command = Vec2(c.ux(), c.uy());
         r.input = PlantInput::Zero(plants[i]->input_dim());
@@ -218,7 +221,7 @@ int run(const NodeOptions& options, bool quiet) {
     }
     for (int i = 0; i < n; ++i) {
       positions[i] = rec.robots[i].output.position;
-      desired[i] = rec.robots[i].shared.desired.p;
+      desired[i] = rec.robots[i].desired.p;
     }
     rec.metrics = compute_step_metrics(positions, desired, edges);
     recorder.record(rec, k % sc.output_every == 0 || k == steps, k < steps);

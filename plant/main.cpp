@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/model/plant.hpp"
+#include "core/sim/runtime.hpp"
 #include "core/sim/simulator.hpp"
 #include "dds/convert.hpp"
 #include "dds/node.hpp"
@@ -68,8 +69,8 @@ int run(const NodeOptions& options) {
         if (lockstep) node.notify_step(c.step());
       });
 
-  // lockstep: agent i reads the state; realtime: the monitor reads it too.
-  const int expected_readers = lockstep ? 1 : 2;
+  // Agent i and the monitor read the state.
+  const int expected_readers = 2;
   if (!node.await_start(
           [&] { return writer.matched() >= expected_readers && reader.matched() >= 1; },
           [&] {
@@ -88,6 +89,7 @@ int run(const NodeOptions& options) {
     writer.write(m);
   };
   PlantInput u = PlantInput::Zero(input_dim);
+  PlantRuntime runtime(scenario::make_command_link(sc, id), id, scenario::make_network_options(sc), input_dim);
   long halts = 0;
   long applied_commands = 0;
   Samples latency_s;
@@ -113,7 +115,13 @@ int run(const NodeOptions& options) {
         inbox.commands.erase(k);
       }
       if (c.halted()) ++halts;
-      for (int j = 0; j < input_dim; ++j) u(j) = c.input()[j];
+      CommandSample sample;
+      sample.command = Vec2(c.ux(), c.uy());
+      sample.input = PlantInput::Zero(input_dim);
+      for (int j = 0; j < input_dim; ++j) sample.input(j) = c.input()[j];
+      sample.halted = c.halted();
+      // The command link decides, as in `formation sim`, which command is held this step.
+      u = runtime.input_for(k, sample);
       x = rk4_step(*plant, t, x, u, sc.dt_s, static_cast<int>(sc.substeps));
       ++applied_commands;
     } else {

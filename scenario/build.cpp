@@ -1,6 +1,9 @@
 #include "scenario/build.hpp"
 
+#include <algorithm>
 #include <stdexcept>
+
+#include "core/graph.hpp"
 
 #include "core/model/plants.hpp"
 
@@ -76,6 +79,56 @@ std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& l) {
   throw std::invalid_argument("unknown trajectory '" + l.trajectory + "'");
 }
 
+namespace {
+
+LinkConfig kind_default(const Scenario& sc, const std::string& kind) {
+  return sc.network.applies(kind) ? sc.network.defaults.to_link_config() : LinkConfig{};
+}
+
+const LinkOverride* find_override(const Scenario& sc, const std::string& kind, long from, long to) {
+  for (const LinkOverride& o : sc.network.links) {
+    if (o.kind == kind && o.to == to && (kind != "neighbour" || o.from == from)) return &o;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+AgentRuntime::Links make_agent_links(const Scenario& sc, int i) {
+  AgentRuntime::Links links;
+  const LinkOverride* o = find_override(sc, "leader", -1, i);
+  links.leader = o ? o->fault.to_link_config() : kind_default(sc, "leader");
+  o = find_override(sc, "plant", -1, i);
+  links.plant = o ? o->fault.to_link_config() : kind_default(sc, "plant");
+  for (int j : in_neighbours(sc.adjacency, i)) {
+    if (j == i) continue;
+    o = find_override(sc, "neighbour", j, i);
+    LinkConfig c = o ? o->fault.to_link_config() : kind_default(sc, "neighbour");
+    // A partition cuts every link between its robots and the others (both ways) for a window.
+    for (const Partition& p : sc.network.partitions) {
+      const bool in_i = std::find(p.robots.begin(), p.robots.end(), i) != p.robots.end();
+      const bool in_j = std::find(p.robots.begin(), p.robots.end(), j) != p.robots.end();
+      if (in_i != in_j) c.outages.push_back({p.start_s, p.end_s});
+    }
+    links.neighbours.push_back(c);
+  }
+  return links;
+}
+
+LinkConfig make_command_link(const Scenario& sc, int i) {
+  const LinkOverride* o = find_override(sc, "command", -1, i);
+  return o ? o->fault.to_link_config() : kind_default(sc, "command");
+}
+
+NetworkOptions make_network_options(const Scenario& sc) {
+  NetworkOptions n;
+  n.seed = sc.seed;
+  n.dt_s = sc.dt_s;
+  n.symmetric_delay = sc.network.symmetric_delay;
+  n.on_loss = sc.network.on_loss == "drop" ? LossPolicy::kDrop : LossPolicy::kHold;
+  return n;
+}
+
 SimSetup make_sim_setup(const Scenario& sc) {
   SimSetup s;
   s.adjacency = sc.adjacency;
@@ -84,11 +137,14 @@ SimSetup make_sim_setup(const Scenario& sc) {
   s.dt_s = sc.dt_s;
   s.substeps = static_cast<int>(sc.substeps);
   s.steps = sc.steps();
+  s.network = make_network_options(sc);
   for (int i = 0; i < sc.robot_count; ++i) {
     RobotSetup r;
     r.plant = make_plant(sc, i);
     r.agent = make_agent(sc, i);
     r.initial_pose = sc.initial_poses.at(i);
+    r.links = make_agent_links(sc, i);
+    r.command_link = make_command_link(sc, i);
     s.robots.push_back(std::move(r));
   }
   return s;

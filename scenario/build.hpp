@@ -7,6 +7,7 @@
 #include "core/control/agent.hpp"
 #include "core/model/plant.hpp"
 #include "core/signal.hpp"
+#include "core/sim/runtime.hpp"
 #include "core/sim/simulator.hpp"
 #include "core/trajectory.hpp"
 #include "scenario/scenario.hpp"
@@ -19,6 +20,10 @@ std::unique_ptr<Plant> make_plant(const Scenario& scenario, int robot);
 std::unique_ptr<Tracker> make_tracker(const Scenario& scenario, int robot);
 std::unique_ptr<AgentController> make_agent(const Scenario& scenario, int robot);
 std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& leader);
+/// The links into agent `robot` (neighbour links in in-neighbour order) and into its plant.
+AgentRuntime::Links make_agent_links(const Scenario& scenario, int robot);
+LinkConfig make_command_link(const Scenario& scenario, int robot);
+NetworkOptions make_network_options(const Scenario& scenario);
 SimSetup make_sim_setup(const Scenario& scenario);
 
 }  // namespace formation::scenario

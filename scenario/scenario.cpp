@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -310,6 +311,118 @@ void read_consensus(MapReader& root, Scenario& sc) {
   c.finish();
 }
 
+LinkFaultConfig read_link_fault(MapReader& m, const LinkFaultConfig& base) {
+  LinkFaultConfig f = base;
+  f.delay_s = m.number("delay_s", base.delay_s, Range::closed(0.0, 3600.0));
+  f.jitter = m.choice("jitter", base.jitter, {"none", "uniform", "normal", "exponential"});
+  f.jitter_s = m.number("jitter_s", base.jitter_s, Range::closed(0.0, 3600.0));
+  f.loss = m.choice("loss", base.loss, {"none", "bernoulli", "gilbert_elliott"});
+  const Range prob = Range::closed(0.0, 1.0);
+  f.loss_p = m.number("loss_p", base.loss_p, prob);
+  f.ge_p_fail = m.number("ge_p_fail", base.ge_p_fail, prob);
+  f.ge_p_recover = m.number("ge_p_recover", base.ge_p_recover, prob);
+  f.ge_loss_good = m.number("ge_loss_good", base.ge_loss_good, prob);
+  f.ge_loss_bad = m.number("ge_loss_bad", base.ge_loss_bad, prob);
+  f.reorder = m.boolean("reorder", base.reorder);
+  if (m.has("outages")) {
+    const YAML::Node o = m.node("outages");
+    const std::string path = m.path_of("outages");
+    if (!o.IsSequence()) fail_at(o, path, *m.source(), "expected a list of {start_s, end_s}");
+    f.outages.clear();
+    for (std::size_t i = 0; i < o.size(); ++i) {
+      MapReader w(o[i], path + "." + std::to_string(i), m.source());
+      TimeWindow tw;
+      tw.start_s = w.number("start_s", Range::non_negative());
+      tw.end_s = w.number("end_s", Range::non_negative());
+      if (tw.end_s < tw.start_s) w.fail("end_s", "must be >= start_s");
+      w.finish();
+      f.outages.push_back(tw);
+    }
+  } else {
+    m.node("outages");
+  }
+  return f;
+}
+
+void read_network(MapReader& root, Scenario& sc) {
+  MapReader m = root.map("network", true);
+  NetworkConfig& net = sc.network;
+  net.defaults = read_link_fault(m, LinkFaultConfig{});
+  if (m.has("applies_to")) {
+    const YAML::Node a = m.node("applies_to");
+    const std::string path = m.path_of("applies_to");
+    net.applies_to.clear();
+    if (a.IsScalar() && a.Scalar() == "all") {
+      net.applies_to = {"neighbour", "leader", "plant", "command"};
+    } else {
+      if (!a.IsSequence()) fail_at(a, path, *m.source(), "expected 'all' or a list of neighbour, leader, plant, command");
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::string k = a[i].IsScalar() ? a[i].Scalar() : "";
+        if (k != "neighbour" && k != "leader" && k != "plant" && k != "command") {
+          fail_at(a[i], path + "." + std::to_string(i), *m.source(),
+                  "unknown link kind '" + k + "': expected neighbour, leader, plant or command");
+        }
+        net.applies_to.push_back(k);
+      }
+    }
+  } else {
+    m.node("applies_to");
+  }
+  net.symmetric_delay = m.boolean("symmetric_delay", false);
+  net.on_loss = m.choice("on_loss", "hold", {"hold", "drop"});
+  const long n = sc.robot_count;
+  if (m.has("links")) {
+    const YAML::Node l = m.node("links");
+    const std::string path = m.path_of("links");
+    if (!l.IsSequence()) fail_at(l, path, *m.source(), "expected a list of link overrides");
+    for (std::size_t i = 0; i < l.size(); ++i) {
+      MapReader lm(l[i], path + "." + std::to_string(i), m.source());
+      LinkOverride o;
+      o.kind = lm.choice("kind", "neighbour", {"neighbour", "leader", "plant", "command"});
+      const Range robot = Range::closed(0, static_cast<double>(n - 1));
+      if (o.kind == "neighbour") o.from = lm.integer("from", robot);
+      o.to = lm.integer("to", robot);
+      if (o.kind == "neighbour" && sc.adjacency(o.to, o.from) == 0.0) {
+        lm.fail("from", "robot " + std::to_string(o.to) + " does not hear robot " + std::to_string(o.from) +
+                            " (a_" + std::to_string(o.to) + std::to_string(o.from) + " = 0): no such link");
+      }
+      o.fault = read_link_fault(lm, LinkFaultConfig{});
+      lm.finish();
+      net.links.push_back(o);
+    }
+  } else {
+    m.node("links");
+  }
+  if (m.has("partitions")) {
+    const YAML::Node p = m.node("partitions");
+    const std::string path = m.path_of("partitions");
+    if (!p.IsSequence()) fail_at(p, path, *m.source(), "expected a list of {robots, start_s, end_s}");
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      MapReader pm(p[i], path + "." + std::to_string(i), m.source());
+      Partition part;
+      const YAML::Node r = pm.node("robots");
+      if (!r.IsSequence() || r.size() == 0) pm.fail("robots", "expected a non-empty list of robot indices");
+      for (std::size_t k = 0; k < r.size(); ++k) {
+        part.robots.push_back(static_cast<long>(read_number(r[k], pm.path_of("robots") + "." + std::to_string(k),
+                                                            *m.source(), Range::closed(0, static_cast<double>(n - 1)))));
+      }
+      part.start_s = pm.number("start_s", Range::non_negative());
+      part.end_s = pm.number("end_s", Range::non_negative());
+      if (part.end_s < part.start_s) pm.fail("end_s", "must be >= start_s");
+      pm.finish();
+      net.partitions.push_back(part);
+    }
+  } else {
+    m.node("partitions");
+  }
+  m.finish();
+  try {
+    validate_link_config(net.defaults.to_link_config());
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError(sc.file + ": network: " + e.what());
+  }
+}
+
 void check_information_flow(const Scenario& sc) {
   if (sc.consensus.kp == 0.0) {
     if (sc.robot_count > 1 && !is_connected(sc.adjacency)) {
@@ -325,6 +438,38 @@ void check_information_flow(const Scenario& sc) {
 }
 
 }  // namespace
+
+LinkConfig LinkFaultConfig::to_link_config() const {
+  LinkConfig c;
+  if (jitter == "none") {
+    c.delay.kind = delay_s > 0.0 ? DelayModel::Kind::kConstant : DelayModel::Kind::kNone;
+  } else if (jitter == "uniform") {
+    c.delay.kind = DelayModel::Kind::kUniform;
+  } else if (jitter == "normal") {
+    c.delay.kind = DelayModel::Kind::kNormal;
+  } else {
+    c.delay.kind = DelayModel::Kind::kExponential;
+  }
+  c.delay.delay_s = delay_s;
+  c.delay.jitter_s = jitter_s;
+  if (loss == "bernoulli") {
+    c.loss.kind = LossModel::Kind::kBernoulli;
+    c.loss.p = loss_p;
+  } else if (loss == "gilbert_elliott") {
+    c.loss.kind = LossModel::Kind::kGilbertElliott;
+    c.loss.p_fail = ge_p_fail;
+    c.loss.p_recover = ge_p_recover;
+    c.loss.loss_good = ge_loss_good;
+    c.loss.loss_bad = ge_loss_bad;
+  }
+  c.reorder = reorder;
+  c.outages = outages;
+  return c;
+}
+
+bool NetworkConfig::applies(const std::string& kind) const {
+  return std::find(applies_to.begin(), applies_to.end(), kind) != applies_to.end();
+}
 
 long Scenario::steps() const { return std::lround(duration_s / dt_s); }
 
@@ -385,6 +530,7 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   read_formation(top, sc);
   read_leader(top, sc);
   read_consensus(top, sc);
+  read_network(top, sc);
   check_information_flow(sc);
 
   MapReader rt = top.map("realtime", true);
@@ -425,6 +571,25 @@ void emit_signal(YAML::Emitter& e, const char* key, const SignalConfig& s) {
       << YAML::Key << "terms" << YAML::Value << s.terms;
   }
   e << YAML::EndMap;
+}
+
+void emit_link_fault(YAML::Emitter& e, const LinkFaultConfig& f) {
+  e << YAML::Key << "delay_s" << YAML::Value << f.delay_s;
+  e << YAML::Key << "jitter" << YAML::Value << f.jitter;
+  e << YAML::Key << "jitter_s" << YAML::Value << f.jitter_s;
+  e << YAML::Key << "loss" << YAML::Value << f.loss;
+  e << YAML::Key << "loss_p" << YAML::Value << f.loss_p;
+  e << YAML::Key << "ge_p_fail" << YAML::Value << f.ge_p_fail;
+  e << YAML::Key << "ge_p_recover" << YAML::Value << f.ge_p_recover;
+  e << YAML::Key << "ge_loss_good" << YAML::Value << f.ge_loss_good;
+  e << YAML::Key << "ge_loss_bad" << YAML::Value << f.ge_loss_bad;
+  e << YAML::Key << "reorder" << YAML::Value << f.reorder;
+  e << YAML::Key << "outages" << YAML::Value << YAML::BeginSeq;
+  for (const TimeWindow& w : f.outages) {
+    e << YAML::Flow << YAML::BeginMap << YAML::Key << "start_s" << YAML::Value << w.start_s
+      << YAML::Key << "end_s" << YAML::Value << w.end_s << YAML::EndMap;
+  }
+  e << YAML::EndSeq;
 }
 
 void emit_vec(YAML::Emitter& e, const char* key, const Vec2& v) {
@@ -552,6 +717,30 @@ std::string to_yaml(const Scenario& sc) {
     e << YAML::Key << "acceleration_feedforward" << YAML::Value
       << sc.consensus.acceleration_feedforward;
   }
+  e << YAML::EndMap;
+
+  const NetworkConfig& net = sc.network;
+  e << YAML::Key << "network" << YAML::Value << YAML::BeginMap;
+  emit_link_fault(e, net.defaults);
+  e << YAML::Key << "applies_to" << YAML::Value << YAML::Flow << net.applies_to;
+  e << YAML::Key << "symmetric_delay" << YAML::Value << net.symmetric_delay;
+  e << YAML::Key << "on_loss" << YAML::Value << net.on_loss;
+  e << YAML::Key << "links" << YAML::Value << YAML::BeginSeq;
+  for (const LinkOverride& o : net.links) {
+    e << YAML::BeginMap << YAML::Key << "kind" << YAML::Value << o.kind;
+    if (o.kind == "neighbour") e << YAML::Key << "from" << YAML::Value << o.from;
+    e << YAML::Key << "to" << YAML::Value << o.to;
+    emit_link_fault(e, o.fault);
+    e << YAML::EndMap;
+  }
+  e << YAML::EndSeq;
+  e << YAML::Key << "partitions" << YAML::Value << YAML::BeginSeq;
+  for (const Partition& p : net.partitions) {
+    e << YAML::Flow << YAML::BeginMap << YAML::Key << "robots" << YAML::Value << YAML::Flow << p.robots
+      << YAML::Key << "start_s" << YAML::Value << p.start_s << YAML::Key << "end_s" << YAML::Value
+      << p.end_s << YAML::EndMap;
+  }
+  e << YAML::EndSeq;
   e << YAML::EndMap;
 
   e << YAML::Key << "realtime" << YAML::Value << YAML::BeginMap;

@@ -11,6 +11,7 @@
 #include "core/control/consensus.hpp"
 #include "core/formation.hpp"
 #include "core/model/plants.hpp"
+#include "core/network/link_model.hpp"
 #include "core/types.hpp"
 #include "scenario/yaml_reader.hpp"
 
@@ -61,6 +62,46 @@ struct LeaderConfig {
   double initial_heading_rad = 0.0;     // heading while the leader stands still
 };
 
+/// Fault model of one link (or the default of a kind of link), as configured.
+struct LinkFaultConfig {
+  double delay_s = 0.0;
+  std::string jitter = "none";  // none | uniform | normal | exponential
+  double jitter_s = 0.0;
+  std::string loss = "none";    // none | bernoulli | gilbert_elliott
+  double loss_p = 0.0;
+  double ge_p_fail = 0.0;
+  double ge_p_recover = 1.0;
+  double ge_loss_good = 0.0;
+  double ge_loss_bad = 1.0;
+  bool reorder = true;
+  std::vector<TimeWindow> outages;
+  LinkConfig to_link_config() const;
+};
+
+/// A per-link override: kind neighbour (from -> to), or leader / plant / command of `to`.
+struct LinkOverride {
+  std::string kind = "neighbour";  // neighbour | leader | plant | command
+  long from = -1;
+  long to = 0;
+  LinkFaultConfig fault;
+};
+
+struct Partition {
+  std::vector<long> robots;
+  double start_s = 0.0;
+  double end_s = 0.0;
+};
+
+struct NetworkConfig {
+  LinkFaultConfig defaults;
+  std::vector<std::string> applies_to = {"neighbour", "leader", "plant", "command"};
+  bool symmetric_delay = false;
+  std::string on_loss = "hold";  // hold | drop
+  std::vector<LinkOverride> links;
+  std::vector<Partition> partitions;
+  bool applies(const std::string& kind) const;
+};
+
 struct Scenario {
   std::string file;  // where it was read from
   std::string name;
@@ -95,6 +136,7 @@ struct Scenario {
 
   LeaderConfig leader;
   ConsensusParams consensus;
+  NetworkConfig network;
 
   /// Realtime mode (formation run --mode realtime): input older than stale_timeout_s is stale.
   /// A stale neighbour is held (use its last state), dropped (its term leaves the sum) or halts

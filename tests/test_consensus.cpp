@@ -56,9 +56,9 @@ TEST(Consensus, OwnErrorOverrideOnlyEntersTheNeighbourSum) {
   ConsensusParams params;
   params.kp = 1.0;
   const ConsensusSelf self = make_self({1.0, 0.0}, {}, {0.0, 0.0}, {0.0, 0.0}, {});
-  const std::vector<NeighbourTerm> n = {{1.0, {0.0, 0.0}}};
   const Vec2 delayed(0.5, 0.0);
-  const Vec2 u = consensus_input(params, self, n, &delayed);
+  const std::vector<NeighbourTerm> n = {{1.0, {0.0, 0.0}, delayed}};
+  const Vec2 u = consensus_input(params, self, n);
   // -kp e_i uses the current error (1, 0); the sum uses the override: 1 (0 - 0.5)
   EXPECT_DOUBLE_EQ(u.x(), -1.0 - 0.5);
 }

@@ -5,7 +5,7 @@
 namespace formation {
 
 AgentController::AgentController(ConsensusParams params, Vec2 offset_m, bool rotate_formation,
-                                 std::unique_ptr<Tracker> tracker)
+                                 std::shared_ptr<const Tracker> tracker)
     : params_(params), offset_(offset_m), rotate_(rotate_formation), tracker_(std::move(tracker)) {
   if (!tracker_) throw std::invalid_argument("AgentController needs a tracker");
   if (!(params_.kp >= 0.0) || !(params_.kv >= 0.0)) {

@@ -24,7 +24,12 @@ class AgentController {
  public:
   /// params.kp is this agent's pinning gain. in_weights[k] = a_ij for in_neighbours[k].
   AgentController(ConsensusParams params, Vec2 offset_m, bool rotate_formation,
-                  std::unique_ptr<Tracker> tracker);
+                  std::shared_ptr<const Tracker> tracker);
+  /// Copies share the tracker: trackers are immutable (compute is const).
+  AgentController(const AgentController&) = default;
+
+  /// Desired state of this robot for a leader state, eq. (39).
+  DesiredState desired(const LeaderState& leader) const { return desired_state(leader, offset_, rotate_); }
 
   /// The consensus state is the robot's measured controlled point (seed 000 eq. 29, 38: after
   /// feedback linearisation the robot itself is the integrator the consensus law drives).
@@ -44,7 +49,7 @@ class AgentController {
   ConsensusParams params_;
   Vec2 offset_;
   bool rotate_;
-  std::unique_ptr<Tracker> tracker_;
+  std::shared_ptr<const Tracker> tracker_;  // shared by copies; immutable
 };
 
 }  // namespace formation

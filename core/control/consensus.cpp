@@ -15,11 +15,12 @@ const char* consensus_order_name(ConsensusOrder order) {
 }
 
 Vec2 consensus_input(const ConsensusParams& params, const ConsensusSelf& self,
-                     std::span<const NeighbourTerm> neighbours, const Vec2* own_error_in_sum) {
+                     std::span<const NeighbourTerm> neighbours) {
   const Vec2 e_i = self.p - self.desired.p;
-  const Vec2 e_i_sum = own_error_in_sum != nullptr ? *own_error_in_sum : e_i;
   Vec2 coupling = Vec2::Zero();
-  for (const NeighbourTerm& n : neighbours) coupling += n.weight * (n.formation_error - e_i_sum);
+  for (const NeighbourTerm& n : neighbours) {
+    coupling += n.weight * (n.formation_error - (n.own_error ? *n.own_error : e_i));
+  }
 
   if (params.order == ConsensusOrder::kSingle) {
     // seed 000 eq. (25)

@@ -1,6 +1,7 @@
 #pragma once
 /// Consensus layer of each agent (seed 000, section 4B-C).
 
+#include <optional>
 #include <span>
 #include <string>
 
@@ -31,19 +32,20 @@ struct ConsensusSelf {
   DesiredState desired;
 };
 
-/// One in-neighbour's contribution: weight a_ij and its formation error e_j = p_rj - p_rj^d.
+/// One in-neighbour's contribution: weight a_ij, its formation error e_j = p_rj - p_rj^d, and
+/// the agent's own error to pair it with in a_ij (e_j - e_i) (empty: the current e_i; the
+/// symmetric-delay model pairs a delayed e_j with e_i of the same step).
 struct NeighbourTerm {
   double weight = 0.0;
   Vec2 formation_error = Vec2::Zero();
+  std::optional<Vec2> own_error;
 };
 
 /// Seed 000 eq. (25) (single) or eq. (31) (double, plus the optional feed-forward):
 ///   single: u_i = p_i^d' - kp e_i + sum_j a_ij (e_j - e_i)
 ///   double: u_i = [p_i^d''] - kp e_i + sum_j a_ij (e_j - e_i) - kv (v_ri - p_i^d')
-/// with e_i = p_ri - p_ri^d. `own_error` overrides e_i inside the neighbour sum when the
-/// delay model needs the agent's own delayed error there (nullptr: use the current one).
+/// with e_i = p_ri - p_ri^d (inside the sum: each term's own_error when given).
 Vec2 consensus_input(const ConsensusParams& params, const ConsensusSelf& self,
-                     std::span<const NeighbourTerm> neighbours,
-                     const Vec2* own_error_in_sum = nullptr);
+                     std::span<const NeighbourTerm> neighbours);
 
 }  // namespace formation

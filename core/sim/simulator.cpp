@@ -21,22 +21,29 @@ Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
   }
 
   in_neighbours_.resize(n);
-  in_weights_.resize(n);
   states_.reserve(n);
+  agents_.reserve(n);
+  plants_.reserve(n);
   std::size_t max_degree = 0;
   for (int i = 0; i < n; ++i) {
-    const RobotSetup& r = setup_.robots[i];
+    RobotSetup& r = setup_.robots[i];
     if (!r.plant || !r.agent) throw std::invalid_argument("robot " + std::to_string(i) + " is incomplete");
+    std::vector<double> weights;
     for (int j : in_neighbours(setup_.adjacency, i)) {
       if (j == i) continue;
       in_neighbours_[i].push_back(j);
-      in_weights_[i].push_back(setup_.adjacency(i, j));
+      weights.push_back(setup_.adjacency(i, j));
     }
+    if (r.links.neighbours.empty()) r.links.neighbours.resize(in_neighbours_[i].size());
     max_degree = std::max(max_degree, in_neighbours_[i].size());
     states_.push_back(r.plant->initial_state(r.initial_pose));
+    // The runtime owns the controller from here on; robots[i].agent keeps a copy for desired().
+    agents_.emplace_back(i, std::make_unique<AgentController>(*r.agent), in_neighbours_[i], weights,
+                         r.links, setup_.network, r.plant->input_dim());
+    plants_.emplace_back(r.command_link, i, setup_.network, r.plant->input_dim());
   }
   edges_ = graph_edges(setup_.adjacency);
-  scratch_terms_.resize(max_degree);
+  scratch_shares_.resize(max_degree);
   positions_.resize(n);
   desired_positions_.resize(n);
   record_.robots.resize(n);
@@ -56,22 +63,20 @@ void Simulator::evaluate() {
     const RobotSetup& r = setup_.robots[i];
     rr.state = states_[i];
     rr.output = r.plant->output(t, states_[i]);
-    rr.shared = r.agent->share(record_.leader, rr.output);
+    rr.desired = r.agent->desired(record_.leader);
+    rr.shared = agents_[i].share(k_, record_.leader, PlantSample{states_[i], rr.output});
     positions_[i] = rr.output.position;
-    desired_positions_[i] = rr.shared.desired.p;
+    desired_positions_[i] = rr.desired.p;
   }
   for (int i = 0; i < n; ++i) {
     RobotRecord& rr = record_.robots[i];
     const std::size_t degree = in_neighbours_[i].size();
-    for (std::size_t k = 0; k < degree; ++k) {
-      const int j = in_neighbours_[i][k];
-      scratch_terms_[k].weight = in_weights_[i][k];
-      scratch_terms_[k].formation_error = record_.robots[j].shared.formation_error();
-    }
-    const AgentController& agent = *setup_.robots[i].agent;
-    rr.command = agent.consensus_command(
-        rr.shared, std::span<const NeighbourTerm>(scratch_terms_.data(), degree));
-    rr.input = agent.plant_input(t, states_[i], rr.command);
+    for (std::size_t k = 0; k < degree; ++k) scratch_shares_[k] = record_.robots[in_neighbours_[i][k]].shared;
+    const CommandSample c =
+        agents_[i].compute(k_, std::span<const AgentShared>(scratch_shares_.data(), degree));
+    rr.command = c.command;
+    rr.input = c.input;
+    rr.applied = plants_[i].input_for(k_, c);
   }
   record_.metrics = compute_step_metrics(positions_, desired_positions_, edges_);
 }
@@ -81,7 +86,7 @@ const StepRecord& Simulator::step() {
   evaluate();
   const double t = record_.t_s;
   for (int i = 0; i < robot_count(); ++i) {
-    states_[i] = rk4_step(*setup_.robots[i].plant, t, states_[i], record_.robots[i].input,
+    states_[i] = rk4_step(*setup_.robots[i].plant, t, states_[i], record_.robots[i].applied,
                           setup_.dt_s, setup_.substeps);
   }
   ++k_;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/control/agent.hpp"
+#include "core/sim/runtime.hpp"
 #include "core/metrics/metrics.hpp"
 #include "core/model/plant.hpp"
 #include "core/trajectory.hpp"
@@ -20,6 +21,8 @@ struct RobotSetup {
   std::unique_ptr<Plant> plant;
   std::unique_ptr<AgentController> agent;
   Pose2 initial_pose;
+  AgentRuntime::Links links;   // into agent i (neighbour links in in-neighbour order)
+  LinkConfig command_link;     // agent i -> plant i
 };
 
 struct SimSetup {
@@ -29,15 +32,18 @@ struct SimSetup {
   double dt_s = 0.01;
   int substeps = 1;
   long steps = 0;
+  NetworkOptions network;
   std::vector<RobotSetup> robots;
 };
 
 struct RobotRecord {
   PlantState state;
-  PlantOutput output;
-  AgentShared shared;
-  Vec2 command = Vec2::Zero();
-  PlantInput input;
+  PlantOutput output;      // the plant's true output at t_k
+  DesiredState desired;    // the true desired state at t_k (eq. 39 from the true leader)
+  AgentShared shared;      // what the agent shared (from what its links delivered)
+  Vec2 command = Vec2::Zero();  // consensus command the agent computed
+  PlantInput input;        // plant input the agent computed (recorded, effort)
+  PlantInput applied;      // input the plant held over [t_k, t_k + dt] after its link
 };
 
 struct StepRecord {
@@ -65,16 +71,19 @@ class Simulator {
   long current_step() const { return k_; }
   int robot_count() const { return static_cast<int>(setup_.robots.size()); }
   const SimSetup& setup() const { return setup_; }
+  const AgentRuntime& agent_runtime(int i) const { return agents_[i]; }
+  const PlantRuntime& plant_runtime(int i) const { return plants_[i]; }
 
  private:
   void evaluate();  // fills record_ for step k_ without integrating
 
   SimSetup setup_;
   std::vector<std::vector<int>> in_neighbours_;
-  std::vector<std::vector<double>> in_weights_;
+  std::vector<AgentRuntime> agents_;
+  std::vector<PlantRuntime> plants_;
   std::vector<std::pair<int, int>> edges_;
   std::vector<PlantState> states_;
-  std::vector<NeighbourTerm> scratch_terms_;
+  std::vector<AgentShared> scratch_shares_;
   std::vector<Vec2> positions_;
   std::vector<Vec2> desired_positions_;
   double last_heading_ = 0.0;

@@ -1,0 +1,219 @@
+#pragma once
+/// What one agent and one plant do per step, including what their links deliver. The
+/// in-process simulator and the lockstep DDS processes both run exactly this code with the
+/// same link seeds, so they make the same drop/delay decisions (DESIGN.md "Faults").
+///
+/// Lockstep link semantics: the message of step k is offered to its link at t_k; a delay is
+/// rounded to whole steps (round(delay / dt)); at step k the receiver uses the newest message
+/// (highest step) delivered by then. Before a link has delivered anything the receiver uses the
+/// step-0 message: robots stood still at their initial states before t = 0, so the delayed
+/// past is the initial state (the constant initial function of delay-differential theory).
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/control/agent.hpp"
+#include "core/model/plant.hpp"
+#include "core/network/link_model.hpp"
+
+namespace formation {
+
+/// A lost (or not yet delivered) neighbour message: use the last one delivered, or leave the
+/// neighbour's term out of the consensus sum for this step.
+enum class LossPolicy { kHold, kDrop };
+
+struct NetworkOptions {
+  std::uint64_t seed = 1;
+  double dt_s = 0.01;
+  /// true: the agent pairs each neighbour's delayed state with its own state of the same step
+  /// (x_j(t - tau) - x_i(t - tau), the classic symmetric-delay consensus model); false: with
+  /// its current state (x_j(t - tau) - x_i(t), pure transmission delay).
+  bool symmetric_delay = false;
+  LossPolicy on_loss = LossPolicy::kHold;
+};
+
+/// One directed link's receive side in steps.
+template <class T>
+class StepLink {
+ public:
+  StepLink() = default;
+  /// use_initial: before any delivery, newest_at() returns the step-0 message (false: null).
+  StepLink(LinkModel model, double dt_s, bool use_initial = true)
+      : model_(std::move(model)), dt_(dt_s), use_initial_(use_initial) {}
+
+  /// Offers the message of step k. Returns false if the link loses it.
+  bool offer(long k, const T& message) {
+    ++counters_.sent;
+    if (k == 0 && use_initial_) initial_ = Item{0, message};
+    const LinkDecision d = model_.decide(static_cast<std::uint64_t>(k), static_cast<double>(k) * dt_);
+    if (!d.delivered) {
+      ++counters_.dropped;
+      return false;
+    }
+    const long steps = delay_steps(d.delivery_time_s - static_cast<double>(k) * dt_, dt_);
+    pending_.push_back({k + steps, Item{k, message}});
+    return true;
+  }
+
+  /// Delivers what is due at step k; returns whether a message newer than the previous
+  /// newest arrived, and the newest (or the step-0 message before any delivery).
+  const T* newest_at(long k, bool* fresh = nullptr) {
+    bool got = false;
+    for (auto it = pending_.begin(); it != pending_.end();) {
+      if (it->first <= k) {
+        ++counters_.delivered;
+        if (it->first > it->second.step) ++counters_.delayed;
+        if (!newest_ || it->second.step > newest_->step) {
+          newest_ = it->second;
+          got = true;
+        }
+        it = pending_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    if (fresh != nullptr) *fresh = got;
+    if (newest_) {
+      record_age(k - newest_->step);
+      return &newest_->message;
+    }
+    if (initial_) {
+      record_age(k);
+      return &initial_->message;
+    }
+    return nullptr;
+  }
+  long newest_step() const { return newest_ ? newest_->step : 0; }
+  long last_age_steps() const { return last_age_steps_; }
+  LinkModel& model() { return model_; }
+
+  struct Counters {
+    std::uint64_t sent = 0;
+    std::uint64_t delivered = 0;
+    std::uint64_t dropped = 0;
+    std::uint64_t delayed = 0;
+  };
+  const Counters& counters() const { return counters_; }
+  /// Age of information of the message used at each step, in steps: percentile p in [0, 100]
+  /// (nearest rank over a histogram capped at kAgeBins - 1 steps) and mean.
+  long age_percentile_steps(double p) const {
+    std::uint64_t total = 0;
+    for (auto c : age_histogram_) total += c;
+    if (total == 0) return 0;
+    const auto rank = static_cast<std::uint64_t>(std::ceil(p / 100.0 * static_cast<double>(total)));
+    std::uint64_t seen = 0;
+    for (std::size_t a = 0; a < age_histogram_.size(); ++a) {
+      seen += age_histogram_[a];
+      if (seen >= std::max<std::uint64_t>(rank, 1)) return static_cast<long>(a);
+    }
+    return static_cast<long>(age_histogram_.size() - 1);
+  }
+  double age_mean_steps() const { return age_count_ ? static_cast<double>(age_sum_) / age_count_ : 0.0; }
+
+ private:
+  struct Item {
+    long step;
+    T message;
+  };
+  LinkModel model_;
+  double dt_ = 0.01;
+  bool use_initial_ = true;
+  std::deque<std::pair<long, Item>> pending_;  // (delivery step, message)
+  std::optional<Item> newest_;
+  std::optional<Item> initial_;
+  static constexpr std::size_t kAgeBins = 4096;
+  void record_age(long age) {
+    last_age_steps_ = age;
+    age_histogram_[static_cast<std::size_t>(std::clamp<long>(age, 0, kAgeBins - 1))] += 1;
+    age_sum_ += age;
+    ++age_count_;
+  }
+  long last_age_steps_ = 0;
+  std::vector<std::uint64_t> age_histogram_ = std::vector<std::uint64_t>(kAgeBins, 0);
+  long long age_sum_ = 0;
+  long long age_count_ = 0;
+  Counters counters_;
+};
+
+struct PlantSample {
+  PlantState x;
+  PlantOutput output;
+};
+
+struct CommandSample {
+  Vec2 command = Vec2::Zero();
+  PlantInput input;
+  bool halted = false;
+};
+
+/// The links into agent i and its per-step computation.
+class AgentRuntime {
+ public:
+  struct Links {
+    LinkConfig leader;         // leader -> agent i
+    LinkConfig plant;          // plant i -> agent i
+    std::vector<LinkConfig> neighbours;  // agent j -> agent i, per in-neighbour
+  };
+
+  /// input_dim: the plant's input size (for the zero command of a halted step).
+  AgentRuntime(int id, std::unique_ptr<AgentController> agent, std::vector<int> in_neighbours,
+               std::vector<double> weights, const Links& links, const NetworkOptions& options,
+               int input_dim);
+
+  /// Step k, part 1: offers the leader and plant messages of step k to their links and
+  /// returns the consensus state this agent shares at step k (from what was delivered).
+  const AgentShared& share(long k, const LeaderState& leader, const PlantSample& plant);
+
+  /// Step k, part 2: offers the in-neighbours' shares of step k (in in_neighbours order) and
+  /// computes the command from what was delivered.
+  CommandSample compute(long k, std::span<const AgentShared> neighbour_shares);
+
+  /// The plant sample the step used (delivered newest) and its desired state.
+  const PlantSample& used_plant() const { return *used_plant_; }
+  const AgentShared& shared() const { return shared_; }
+  const std::vector<int>& in_neighbours() const { return neighbours_; }
+  /// Non-finite samples (plant states, neighbour states) that were delivered but not used.
+  long invalid_samples() const { return invalid_; }
+  const StepLink<AgentShared>& neighbour_link(std::size_t k) const { return neighbour_links_[k]; }
+  LinkConfig neighbour_config(std::size_t k) { return neighbour_links_[k].model().config(); }
+  void reconfigure_neighbour(std::size_t k, const LinkConfig& c) { neighbour_links_[k].model().reconfigure(c); }
+
+ private:
+  int id_;
+  std::unique_ptr<AgentController> agent_;
+  std::vector<int> neighbours_;
+  std::vector<double> weights_;
+  NetworkOptions options_;
+  StepLink<LeaderState> leader_link_;
+  StepLink<PlantSample> plant_link_;
+  std::vector<StepLink<AgentShared>> neighbour_links_;
+  const PlantSample* used_plant_ = nullptr;
+  int input_dim_ = 2;
+  bool halted_ = false;
+  long invalid_ = 0;
+  double t_ = 0.0;
+  AgentShared shared_;
+  std::deque<std::pair<long, Vec2>> own_errors_;  // (step, e_i) for the symmetric model
+  std::vector<NeighbourTerm> terms_;
+};
+
+/// The link into plant i: the plant applies the newest delivered command (zero before any).
+class PlantRuntime {
+ public:
+  PlantRuntime(LinkConfig command_link, int id, const NetworkOptions& options, int input_dim);
+  /// Offers command k and returns the input to hold over [t_k, t_k + dt].
+  const PlantInput& input_for(long k, const CommandSample& command);
+  const StepLink<CommandSample>& link() const { return link_; }
+
+ private:
+  StepLink<CommandSample> link_;
+  PlantInput zero_;
+};
+
+}  // namespace formation
