@@ -74,6 +74,18 @@ def tail(path: Path, lines: int = 25) -> str:
     return "\n".join("    " + line for line in text[-lines:])
 
 
+MAX_LOG_TAILS = 4
+
+
+def clip(text: str, head: int = 8, tail_lines: int = 12) -> str:
+    lines = text.strip().splitlines()
+    if not lines:
+        return "    (none)"
+    if len(lines) > head + tail_lines + 1:
+        lines = lines[:head] + [f"... ({len(lines) - head - tail_lines} lines left out)"] + lines[-tail_lines:]
+    return "\n".join("    " + line for line in lines)
+
+
 def parse_robots(text: str) -> list[int]:
     try:
         robots = [int(x) for x in text.split(",") if x.strip()]
@@ -208,12 +220,16 @@ def one_run(mode: str, n: int, args, domain: int, work: Path, label: str) -> dic
         shown = " ".join(a if a and " " not in a and "{" not in a else "'" + a + "'" for a in cmd)
         msg = [f"bench_run: {label} failed ({problem})",
                f"  command (in {ROOT}):", f"    {shown}",
-               "  output:", "\n".join("    " + l for l in output.strip().splitlines()[-20:]) or "    (none)",
+               "  output:", clip(output),
                f"  tail of {out / 'logs' / 'launcher.log'}:",
                tail(out / "logs" / "launcher.log") if (out / "logs" / "launcher.log").is_file()
                else "    (not written: the launcher writes it while shutting down, so it died before that)"]
-        for p in failing_logs(output, out):
-            msg += [f"  tail of {p}:", tail(p)]
+        blamed = failing_logs(output, out)
+        for p in blamed[:MAX_LOG_TAILS]:
+            msg += [f"  tail of {p}:", tail(p, 15)]
+        if len(blamed) > MAX_LOG_TAILS:
+            msg.append(f"  also failed (logs in {out / 'logs'}): "
+                       + ", ".join(p.stem for p in blamed[MAX_LOG_TAILS:]))
         msg.append(f"  run directory kept: {out}")
         raise RunFailed("\n".join(msg))
 

@@ -231,6 +231,7 @@ std::string summary_json(const Summary& s, double wall_time_s) {
       s.formation_settling_time_s ? nlohmann::json(*s.formation_settling_time_s) : nlohmann::json();
   j["control_effort"] = s.control_effort;
   j["chattering"] = s.chattering;
+  j["formation_growth_rate"] = s.formation_growth_rate;
   return j.dump(2) + "\n";
 }
 

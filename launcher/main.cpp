@@ -8,6 +8,7 @@
 
 #include "launcher/commands.hpp"
 #include "launcher/run.hpp"
+#include "launcher/sweep.hpp"
 
 int main(int argc, char** argv) {
   namespace cli = formation::cli;
@@ -49,6 +50,28 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--step-timeout", run.step_timeout_s, "Lockstep: seconds a process waits for one step's inputs")
       ->check(CLI::PositiveNumber);
 
+  cli::SweepOptions sweep;
+  bool sweep_no_plot = false;
+  auto* sweep_cmd = app.add_subcommand(
+      "sweep", "Run a scenario over a grid of parameter values and seeds; write sweep.csv and a plot");
+  sweep_cmd->add_option("scenario", sweep.scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  sweep_cmd->add_option("--vary", sweep.vary, "key=start:step:stop (inclusive) or key=v1,v2,... (repeatable: a grid)")
+      ->required();
+  sweep_cmd->add_option("--seeds", sweep.seeds, "Seeds per grid point: the scenario's seed, seed + 1, ...")
+      ->check(CLI::Range(1, 100000));
+  sweep_cmd->add_option("--jobs", sweep.jobs, "Points run at once")->check(CLI::Range(1, 64));
+  sweep_cmd->add_option("--engine", sweep.engine, "sim (in-process, default) | run (distributed lockstep processes)")
+      ->check(CLI::IsMember({"sim", "run"}));
+  sweep_cmd->add_option("--out", sweep.out, "Sweep directory (default <output.dir>/sweep-<name>-<utc>); an "
+                                            "existing one is resumed: finished points are not rerun");
+  sweep_cmd->add_option("--set", sweep.overrides, "Override a scenario key for every point (repeatable)");
+  sweep_cmd->add_option("--metric", sweep.metric, "summary.json key to plot against the first varied key");
+  sweep_cmd->add_option("--domain-base", sweep.domain_base, "engine run: first DDS domain id (one per job)")
+      ->check(CLI::Range(0, 232));
+  sweep_cmd->add_flag("--keep-runs", sweep.keep_runs, "engine run: keep every point's run directory");
+  sweep_cmd->add_flag("--no-plot", sweep_no_plot, "Do not write plots/sweep.png");
+  sweep_cmd->add_flag("--quiet", sweep.quiet, "No progress bar and no summary");
+
   std::string validate_file;
   std::vector<std::string> validate_set;
   bool print_resolved = false;
@@ -81,6 +104,15 @@ int main(int argc, char** argv) {
   sim.command_line = command_line;
   run.command_line = command_line;
   if (*sim_cmd) return cli::run_sim(sim);
+  if (*sweep_cmd) {
+    sweep.plot = !sweep_no_plot;
+    try {
+      return cli::run_sweep(sweep);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation sweep: %s\n", e.what());
+      return cli::kExitFailure;
+    }
+  }
   if (*run_cmd) {
     try {
       return cli::run_distributed(run);

@@ -126,6 +126,7 @@ NetworkOptions make_network_options(const Scenario& sc) {
   n.dt_s = sc.dt_s;
   n.symmetric_delay = sc.network.symmetric_delay;
   n.on_loss = sc.network.on_loss == "drop" ? LossPolicy::kDrop : LossPolicy::kHold;
+  n.symmetric_links = sc.network.symmetric_links;
   return n;
 }
 

@@ -369,6 +369,10 @@ void read_network(MapReader& root, Scenario& sc) {
     m.node("applies_to");
   }
   net.symmetric_delay = m.boolean("symmetric_delay", false);
+  net.symmetric_links = m.boolean("symmetric_links", false);
+  if (net.symmetric_links && sc.directed) {
+    m.fail("symmetric_links", "needs an undirected graph (graph.directed: false)");
+  }
   net.on_loss = m.choice("on_loss", "hold", {"hold", "drop"});
   const long n = sc.robot_count;
   if (m.has("links")) {
@@ -724,6 +728,7 @@ std::string to_yaml(const Scenario& sc) {
   emit_link_fault(e, net.defaults);
   e << YAML::Key << "applies_to" << YAML::Value << YAML::Flow << net.applies_to;
   e << YAML::Key << "symmetric_delay" << YAML::Value << net.symmetric_delay;
+  e << YAML::Key << "symmetric_links" << YAML::Value << net.symmetric_links;
   e << YAML::Key << "on_loss" << YAML::Value << net.on_loss;
   e << YAML::Key << "links" << YAML::Value << YAML::BeginSeq;
   for (const LinkOverride& o : net.links) {

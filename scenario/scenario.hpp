@@ -96,6 +96,9 @@ struct NetworkConfig {
   LinkFaultConfig defaults;
   std::vector<std::string> applies_to = {"neighbour", "leader", "plant", "command"};
   bool symmetric_delay = false;
+  /// Both directions of an undirected edge lose (and delay) the same messages: one random
+  /// stream per edge instead of per direction.
+  bool symmetric_links = false;
   std::string on_loss = "hold";  // hold | drop
   std::vector<LinkOverride> links;
   std::vector<Partition> partitions;

@@ -38,3 +38,8 @@ target_link_libraries(test_dds PRIVATE formation_dds)
 formation_add_test(test_run test_run.cpp)
 target_link_libraries(test_run PRIVATE nlohmann_json::nlohmann_json formation_dds)
 add_dependencies(test_run formation formation-leader formation-plant formation-agent formation-monitor)
+
+# Theory checks of the fault experiments (delay margins, pure transmission delay, loss).
+formation_add_test(test_theory test_theory.cpp)
+target_link_libraries(test_theory PRIVATE formation_scenario nlohmann_json::nlohmann_json)
+add_dependencies(test_theory formation)

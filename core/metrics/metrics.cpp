@@ -132,6 +132,32 @@ Summary MetricsAccumulator::summary() const {
   s.sim_time_s = times_.back();
   s.settling_time_s = settling_time(times_, tracking_rms_);
   s.formation_settling_time_s = settling_time(times_, formation_rms_);
+
+  // Growth rate: fit ln(e) = a + r t over the last three quarters of the run, on samples
+  // above the rounding floor (1e-10 of the peak); a run that reaches the floor early is
+  // fitted over what it has above it, from the start.
+  const double peak = *std::max_element(formation_rms_.begin(), formation_rms_.end());
+  const double floor = 1e-10 * (std::isfinite(peak) ? peak : 1.0);
+  auto fit = [&](std::size_t first) {
+    double st = 0.0, sy = 0.0, stt = 0.0, sty = 0.0;
+    long m = 0;
+    for (std::size_t k = first; k < n; ++k) {
+      const double e = formation_rms_[k];
+      if (!(std::isfinite(e) && e > floor && e > 0.0)) continue;
+      const double y = std::log(e);
+      st += times_[k];
+      sy += y;
+      stt += times_[k] * times_[k];
+      sty += times_[k] * y;
+      ++m;
+    }
+    const double md = static_cast<double>(m);
+    const double den = md * stt - st * st;
+    return std::make_pair(m, m >= 2 && den > 0.0 ? (md * sty - st * sy) / den : 0.0);
+  };
+  auto [used, rate] = fit(n / 4);
+  if (used < 10) rate = fit(1).second;
+  s.formation_growth_rate = rate;
   return s;
 }
 

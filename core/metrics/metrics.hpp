@@ -55,6 +55,10 @@ struct Summary {
   double control_effort = 0.0;
   /// sum_i sum_k |u_i(k) - u_i(k-1)| over plant inputs (chattering).
   double chattering = 0.0;
+  /// Exponential growth rate (1/s) of the formation error over the second half of the run:
+  /// least-squares slope of ln(formation_rms) against t. < 0: decaying, > 0: diverging (the
+  /// sign change locates a stability boundary in a sweep). 0 if there are no usable samples.
+  double formation_growth_rate = 0.0;
 };
 
 class MetricsAccumulator {

@@ -1,5 +1,6 @@
 #include "core/sim/runtime.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -19,9 +20,10 @@ AgentRuntime::AgentRuntime(int id, std::unique_ptr<AgentController> agent,
     throw std::invalid_argument("AgentRuntime: in-neighbours, weights and links differ in size");
   }
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
-    neighbour_links_.emplace_back(
-        LinkModel(links.neighbours[k], options.seed, link_id(LinkKind::kNeighbour, neighbours_[k], id)),
-        options.dt_s);
+    const int from = options.symmetric_links ? std::min(neighbours_[k], id) : neighbours_[k];
+    const int to = options.symmetric_links ? std::max(neighbours_[k], id) : id;
+    neighbour_links_.emplace_back(LinkModel(links.neighbours[k], options.seed, link_id(LinkKind::kNeighbour, from, to)),
+                                  options.dt_s);
   }
   terms_.reserve(neighbours_.size());
   input_dim_ = input_dim;
@@ -76,11 +78,10 @@ CommandSample AgentRuntime::compute(long k, std::span<const AgentShared> shares)
       // Own error of the same step as the neighbour's message (step 0 before any delivery).
       const long step = link.newest_step();
       oldest_used = std::min(oldest_used, step);
-      for (const auto& [st, e] : own_errors_) {
-        if (st == step) {
-          term.own_error = e;
-          break;
-        }
+      // own_errors_ holds consecutive steps: index directly.
+      const long offset = step - own_errors_.front().first;
+      if (offset >= 0 && offset < static_cast<long>(own_errors_.size())) {
+        term.own_error = own_errors_[static_cast<std::size_t>(offset)].second;
       }
     }
     terms_.push_back(term);

@@ -36,6 +36,8 @@ struct NetworkOptions {
   /// its current state (x_j(t - tau) - x_i(t), pure transmission delay).
   bool symmetric_delay = false;
   LossPolicy on_loss = LossPolicy::kHold;
+  /// One random stream per undirected edge (both directions decide alike).
+  bool symmetric_links = false;
 };
 
 /// One directed link's receive side in steps.
