@@ -6,6 +6,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <deque>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -20,6 +21,7 @@
 #include "dds/realtime.hpp"
 #include "dds/topics.hpp"
 #include "scenario/build.hpp"
+#include "scenario/fault.hpp"
 
 namespace {
 
@@ -34,7 +36,11 @@ struct Box {
   double latest_received_s = -1.0;
   long received = 0;
   long invalid = 0;
-  Samples age_s;  // receive time - sample time (realtime)
+  long link_dropped = 0;  // realtime: lost by the link model
+  long link_delayed = 0;  // realtime: held back by the link model
+  Samples age_s;  // use time - sample time (realtime)
+  LinkModel* link = nullptr;  // realtime: the link fault model applied on receipt (or none)
+  std::deque<std::pair<double, Msg>> pending;  // realtime: (release time, sample)
 
   template <class Valid>
   void store(const Msg& m, bool lockstep, Valid valid) {
@@ -45,11 +51,38 @@ struct Box {
     }
     if (lockstep) {
       by_step[m.step()] = m;
-    } else if (m.step() > latest_step) {
-      latest = m;
-      latest_step = m.step();
-      latest_received_s = steady_now_s();
-      age_s.add(latest_received_s - m.sample_time_s());
+      return;
+    }
+    const double now = steady_now_s();
+    double release = now;
+    if (link != nullptr) {
+      // The same model as lockstep, on the steady clock: a timed delivery queue.
+      const LinkDecision d = link->decide(static_cast<std::uint64_t>(m.step()), m.t_s());
+      if (!d.delivered) {
+        ++link_dropped;
+        return;
+      }
+      release = now + (d.delivery_time_s - m.t_s());
+      if (release > now) ++link_delayed;
+    }
+    pending.emplace_back(release, m);
+    release_due(now);
+  }
+
+  /// Realtime: moves the samples whose release time has come into `latest`.
+  void release_due(double now) {
+    for (auto it = pending.begin(); it != pending.end();) {
+      if (it->first <= now) {
+        if (it->second.step() > latest_step) {
+          latest = it->second;
+          latest_step = it->second.step();
+          latest_received_s = it->first;
+          age_s.add(it->first - it->second.sample_time_s());
+        }
+        it = pending.erase(it);
+      } else {
+        ++it;
+      }
     }
   }
 };
@@ -80,6 +113,18 @@ int run(const NodeOptions& options) {
   Box<msg::LeaderState> leader_box;
   Box<msg::PlantState> plant_box;
   std::vector<Box<msg::AgentState>> neighbour_box(neighbours.size());
+  // Realtime: the neighbour links' fault models (seeded like lockstep's) act on receipt.
+  const NetworkOptions net = scenario::make_network_options(sc);
+  const AgentRuntime::Links link_configs = scenario::make_agent_links(sc, id);
+  std::vector<LinkModel> realtime_links;
+  for (std::size_t k = 0; k < neighbours.size(); ++k) {
+    const int from = net.symmetric_links ? std::min(neighbours[k], id) : neighbours[k];
+    const int to = net.symmetric_links ? std::max(neighbours[k], id) : id;
+    realtime_links.emplace_back(link_configs.neighbours[k], net.seed, link_id(LinkKind::kNeighbour, from, to));
+  }
+  if (!lockstep) {
+    for (std::size_t k = 0; k < neighbours.size(); ++k) neighbour_box[k].link = &realtime_links[k];
+  }
 
   Reader<msg::LeaderStatePubSubType> leader_reader(
       node.participant(), leader_topic(), qos, [&](const msg::LeaderState& m, const auto&) {
@@ -167,8 +212,39 @@ int run(const NodeOptions& options) {
   }
   long stale_neighbour_steps = 0;
 
+  const std::vector<LinkEvent> link_events = scenario::make_link_events(sc);
+  long next_event = 0;
+  long faults_applied = 0;
+  auto apply_change = [&](const LinkChange& change) {
+    if (lockstep) return runtime.reconfigure(change);
+    int changed = 0;
+    std::lock_guard<std::mutex> lock(node.mutex());
+    for (std::size_t j = 0; j < neighbours.size(); ++j) {
+      if (auto c = change("neighbour", neighbours[j], id, realtime_links[j].config())) {
+        realtime_links[j].reconfigure(*c);
+        ++changed;
+      }
+    }
+    return changed;
+  };
   for (long k = 0; k <= steps; ++k) {
     node.set_working_step(k);
+    // Scheduled link faults at their step (as `formation sim`), then live ones from
+    // `formation fault`, applied from this step on.
+    for (const LinkEvent& e : link_events) {
+      if (e.step >= next_event && e.step <= k) apply_change(e.change);  // realtime k may jump
+    }
+    next_event = k + 1;
+    for (const std::string& text : node.take_fault_commands()) {
+      try {
+        const scenario::FaultCommand f = scenario::FaultCommand::parse(text);
+        const int changed = apply_change(scenario::make_link_change(f));
+        ++faults_applied;
+        if (changed > 0) spdlog::info("step {}: live fault applied to {} link(s): {}", k, changed, f.describe());
+      } catch (const std::exception& e) {
+        spdlog::warn("step {}: ignored fault command: {}", k, e.what());
+      }
+    }
     msg::LeaderState lm;
     msg::PlantState pm;
     bool halt = false;
@@ -245,6 +321,7 @@ int run(const NodeOptions& options) {
       std::lock_guard<std::mutex> lock(node.mutex());
       const double now = steady_now_s();
       for (std::size_t j = 0; j < neighbours.size(); ++j) {
+        neighbour_box[j].release_due(now);
         const auto& b = neighbour_box[j];
         const bool fresh = b.latest_step >= 0 && now - b.latest_received_s <= sc.stale_timeout_s;
         if (fresh) {
@@ -318,8 +395,9 @@ int run(const NodeOptions& options) {
     } else {
       const auto& b = neighbour_box[j];
       const long sent = std::max<long>(b.latest_step + 1, b.received);
-      link_rows.push_back({{"from", neighbours[j]}, {"to", id}, {"sent", sent}, {"delivered", b.received},
-                           {"dropped", sent - b.received}, {"delayed", 0}, {"age_mean_s", b.age_s.mean()},
+      const long delivered = b.received - b.link_dropped - b.invalid - static_cast<long>(b.pending.size());
+      link_rows.push_back({{"from", neighbours[j]}, {"to", id}, {"sent", sent}, {"delivered", delivered},
+                           {"dropped", sent - delivered}, {"delayed", b.link_delayed}, {"age_mean_s", b.age_s.mean()},
                            {"age_p50_s", b.age_s.percentile(50)}, {"age_p99_s", b.age_s.percentile(99)}});
     }
   }
@@ -339,6 +417,7 @@ int run(const NodeOptions& options) {
                      {"ticks", lockstep ? 0 : steps + 1},
                      {"deadline_misses", deadline_misses},
                      {"halted_steps", halts},
+                     {"live_faults", faults_applied},
                      {"stale_neighbour_steps", stale_neighbour_steps},
                      {"invalid_samples", invalid},
                      {"plant_age_p50_s", plant_box.age_s.percentile(50)},

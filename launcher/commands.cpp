@@ -79,6 +79,11 @@ fs::path plot_script() {
 int run_sim(const SimOptions& o) {
   Scenario sc;
   if (!load(o.scenario, o.overrides, sc)) return kExitBadInput;
+  if (sc.has_process_faults()) {
+    std::fprintf(stderr, "formation: %s: faults: kill / restart events need processes: use "
+                 "formation run --mode realtime\n", o.scenario.c_str());
+    return kExitBadInput;
+  }
 
   fs::path dir;
   try {

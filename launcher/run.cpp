@@ -302,6 +302,11 @@ int run_distributed(const RunOptions& o) {
     return kExitBadInput;
   }
   const int n = static_cast<int>(sc.robot_count);
+  if (sc.has_process_faults() && o.mode != "realtime") {
+    std::fprintf(stderr, "formation: %s: faults: kill / restart events need --mode realtime (lockstep "
+                 "cannot step past a dead process)\n", o.scenario.c_str());
+    return kExitBadInput;
+  }
   const int domain = o.domain >= 0 ? o.domain : dds::random_domain_id();
 
   fs::path dir;

@@ -17,6 +17,7 @@
 #include "dds/realtime.hpp"
 #include "dds/topics.hpp"
 #include "scenario/build.hpp"
+#include "scenario/fault.hpp"
 
 namespace {
 
@@ -90,6 +91,7 @@ int run(const NodeOptions& options) {
   };
   PlantInput u = PlantInput::Zero(input_dim);
   PlantRuntime runtime(scenario::make_command_link(sc, id), id, scenario::make_network_options(sc), input_dim);
+  const std::vector<LinkEvent> link_events = scenario::make_link_events(sc);
   long halts = 0;
   long applied_commands = 0;
   Samples latency_s;
@@ -120,7 +122,20 @@ int run(const NodeOptions& options) {
       sample.input = PlantInput::Zero(input_dim);
       for (int j = 0; j < input_dim; ++j) sample.input(j) = c.input()[j];
       sample.halted = c.halted();
-      // The command link decides, as in `formation sim`, which command is held this step.
+      // The command link decides, as in `formation sim`, which command is held this step
+      // (after this step's scheduled and live link faults).
+      for (const LinkEvent& e : link_events) {
+        if (e.step == k) runtime.reconfigure(e.change);
+      }
+      for (const std::string& text : node.take_fault_commands()) {
+        try {
+          if (runtime.reconfigure(scenario::make_link_change(scenario::FaultCommand::parse(text))) > 0) {
+            spdlog::info("step {}: live fault applied to the command link: {}", k, text);
+          }
+        } catch (const std::exception& e) {
+          spdlog::warn("step {}: ignored fault command: {}", k, e.what());
+        }
+      }
       u = runtime.input_for(k, sample);
       x = rk4_step(*plant, t, x, u, sc.dt_s, static_cast<int>(sc.substeps));
       ++applied_commands;

@@ -3,6 +3,7 @@ add_library(formation_scenario STATIC
   scenario.cpp
   yaml_reader.cpp
   build.cpp
+  fault.cpp
 )
 target_include_directories(formation_scenario PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(formation_scenario PUBLIC formation_core PRIVATE yaml-cpp)
+target_link_libraries(formation_scenario PUBLIC formation_core PRIVATE yaml-cpp nlohmann_json::nlohmann_json)

@@ -1,6 +1,7 @@
 #include "scenario/build.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "core/graph.hpp"
@@ -130,6 +131,22 @@ NetworkOptions make_network_options(const Scenario& sc) {
   return n;
 }
 
+LinkChange make_link_change(const FaultCommand& command) {
+  return [command](const std::string& kind, int from, int to, const LinkConfig& current) -> std::optional<LinkConfig> {
+    if (!command.selects(kind, from, to)) return std::nullopt;
+    return command.apply(current);
+  };
+}
+
+std::vector<LinkEvent> make_link_events(const Scenario& sc) {
+  std::vector<LinkEvent> events;
+  for (const FaultEvent& f : sc.faults) {
+    if (!f.link) continue;
+    events.push_back({std::lround(f.at_s / sc.dt_s), make_link_change(*f.link)});
+  }
+  return events;
+}
+
 SimSetup make_sim_setup(const Scenario& sc) {
   SimSetup s;
   s.adjacency = sc.adjacency;
@@ -139,6 +156,7 @@ SimSetup make_sim_setup(const Scenario& sc) {
   s.substeps = static_cast<int>(sc.substeps);
   s.steps = sc.steps();
   s.network = make_network_options(sc);
+  s.link_events = make_link_events(sc);
   for (int i = 0; i < sc.robot_count; ++i) {
     RobotSetup r;
     r.plant = make_plant(sc, i);

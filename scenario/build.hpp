@@ -24,6 +24,11 @@ std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& leader);
 AgentRuntime::Links make_agent_links(const Scenario& scenario, int robot);
 LinkConfig make_command_link(const Scenario& scenario, int robot);
 NetworkOptions make_network_options(const Scenario& scenario);
+/// The scheduled link changes (process actions are the launcher's), at whole steps
+/// round(at_s / dt).
+std::vector<LinkEvent> make_link_events(const Scenario& scenario);
+/// A LinkChange applying one fault command.
+LinkChange make_link_change(const FaultCommand& command);
 SimSetup make_sim_setup(const Scenario& scenario);
 
 }  // namespace formation::scenario

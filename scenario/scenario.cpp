@@ -427,6 +427,61 @@ void read_network(MapReader& root, Scenario& sc) {
   }
 }
 
+void read_faults(MapReader& root, Scenario& sc) {
+  if (!root.has("faults")) {
+    root.node("faults");
+    return;
+  }
+  const YAML::Node list = root.node("faults");
+  const std::string path = root.path_of("faults");
+  if (!list.IsSequence()) fail_at(list, path, *root.source(), "expected a list of fault events");
+  const long n = sc.robot_count;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    MapReader m(list[i], path + "." + std::to_string(i), root.source());
+    FaultEvent ev;
+    ev.at_s = m.number("at_s", Range::closed(0.0, sc.duration_s));
+    const bool is_kill = m.has("kill");
+    const bool is_restart = m.has("restart");
+    if (is_kill || is_restart) {
+      const std::string key = is_kill ? "kill" : "restart";
+      ev.action = key;
+      ev.process = m.text(key);
+      const bool agent = ev.process.rfind("agent", 0) == 0;
+      const bool plant = ev.process.rfind("plant", 0) == 0;
+      const std::string digits = ev.process.substr(5);
+      const bool numeric = !digits.empty() && std::all_of(digits.begin(), digits.end(), ::isdigit);
+      if (!(agent || plant) || !numeric || std::stol(digits) >= n) {
+        m.fail(key, "expected agent<i> or plant<i> with i < robots.count, got '" + ev.process + "'");
+      }
+      if (is_kill && is_restart) m.fail("restart", "one action per event");
+    } else {
+      FaultCommand f;
+      if (!m.has("link")) m.fail("link", "a fault event needs link (or kill / restart)");
+      const YAML::Node l = m.node("link");
+      if (l.IsScalar() && l.Scalar() == "all") {
+        f.kind = "all";
+      } else {
+        MapReader lm(l, m.path_of("link"), m.source());
+        f.kind = lm.choice("kind", "neighbour", {"neighbour", "leader", "plant", "command", "all"});
+        const Range robot = Range::closed(-1, static_cast<double>(n - 1));
+        f.from = lm.integer("from", -1, robot);
+        f.to = lm.integer("to", -1, robot);
+        lm.finish();
+      }
+      f.clear = m.boolean("clear", false);
+      if (m.has("delay_s")) f.delay_s = m.number("delay_s", Range::closed(0.0, 3600.0));
+      if (m.has("jitter_s")) f.jitter_s = m.number("jitter_s", Range::closed(0.0, 3600.0));
+      if (m.has("loss_p")) f.loss_p = m.number("loss_p", Range::closed(0.0, 1.0));
+      if (m.has("down")) f.down = m.boolean("down", false);
+      for (const char* k : {"delay_s", "jitter_s", "loss_p", "down"}) m.node(k);
+      ev.link = f;
+    }
+    for (const char* k : {"kill", "restart", "link"}) m.node(k);
+    m.finish();
+    sc.faults.push_back(ev);
+  }
+}
+
 void check_information_flow(const Scenario& sc) {
   if (sc.consensus.kp == 0.0) {
     if (sc.robot_count > 1 && !is_connected(sc.adjacency)) {
@@ -469,6 +524,10 @@ LinkConfig LinkFaultConfig::to_link_config() const {
   c.reorder = reorder;
   c.outages = outages;
   return c;
+}
+
+bool Scenario::has_process_faults() const {
+  return std::any_of(faults.begin(), faults.end(), [](const FaultEvent& e) { return !e.action.empty(); });
 }
 
 bool NetworkConfig::applies(const std::string& kind) const {
@@ -535,6 +594,7 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   read_leader(top, sc);
   read_consensus(top, sc);
   read_network(top, sc);
+  read_faults(top, sc);
   check_information_flow(sc);
 
   MapReader rt = top.map("realtime", true);
@@ -747,6 +807,25 @@ std::string to_yaml(const Scenario& sc) {
   }
   e << YAML::EndSeq;
   e << YAML::EndMap;
+
+  e << YAML::Key << "faults" << YAML::Value << YAML::BeginSeq;
+  for (const FaultEvent& f : sc.faults) {
+    e << YAML::Flow << YAML::BeginMap << YAML::Key << "at_s" << YAML::Value << f.at_s;
+    if (!f.action.empty()) {
+      e << YAML::Key << f.action << YAML::Value << f.process;
+    } else {
+      const FaultCommand& c = *f.link;
+      e << YAML::Key << "link" << YAML::Value << YAML::BeginMap << YAML::Key << "kind" << YAML::Value << c.kind
+        << YAML::Key << "from" << YAML::Value << c.from << YAML::Key << "to" << YAML::Value << c.to << YAML::EndMap;
+      e << YAML::Key << "clear" << YAML::Value << c.clear;
+      if (c.delay_s) e << YAML::Key << "delay_s" << YAML::Value << *c.delay_s;
+      if (c.jitter_s) e << YAML::Key << "jitter_s" << YAML::Value << *c.jitter_s;
+      if (c.loss_p) e << YAML::Key << "loss_p" << YAML::Value << *c.loss_p;
+      if (c.down) e << YAML::Key << "down" << YAML::Value << *c.down;
+    }
+    e << YAML::EndMap;
+  }
+  e << YAML::EndSeq;
 
   e << YAML::Key << "realtime" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "stale_timeout_s" << YAML::Value << sc.stale_timeout_s;

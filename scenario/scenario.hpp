@@ -13,6 +13,7 @@
 #include "core/model/plants.hpp"
 #include "core/network/link_model.hpp"
 #include "core/types.hpp"
+#include "scenario/fault.hpp"
 #include "scenario/yaml_reader.hpp"
 
 namespace formation::scenario {
@@ -105,6 +106,15 @@ struct NetworkConfig {
   bool applies(const std::string& kind) const;
 };
 
+/// A scheduled fault: a link change (in sim, lockstep and realtime), or a process action
+/// (kill / restart an agent or plant; `formation run --mode realtime` only).
+struct FaultEvent {
+  double at_s = 0.0;
+  std::optional<FaultCommand> link;
+  std::string action;   // "" | kill | restart
+  std::string process;  // agent<i> | plant<i>
+};
+
 struct Scenario {
   std::string file;  // where it was read from
   std::string name;
@@ -140,6 +150,8 @@ struct Scenario {
   LeaderConfig leader;
   ConsensusParams consensus;
   NetworkConfig network;
+  std::vector<FaultEvent> faults;
+  bool has_process_faults() const;
 
   /// Realtime mode (formation run --mode realtime): input older than stale_timeout_s is stale.
   /// A stale neighbour is held (use its last state), dropped (its term leaves the sum) or halts

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -272,6 +273,24 @@ TEST(FormationRun, KilledAgentIsReportedAndNothingIsLeftBehind) {
     const int port = std::atoi(n.c_str() + pos + 13);
     EXPECT_FALSE(port >= base && port < base + 250) << "stale " << n;
   }
+  fs::remove_all(dir);
+}
+
+// The same sweep, in-process and distributed (lockstep processes), gives the same table.
+TEST(FormationRun, SweepWithTheRunEngineEqualsTheSimEngine) {
+  const std::string dir = temp_dir();
+  std::string out;
+  const std::string args = kSrc + "/configs/delay_ring4.yaml --vary network.delay_s=0.2,0.4 --seeds 2 " +
+                           "--set time.duration_s=1 --set time.dt_s=0.01 --quiet --no-plot --jobs 2 ";
+  ASSERT_EQ(sh(kBin + "/formation sweep " + args + "--out " + dir + "/sim", out), 0) << out;
+  ASSERT_EQ(sh(kBin + "/formation sweep " + args + "--engine run --domain-base 170 --out " + dir + "/run", out), 0)
+      << out;
+  const std::string a = read_file(dir + "/sim/sweep.csv");
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 5);
+  EXPECT_EQ(a, read_file(dir + "/run/sweep.csv"));
+  // Resuming a finished sweep runs nothing and writes the same table.
+  ASSERT_EQ(sh(kBin + "/formation sweep " + args + "--out " + dir + "/sim", out), 0) << out;
+  EXPECT_EQ(a, read_file(dir + "/sim/sweep.csv"));
   fs::remove_all(dir);
 }
 

@@ -104,8 +104,31 @@ CommandSample AgentRuntime::compute(long k, std::span<const AgentShared> shares)
   return out;
 }
 
+int AgentRuntime::reconfigure(const LinkChange& change) {
+  int changed = 0;
+  auto apply = [&](auto& link, const char* kind, int from) {
+    if (auto c = change(kind, from, id_, link.model().config())) {
+      link.model().reconfigure(*c);
+      ++changed;
+    }
+  };
+  apply(leader_link_, "leader", -1);
+  apply(plant_link_, "plant", id_);
+  for (std::size_t k = 0; k < neighbour_links_.size(); ++k) apply(neighbour_links_[k], "neighbour", neighbours_[k]);
+  return changed;
+}
+
+int PlantRuntime::reconfigure(const LinkChange& change) {
+  if (auto c = change("command", id_, id_, link_.model().config())) {
+    link_.model().reconfigure(*c);
+    return 1;
+  }
+  return 0;
+}
+
 PlantRuntime::PlantRuntime(LinkConfig command_link, int id, const NetworkOptions& options, int input_dim)
-    : link_(LinkModel(std::move(command_link), options.seed, link_id(LinkKind::kAgentToPlant, id, id)),
+    : id_(id),
+      link_(LinkModel(std::move(command_link), options.seed, link_id(LinkKind::kAgentToPlant, id, id)),
             options.dt_s, false),  // before t = 0 the robot stood still: no command
       zero_(PlantInput::Zero(input_dim)) {}
 

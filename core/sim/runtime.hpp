@@ -13,6 +13,8 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <functional>
+#include <string>
 #include <memory>
 #include <optional>
 #include <span>
@@ -23,6 +25,12 @@
 #include "core/network/link_model.hpp"
 
 namespace formation {
+
+/// A change of link configurations: given a link (kind "leader" | "plant" | "neighbour" |
+/// "command", sending robot, receiving robot; the leader sends as -1) and its configuration,
+/// the new configuration, or nothing to leave it.
+using LinkChange = std::function<std::optional<LinkConfig>(const std::string& kind, int from, int to,
+                                                           const LinkConfig& current)>;
 
 /// A lost (or not yet delivered) neighbour message: use the last one delivered, or leave the
 /// neighbour's term out of the consensus sum for this step.
@@ -185,6 +193,8 @@ class AgentRuntime {
   const StepLink<AgentShared>& neighbour_link(std::size_t k) const { return neighbour_links_[k]; }
   LinkConfig neighbour_config(std::size_t k) { return neighbour_links_[k].model().config(); }
   void reconfigure_neighbour(std::size_t k, const LinkConfig& c) { neighbour_links_[k].model().reconfigure(c); }
+  /// Applies a change to every link into this agent; returns how many links changed.
+  int reconfigure(const LinkChange& change);
 
  private:
   int id_;
@@ -212,8 +222,10 @@ class PlantRuntime {
   /// Offers command k and returns the input to hold over [t_k, t_k + dt].
   const PlantInput& input_for(long k, const CommandSample& command);
   const StepLink<CommandSample>& link() const { return link_; }
+  int reconfigure(const LinkChange& change);
 
  private:
+  int id_;
   StepLink<CommandSample> link_;
   PlantInput zero_;
 };

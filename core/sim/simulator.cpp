@@ -52,6 +52,12 @@ Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
 
 void Simulator::evaluate() {
   const int n = robot_count();
+  for (const LinkEvent& e : setup_.link_events) {
+    if (e.step != k_ || applied_events_through_ >= k_) continue;
+    for (auto& a : agents_) a.reconfigure(e.change);
+    for (auto& p : plants_) p.reconfigure(e.change);
+  }
+  applied_events_through_ = k_;
   const double t = step_time(k_, setup_.dt_s);
   record_.k = k_;
   record_.t_s = t;

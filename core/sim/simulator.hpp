@@ -25,6 +25,12 @@ struct RobotSetup {
   LinkConfig command_link;     // agent i -> plant i
 };
 
+/// A scheduled change of link configurations, applied before step `step` is evaluated.
+struct LinkEvent {
+  long step = 0;
+  LinkChange change;
+};
+
 struct SimSetup {
   Eigen::MatrixXd adjacency;  // a_ij: i hears j
   std::unique_ptr<Trajectory> trajectory;
@@ -33,6 +39,7 @@ struct SimSetup {
   int substeps = 1;
   long steps = 0;
   NetworkOptions network;
+  std::vector<LinkEvent> link_events;
   std::vector<RobotSetup> robots;
 };
 
@@ -87,6 +94,7 @@ class Simulator {
   std::vector<Vec2> positions_;
   std::vector<Vec2> desired_positions_;
   double last_heading_ = 0.0;
+  long applied_events_through_ = -1;
   long k_ = 0;
   StepRecord record_;
 };
