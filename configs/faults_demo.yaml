@@ -34,3 +34,8 @@ network:
     - {robots: [0, 1], start_s: 8.0, end_s: 10.0}
   links:
     - {kind: neighbour, from: 3, to: 0, delay_s: 0.05, jitter: uniform, jitter_s: 0.04, reorder: false, outages: [{start_s: 12.0, end_s: 14.0}]}
+# Scheduled link changes (sim, lockstep and realtime alike): at 16 s the link 1 -> 2 starts
+# losing half its messages with 0.2 s delay; at 20 s every link is perfect again.
+faults:
+  - {at_s: 16.0, link: {kind: neighbour, from: 1, to: 2}, loss_p: 0.5, delay_s: 0.2}
+  - {at_s: 20.0, link: all, clear: true}

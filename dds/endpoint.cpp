@@ -27,7 +27,9 @@ void apply_common(Qos& qos, const EndpointQos& q) {
   }
   if (q.deadline_s > 0.0) qos.deadline().period = duration(q.deadline_s);
   if (q.liveliness_lease_s > 0.0) {
-    qos.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+    // Manual by topic: every write asserts liveliness, so a writer that stops publishing (a
+    // crashed process) is declared lost one lease after its last sample.
+    qos.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
     qos.liveliness().lease_duration = duration(q.liveliness_lease_s);
     qos.liveliness().announcement_period = duration(q.liveliness_lease_s / 4.0);
   }

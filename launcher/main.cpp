@@ -9,6 +9,7 @@
 #include "launcher/commands.hpp"
 #include "launcher/run.hpp"
 #include "launcher/sweep.hpp"
+#include "launcher/fault.hpp"
 
 int main(int argc, char** argv) {
   namespace cli = formation::cli;
@@ -72,6 +73,25 @@ int main(int argc, char** argv) {
   sweep_cmd->add_flag("--no-plot", sweep_no_plot, "Do not write plots/sweep.png");
   sweep_cmd->add_flag("--quiet", sweep.quiet, "No progress bar and no summary");
 
+  cli::FaultOptions fault;
+  auto* fault_cmd = app.add_subcommand(
+      "fault", "Inject a link fault into a running `formation run` (applied from the agents' next step)");
+  fault_cmd->add_option("--domain", fault.domain, "DDS domain id of the run")->required()->check(CLI::Range(0, 232));
+  fault_cmd->add_option("--transport", fault.transport, "Transport of the run: shm | udp")
+      ->check(CLI::IsMember({"shm", "udp"}));
+  fault_cmd->add_option("--link", fault.link, "FROM-TO: the neighbour link FROM -> TO (robot indices), or all");
+  fault_cmd->add_option("--kind", fault.kind, "Link kind: neighbour (default) | leader | plant | command (with --link all)")
+      ->check(CLI::IsMember({"neighbour", "leader", "plant", "command"}));
+  fault_cmd->add_option("--drop", fault.drop, "Bernoulli loss probability")->check(CLI::Range(0.0, 1.0));
+  fault_cmd->add_option("--delay", fault.delay_s, "Constant delay (s)")->check(CLI::NonNegativeNumber);
+  fault_cmd->add_option("--jitter", fault.jitter_s, "Uniform jitter width on top of the delay (s)")
+      ->check(CLI::NonNegativeNumber);
+  fault_cmd->add_flag("--down", fault.down, "Take the link down (until --up or --clear)");
+  fault_cmd->add_flag("--up", fault.up, "Bring the link back up");
+  fault_cmd->add_flag("--clear", fault.clear, "Make the link perfect again (then apply the other options)");
+  fault_cmd->add_option("--timeout", fault.timeout_s, "Seconds to wait for the run's processes")
+      ->check(CLI::PositiveNumber);
+
   std::string validate_file;
   std::vector<std::string> validate_set;
   bool print_resolved = false;
@@ -104,6 +124,14 @@ int main(int argc, char** argv) {
   sim.command_line = command_line;
   run.command_line = command_line;
   if (*sim_cmd) return cli::run_sim(sim);
+  if (*fault_cmd) {
+    try {
+      return cli::run_fault(fault);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation fault: %s\n", e.what());
+      return cli::kExitFailure;
+    }
+  }
   if (*sweep_cmd) {
     sweep.plot = !sweep_no_plot;
     try {

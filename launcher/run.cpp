@@ -13,6 +13,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <limits>
 #include <set>
@@ -41,6 +43,7 @@ struct Child {
   pid_t pid = -1;
   bool exited = false;
   int status = 0;
+  bool killed_on_purpose = false;
 };
 
 fs::path executable_dir() {
@@ -174,6 +177,91 @@ long pss_kib(pid_t pid) {
     in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
   }
   return -1;
+}
+
+/// Adds process_events to summary.json with, for every kill, how long the monitor took to see
+/// the robot's writers lose liveliness, and the formation's recovery time: from the restart
+/// (or the kill, if never restarted) until formation_rms is back within max(1.5 x its value at
+/// the kill, 2 cm) for good.
+void record_process_events(const fs::path& dir, nlohmann::json events) {
+  nlohmann::json summary;
+  {
+    std::ifstream in(dir / "summary.json");
+    summary = nlohmann::json::parse(in, nullptr, false);
+  }
+  if (summary.is_discarded()) return;
+  nlohmann::json liveliness = nlohmann::json::array();
+  {
+    std::ifstream in(dir / "logs" / "monitor.stats.json");
+    const nlohmann::json m = nlohmann::json::parse(in, nullptr, false);
+    if (!m.is_discarded() && m.contains("liveliness_events")) liveliness = m["liveliness_events"];
+  }
+  std::vector<std::pair<double, double>> metrics;  // (t, formation_rms)
+  {
+    std::ifstream in(dir / "metrics.csv");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::stringstream ss(line);
+      std::string cell;
+      std::vector<std::string> cells;
+      while (std::getline(ss, cell, ',')) cells.push_back(cell);
+      if (cells.size() >= 6) metrics.emplace_back(std::stod(cells[1]), std::stod(cells[5]));
+    }
+  }
+  auto rms_at = [&](double t) {
+    double v = 0.0;
+    for (const auto& [tt, e] : metrics) {
+      if (tt > t) break;
+      v = e;
+    }
+    return v;
+  };
+  std::optional<double> recovery;
+  for (auto& ev : events) {
+    const std::string action = ev["action"];
+    if (action.rfind("killed", 0) != 0 && action != "died") continue;
+    const double kill_steady = ev["steady_s"];
+    for (const auto& l : liveliness) {
+      if (l["event"] == "lost" && l["process"] == ev["process"] && l["steady_s"].get<double>() >= kill_steady - 0.05) {
+        ev["detected_after_s"] = std::max(0.0, l["steady_s"].get<double>() - kill_steady);
+        break;
+      }
+    }
+    const double t_kill = ev["t_s"];
+    double t_from = t_kill;
+    for (const auto& r : events) {
+      if (r["action"] == "restarted" && r["process"] == ev["process"] && r["t_s"].get<double>() > t_kill) {
+        t_from = r["t_s"];
+        break;
+      }
+    }
+    const double band = std::max(1.5 * rms_at(t_kill), 0.02);
+    std::optional<double> back;
+    for (const auto& [t, e] : metrics) {
+      if (t < t_from) continue;
+      if (e <= band) {
+        if (!back) back = t;
+      } else {
+        back.reset();
+      }
+    }
+    if (back) {
+      ev["recovery_time_s"] = *back - t_from;
+      recovery = std::max(recovery.value_or(0.0), *back - t_from);
+    } else {
+      ev["recovery_time_s"] = nullptr;
+    }
+    double peak = 0.0;
+    for (const auto& [t, e] : metrics) {
+      if (t >= t_kill) peak = std::max(peak, e);
+    }
+    ev["peak_formation_error_m"] = peak;
+  }
+  summary["process_events"] = events;
+  summary["recovery_time_s"] = recovery ? nlohmann::json(*recovery) : nlohmann::json();
+  std::ofstream out(dir / "summary.json");
+  out << summary.dump(2) << "\n";
 }
 
 double percentile_of(std::vector<double> v, double p) {
@@ -416,6 +504,20 @@ int run_distributed(const RunOptions& o) {
   }
 
   std::map<std::string, long> pss;
+  // Process faults (realtime): scheduled kills and restarts, and what happened to whom.
+  struct ProcessEvent {
+    double at_s;
+    std::string action;
+    std::string process;
+    bool done = false;
+  };
+  std::vector<ProcessEvent> schedule;
+  for (const auto& f : sc.faults) {
+    if (!f.action.empty()) schedule.push_back({f.at_s, f.action, f.process});
+  }
+  nlohmann::json process_events = nlohmann::json::array();
+  double start_steady_s = 0.0;
+  const bool survivable = o.mode == "realtime";
   enum class Phase { kStarting, kRunning, kStopping };
   Phase phase = Phase::kStarting;
   int exit_code = kExitOk;
@@ -447,6 +549,19 @@ int run_distributed(const RunOptions& o) {
         c.exited = true;
         c.status = st;
         const bool clean = WIFEXITED(st) && WEXITSTATUS(st) == 0;
+        const bool robot = c.name.rfind("agent", 0) == 0 || c.name.rfind("plant", 0) == 0;
+        if (phase == Phase::kRunning && survivable && robot) {
+          // Realtime: the formation keeps running without it (stale-input policies).
+          const bool scheduled = c.killed_on_purpose;
+          if (!scheduled) {
+            std::fprintf(stderr, "formation run: %s (pid %d) %s; the run continues without it\n", c.name.c_str(),
+                         c.pid, describe_exit(st).c_str());
+          }
+          process_events.push_back({{"process", c.name}, {"action", scheduled ? "killed (scheduled)" : "died"},
+                                    {"how", describe_exit(st)}, {"t_s", dds::steady_now_s() - start_steady_s},
+                                    {"steady_s", dds::steady_now_s()}});
+          continue;
+        }
         if (phase != Phase::kStopping || !clean) {
           if (failure.empty() && !(phase == Phase::kStopping && clean)) {
             failure = c.name + " (pid " + std::to_string(c.pid) + ") " + describe_exit(st) +
@@ -480,7 +595,8 @@ int run_distributed(const RunOptions& o) {
       if (not_ready.empty()) {
         matched_s = now - launch_t0;
         // Realtime processes start their clocks half a second from now (steady clock).
-        send(dds::ControlKind::kStart, now + (o.mode == "realtime" ? 0.5 : 0.0));
+        start_steady_s = now + (o.mode == "realtime" ? 0.5 : 0.0);
+        send(dds::ControlKind::kStart, start_steady_s);
         phase = Phase::kRunning;
       } else if (now - launch_t0 > o.match_timeout_s) {
         std::string names;
@@ -496,6 +612,33 @@ int run_distributed(const RunOptions& o) {
       auto it = states.find("monitor");
       if (it != states.end() && it->second == static_cast<std::uint32_t>(StatusState::kDone)) {
         phase = Phase::kRunning;  // stop below, outside the lock
+      }
+    }
+    if (phase == Phase::kRunning) {
+      for (auto& ev : schedule) {
+        if (ev.done || now < start_steady_s + ev.at_s) continue;
+        ev.done = true;
+        for (auto& c : children) {
+          if (c.name != ev.process) continue;
+          if (ev.action == "kill" && !c.exited) {
+            c.killed_on_purpose = true;
+            kill(c.pid, SIGKILL);
+            if (!o.quiet) std::printf("formation run: t = %.2f s: killed %s (scheduled)\n", ev.at_s, c.name.c_str());
+          } else if (ev.action == "restart") {
+            if (!c.exited) {
+              c.killed_on_purpose = true;
+              kill(c.pid, SIGKILL);
+              waitpid(c.pid, &c.status, 0);
+            }
+            c.exited = false;
+            c.killed_on_purpose = false;
+            c.pid = spawn(c, dir / "logs" / (c.name + ".log"), false);
+            process_events.push_back({{"process", c.name}, {"action", "restarted"}, {"t_s", now - start_steady_s},
+                                      {"steady_s", now}});
+            if (!o.quiet) std::printf("formation run: t = %.2f s: restarted %s\n", ev.at_s, c.name.c_str());
+          }
+          std::fflush(stdout);
+        }
       }
     }
     bool monitor_done = false;
@@ -547,6 +690,7 @@ int run_distributed(const RunOptions& o) {
     return exit_code;
   }
   merge_stats(dir, o, domain, matched_s, sc.steps(), pss);
+  if (!process_events.empty()) record_process_events(dir, process_events);
   {
     // links.csv from the agents' link rows, in the order `formation sim` writes them.
     std::vector<io::LinkRow> rows;

@@ -161,8 +161,51 @@ int run(const NodeOptions& options, bool quiet) {
   long received_at_last_line = 0;
   long deadline_misses = 0;
 
+  // Fault commands seen and liveliness changes of the robots' writers, with their times.
+  std::FILE* faults_log = std::fopen((options.run_dir + "/faults.csv").c_str(), "w");
+  if (faults_log != nullptr) std::fputs("t_s,steady_s,command\n", faults_log);
+  nlohmann::json events = nlohmann::json::array();
+  // 0 before a writer was first seen alive: its first appearance is no event.
+  std::vector<int> alive_command(n, 0), alive_plant(n, 0);
+  std::vector<int> seen_command(n, 0), seen_plant(n, 0);
+  auto watch = [&](double t_s) {
+    for (const std::string& text : node.take_fault_commands()) {
+      spdlog::info("t = {:.3f} s: fault command {}", t_s, text);
+      if (faults_log != nullptr) {
+        std::string quoted;  // CSV: a quote inside a quoted field is doubled
+        for (char ch : text) quoted += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+        std::fprintf(faults_log, "%.6g,%.6f,\"%s\"\n", t_s, steady_now_s(), quoted.c_str());
+        std::fflush(faults_log);
+      }
+    }
+    if (lockstep) return;
+    for (int i = 0; i < n; ++i) {
+      for (int which = 0; which < 2; ++which) {
+        const ReaderStatus& st = which == 0 ? command_readers[i]->status() : plant_readers[i]->status();
+        int& before = which == 0 ? alive_command[i] : alive_plant[i];
+        int& seen = which == 0 ? seen_command[i] : seen_plant[i];
+        const int alive = st.alive_writers.load() > 0 ? 1 : 0;
+        if (alive && !seen) {
+          seen = 1;
+          before = 1;
+          continue;
+        }
+        if (seen && alive != before) {
+          const std::string topic = which == 0 ? command_topic(i) : plant_state_topic(i);
+          const std::string what = alive ? "liveliness regained" : "liveliness lost";
+          spdlog::warn("t = {:.3f} s: {} on {}", t_s, what, topic);
+          events.push_back({{"t_s", t_s}, {"steady_s", steady_now_s()}, {"robot", i},
+                            {"process", (which == 0 ? "agent" : "plant") + std::to_string(i)},
+                            {"event", alive ? "alive" : "lost"}});
+          before = alive;
+        }
+      }
+    }
+  };
+
   for (long k = 0; k <= steps; ++k) {
     node.set_working_step(k);
+    watch(step_time(k, sc.dt_s));
     rec.k = k;
     rec.t_s = step_time(k, sc.dt_s);
     if (lockstep) {
@@ -253,7 +296,9 @@ int run(const NodeOptions& options, bool quiet) {
   deadline_misses = leader_reader.status().deadline_missed.load();
   for (const auto& r : command_readers) deadline_misses += r->status().deadline_missed.load();
   for (const auto& r : plant_readers) deadline_misses += r->status().deadline_missed.load();
+  if (faults_log != nullptr) std::fclose(faults_log);
   nlohmann::json j{{"name", "monitor"},
+                   {"liveliness_events", events},
                    {"ticks", loop.ticks()},
                    {"deadline_misses", lockstep ? 0 : loop.deadline_misses()},
                    {"requested_deadline_missed", deadline_misses},

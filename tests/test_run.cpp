@@ -103,6 +103,82 @@ TEST(FormationRun, LockstepEqualsSimDefaultScenario) {
   expect_same_as_sim("default.yaml", 150, "shm");
 }
 
+// A live `formation fault` during a realtime run: the link 1 -> 0 loses about half of its
+// messages from then on (links.csv), every other link none, and the command is logged.
+TEST(FormationRun, LiveFaultChangesLinksCsv) {
+  const std::string dir = temp_dir();
+  const std::string domain = "161";
+  const std::string cmd = kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
+                          domain + " --set time.duration_s=8 --out " + dir + "/live > " + dir + "/out.txt 2>&1";
+  const pid_t launcher = fork();
+  ASSERT_GE(launcher, 0);
+  if (launcher == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Once the run is recording (bounded wait), inject.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::error_code ec;
+    if (fs::exists(dir + "/live/metrics.csv") && fs::file_size(dir + "/live/metrics.csv", ec) > 2000) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation fault --domain " + domain + " --link 1-0 --drop 0.5", out), 0) << out;
+  int status = 0;
+  ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read_file(dir + "/out.txt");
+  std::ifstream links(dir + "/live/links.csv");
+  std::string line;
+  std::getline(links, line);
+  int rows = 0;
+  while (std::getline(links, line)) {
+    std::stringstream ss(line);
+    std::vector<std::string> c;
+    std::string cell;
+    while (std::getline(ss, cell, ',')) c.push_back(cell);
+    const long sent = std::stol(c[2]);
+    const long dropped = std::stol(c[4]);
+    if (c[0] == "1" && c[1] == "0") {
+      EXPECT_GT(dropped, sent / 10) << line;  // about half of what was sent after the fault
+      EXPECT_LT(dropped, sent * 6 / 10) << line;
+    } else {
+      EXPECT_LE(dropped, sent / 100) << line;
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 8);
+  EXPECT_NE(read_file(dir + "/live/faults.csv").find("loss_p"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// Kill and restart an agent in a realtime run: survived, detected through liveliness within
+// 1 s, and the formation recovers (summary.json reports it).
+TEST(FormationRun, KilledAndRestartedAgentIsSurvivedAndReported) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/process_faults.yaml --mode realtime --quiet --domain 162 " +
+                   "--out " + dir + "/pf",
+               out),
+            0)
+      << out;
+  const auto s = summary(dir + "/pf");
+  ASSERT_TRUE(s.contains("process_events")) << s.dump(1);
+  const auto& kill = s["process_events"][0];
+  EXPECT_EQ(kill["process"], "agent2");
+  ASSERT_TRUE(kill.contains("detected_after_s")) << kill.dump();
+  EXPECT_LT(kill["detected_after_s"].get<double>(), 1.0);
+  EXPECT_GT(kill["peak_formation_error_m"].get<double>(), 0.1);  // the fault was felt
+  ASSERT_TRUE(s["recovery_time_s"].is_number()) << s.dump(1);
+  EXPECT_LT(s["recovery_time_s"].get<double>(), 10.0);
+  EXPECT_LT(s["final_formation_error"].get<double>(), 0.05);
+  fs::remove_all(dir);
+}
+
+TEST(FormationRun, LockstepEqualsSimWithLinkFaults) {
+  expect_same_as_sim("faults_demo.yaml", 159, "shm");
+}
+
 TEST(FormationRun, LockstepEqualsSimTriangleLineOverUdp) {
   expect_same_as_sim("seed000_triangle_line.yaml", 151, "udp");
 }

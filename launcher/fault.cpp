@@ -1,0 +1,88 @@
+#include "launcher/fault.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <thread>
+
+#include "dds/endpoint.hpp"
+#include "dds/node.hpp"
+#include "dds/participant.hpp"
+#include "dds/topics.hpp"
+#include "formationPubSubTypes.h"
+#include "launcher/commands.hpp"
+#include "scenario/fault.hpp"
+
+namespace formation::cli {
+
+int run_fault(const FaultOptions& o) {
+  scenario::FaultCommand f;
+  f.kind = o.kind;
+  if (o.link != "all") {
+    const auto dash = o.link.find('-');
+    try {
+      if (dash == std::string::npos) throw std::invalid_argument("no '-'");
+      f.from = std::stol(o.link.substr(0, dash));
+      f.to = std::stol(o.link.substr(dash + 1));
+    } catch (const std::exception&) {
+      std::fprintf(stderr, "formation fault: --link must be FROM-TO (e.g. 1-2) or all, got '%s'\n", o.link.c_str());
+      return kExitBadInput;
+    }
+  } else if (o.kind == "neighbour") {
+    f.kind = "all";
+  }
+  f.clear = o.clear;
+  if (o.drop >= 0.0) f.loss_p = o.drop;
+  if (o.delay_s >= 0.0) f.delay_s = o.delay_s;
+  if (o.jitter_s >= 0.0) f.jitter_s = o.jitter_s;
+  if (o.down) f.down = true;
+  if (o.up) f.down = false;
+  if (!f.clear && !f.loss_p && !f.delay_s && !f.jitter_s && !f.down) {
+    std::fprintf(stderr, "formation fault: nothing to change: give --drop, --delay, --jitter, --down, --up or --clear\n");
+    return kExitBadInput;
+  }
+  try {
+    f = scenario::FaultCommand::parse(f.to_text());  // the receivers' validation, here first
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "formation fault: %s\n", e.what());
+    return kExitBadInput;
+  }
+
+  dds::ParticipantOptions po;
+  po.domain_id = o.domain;
+  po.transport = dds::parse_transport(o.transport);
+  po.name = "formation-fault";
+  dds::Participant participant(po);
+  dds::Writer<msg::ControlPubSubType> writer(participant, dds::control_topic(), dds::control_qos(2048));
+  // Every process of a run reads the control topic: wait for them to match (bounded).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
+  int matched = 0;
+  auto settle = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (writer.matched() != matched) {
+      matched = writer.matched();
+      settle = std::chrono::steady_clock::now();
+    }
+    // Matched and no new reader for 300 ms: discovery has settled.
+    if (matched > 0 && std::chrono::steady_clock::now() - settle > std::chrono::milliseconds(300)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (matched == 0) {
+    std::fprintf(stderr, "formation fault: no run found on domain %d (%s) within %.0f s\n", o.domain,
+                 o.transport.c_str(), o.timeout_s);
+    return kExitFailure;
+  }
+  msg::Control c;
+  c.robot_id(dds::kLeaderId);
+  c.kind(static_cast<std::uint32_t>(dds::ControlKind::kFault));
+  c.send_time_s(dds::steady_now_s());
+  c.text(f.to_text());
+  if (!writer.write(c)) {
+    std::fprintf(stderr, "formation fault: the middleware refused the command\n");
+    return kExitFailure;
+  }
+  writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
+  std::printf("formation fault: sent to %d processes on domain %d: %s\n", matched, o.domain, f.describe().c_str());
+  return kExitOk;
+}
+
+}  // namespace formation::cli

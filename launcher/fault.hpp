@@ -1,0 +1,24 @@
+#pragma once
+/// `formation fault`: publishes a live link fault on the control topic of a running run.
+
+#include <string>
+
+namespace formation::cli {
+
+struct FaultOptions {
+  int domain = -1;
+  std::string transport = "shm";
+  std::string link = "all";  // FROM-TO (neighbour link FROM -> TO) | all
+  std::string kind = "neighbour";
+  double drop = -1.0;        // Bernoulli loss probability (< 0: unchanged)
+  double delay_s = -1.0;     // constant delay (< 0: unchanged)
+  double jitter_s = -1.0;    // uniform jitter width (< 0: unchanged)
+  bool clear = false;
+  bool down = false;
+  bool up = false;
+  double timeout_s = 10.0;
+};
+
+int run_fault(const FaultOptions& options);
+
+}  // namespace formation::cli
