@@ -19,7 +19,7 @@ DDS domain ids are taken from 100-140, a distinct one per run, so a benchmark ne
 domain with the test suite (150-160, 201-202).
 
 Usage: /usr/bin/python3 bench/bench_run.py [--robots 4,10,20] [--repeats 1] [--steps 3000]
-           [--realtime-seconds 20] [--json FILE] [--keep]
+           [--realtime-seconds 20] [--json FILE] [--keep] [--keep-going]
 """
 
 from __future__ import annotations
@@ -251,12 +251,14 @@ def fmt(v, spec: str) -> str:
     return "n/a" if v is None else format(v, spec)
 
 
-def build_rows(robots: list[int], runs: list[dict]) -> list[dict]:
+def build_rows(robots: list[int], runs: list[dict], failures: list[dict]) -> list[dict]:
     rows = []
     for n in robots:
         ls = [r for r in runs if r["robots"] == n and r["mode"] == "lockstep"]
         rt = [r for r in runs if r["robots"] == n and r["mode"] == "realtime"]
-        row = {"robots": n, "repeats": len(ls)}
+        row = {"robots": n, "lockstep_runs": len(ls), "realtime_runs": len(rt),
+               "lockstep_failed": sum(1 for f in failures if f["robots"] == n and f["mode"] == "lockstep"),
+               "realtime_failed": sum(1 for f in failures if f["robots"] == n and f["mode"] == "realtime")}
         for k in LOCKSTEP_KEYS + ["command_wall_s"]:
             row["lockstep_" + k] = median_of(ls, k)
         for k in REALTIME_KEYS + ["command_wall_s"]:
@@ -278,15 +280,21 @@ def markdown_table(rows: list[dict]) -> str:
             "matched s", "PSS mean / max MiB per process"]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---:" for _ in head) + "|"]
     for r in rows:
+        def cell(mode: str, v, spec: str, scale: float = 1.0) -> str:
+            if v is None and r[mode + "_failed"]:
+                return "FAILED"
+            text = fmt(None if v is None else scale * v, spec)
+            return text + (f" ({r[mode + '_failed']} failed)" if r[mode + "_failed"] else "")
+
         miss = r["realtime_deadline_miss_ratio"]
         p50 = r["realtime_latency_p50_s"]
         p99 = r["realtime_latency_p99_s"]
         pm, px = r["pss_kib_mean"], r["pss_kib_max"]
         cells = [str(r["robots"]),
-                 fmt(r["lockstep_steps_per_s"], ".0f"),
-                 fmt(None if miss is None else 100 * miss, ".3f"),
-                 fmt(None if p50 is None else 1e3 * p50, ".3f"),
-                 fmt(None if p99 is None else 1e3 * p99, ".3f"),
+                 cell("lockstep", r["lockstep_steps_per_s"], ".0f"),
+                 cell("realtime", miss, ".3f", 100),
+                 cell("realtime", p50, ".3f", 1e3),
+                 cell("realtime", p99, ".3f", 1e3),
                  fmt(r["launch_to_matched_s"], ".2f"),
                  f"{fmt(None if pm is None else pm / 1024, '.1f')} / {fmt(None if px is None else px / 1024, '.1f')}"]
         lines.append("| " + " | ".join(cells) + " |")
@@ -298,9 +306,15 @@ def evaluate_targets(rows: list[dict]) -> list[dict]:
     targets = []
 
     def add(name: str, n: int, value, ok, shown: str) -> None:
-        status = "not measured" if n not in by_n or value is None else ("met" if ok(value) else "missed")
+        row = by_n.get(n)
+        if row is None:
+            status = "not measured"
+        elif value is None:
+            status = "not measured (run failed)" if row["lockstep_failed"] or row["realtime_failed"] else "not measured"
+        else:
+            status = "met" if ok(value) else "missed"
         targets.append({"target": name, "robots": n, "value": value, "status": status,
-                        "shown": shown if status != "not measured" else "n/a"})
+                        "shown": shown if value is not None else "n/a"})
 
     for n, lo in TARGET_LOCKSTEP.items():
         v = by_n.get(n, {}).get("lockstep_steps_per_s")
@@ -332,6 +346,9 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds before a run is killed (default 300)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON to FILE")
     ap.add_argument("--keep", action="store_true", help="keep the run directories (printed at the end)")
+    ap.add_argument("--keep-going", action="store_true",
+                    help="after a failed run, report it and go on with the others (exit status 1 at the end); "
+                         "by default the first failure ends the benchmark")
     ap.add_argument("--work-dir", metavar="DIR",
                     help="where to create the run directories (default: a new temporary directory)")
     args = ap.parse_args()
@@ -360,12 +377,21 @@ def main() -> int:
         f"lockstep {args.steps} steps, realtime {args.realtime_seconds:g} s at {1 / args.dt:g} Hz; "
         f"run directories in {work}")
     runs: list[dict] = []
+    failures: list[dict] = []
     t_all = time.monotonic()
     try:
         for i, (mode, n, rep) in enumerate(plan):
             domain = domains[i % len(domains)]
             label = f"[{i + 1}/{len(plan)}] {mode} N={n} rep {rep + 1}/{args.repeats} domain {domain}"
-            r = one_run(mode, n, args, domain, work, label)
+            try:
+                r = one_run(mode, n, args, domain, work, label)
+            except RunFailed as e:
+                if not args.keep_going:
+                    raise
+                log(str(e))
+                failures.append({"mode": mode, "robots": n, "repeat": rep + 1, "domain": domain,
+                                 "report": str(e)})
+                continue
             runs.append(r)
             if mode == "lockstep":
                 detail = (f"{r['steps_per_s']:.0f} steps/s, final formation error "
@@ -378,12 +404,14 @@ def main() -> int:
                 f"wall {r['command_wall_s']:.1f} s")
     except RunFailed as e:
         log(str(e))
+        log(f"bench_run: stopped at the first failure (--keep-going runs the rest); "
+            f"run directories in {work}")
         return 1
     except KeyboardInterrupt:
         log(f"bench_run: interrupted; run directories left in {work}")
         return 130
 
-    rows = build_rows(args.robots, runs)
+    rows = build_rows(args.robots, runs, failures)
     targets = evaluate_targets(rows)
     print(f"Formation distributed benchmark (shm, {args.repeats} repeat(s), median; lockstep "
           f"{args.steps} steps, realtime {args.realtime_seconds:g} s at {1 / args.dt:g} Hz)")
@@ -391,6 +419,11 @@ def main() -> int:
     print(markdown_table(rows))
     print()
     print("matched s and PSS: the worse of the lockstep and realtime runs.")
+    if failures:
+        print()
+        print("Failed runs: " + "; ".join(
+            f"{f['mode']} N={f['robots']} rep {f['repeat']} (domain {f['domain']}): "
+            + f["report"].splitlines()[0].split(" failed ", 1)[-1] for f in failures))
     print()
     print("Targets:")
     for t in targets:
@@ -399,14 +432,14 @@ def main() -> int:
         doc = {"scenario": SCENARIO, "robots": args.robots, "repeats": args.repeats, "steps": args.steps,
                "dt_s": args.dt, "realtime_seconds": args.realtime_seconds,
                "total_wall_s": time.monotonic() - t_all,
-               "rows": rows, "targets": targets, "runs": runs}
+               "rows": rows, "targets": targets, "runs": runs, "failures": failures}
         Path(args.json).write_text(json.dumps(doc, indent=2) + "\n")
         log(f"bench_run: wrote {args.json}")
-    if args.keep:
-        log(f"bench_run: run directories kept in {work}")
+    if args.keep or failures:
+        log(f"bench_run: run directories kept in {work}" + ("" if args.keep else " (failed runs only)"))
     else:
         shutil.rmtree(work, ignore_errors=True)
-    return 0
+    return 1 if failures else 0
 
 
 if __name__ == "__main__":

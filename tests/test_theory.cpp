@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -116,6 +117,11 @@ TEST(Theory, PureTransmissionDelayAgreesOnTheWeightedAverage) {
     }
     const StepRecord& f = sim.final_record();
     EXPECT_LE(max_spread, 2.0 + 1e-9) << "tau " << tau << ": not bounded by the initial hull";
+    double worst = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      worst = std::max(worst, std::abs(f.robots[i].output.position.x() - num_x / den));
+    }
+    std::printf("tau %.1f s: agreement predicted x = %.6f, worst robot off by %.2g\n", tau, num_x / den, worst);
     for (int i = 0; i < 4; ++i) {
       EXPECT_NEAR(f.robots[i].output.position.x(), num_x / den, 1e-3) << "tau " << tau << " robot " << i;
       EXPECT_NEAR(f.robots[i].output.position.y(), num_y / den, 1e-3) << "tau " << tau << " robot " << i;
@@ -133,7 +139,7 @@ TEST(Theory, BernoulliLossMeanSquareDecayFollowsTheSecondMoment) {
   const double p = 0.3;
   const double h = 0.1;
   const int steps = 40;
-  const int seeds = 400;
+  const int seeds = 4000;
   std::ostringstream yaml;
   yaml << "time: {dt_s: " << h << ", duration_s: " << h * steps << R"(}
 robots:
@@ -195,6 +201,8 @@ network: {applies_to: [neighbour], loss: bernoulli, loss_p: )"
     const double predicted = Y.trace();
     const double sem = std::sqrt(std::max(0.0, mc_sq[k] - mc[k] * mc[k]) / seeds);
     if (k % 10 == 0) {
+      std::printf("step %2d: E|y|^2 predicted %.6g, Monte-Carlo %.6g +/- %.2g (%d seeds)\n", k, predicted, mc[k],
+                  sem, seeds);
       EXPECT_NEAR(mc[k], predicted, 4.0 * sem + 1e-12) << "step " << k << ", predicted " << predicted;
     }
     vecY = EWW * vecY;
