@@ -118,8 +118,9 @@ def command_for(mode: str, n: int, duration_s: float, dt_s: float, domain: int, 
     return cmd
 
 
-def run_command(cmd: list[str], timeout_s: float) -> tuple[int, str, float]:
-    """Runs cmd in its own process group; returns (exit code, stdout+stderr, wall seconds).
+def run_command(cmd: list[str], timeout_s: float) -> tuple[int | None, str, float]:
+    """Runs cmd in its own process group; returns (exit code, stdout+stderr, wall seconds), the
+    code None on a timeout and -signal if the launcher was killed by a signal.
     On timeout or interruption the whole group (the launcher and its children) is stopped."""
     t0 = time.monotonic()
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -145,7 +146,7 @@ def run_command(cmd: list[str], timeout_s: float) -> tuple[int, str, float]:
         stop_group(signal.SIGTERM)
         out, _ = proc.communicate()
         wall = time.monotonic() - t0
-        return -1, (out or "") + f"\nbench_run: timed out after {timeout_s:g} s\n", wall
+        return None, (out or "") + f"\nbench_run: timed out after {timeout_s:g} s\n", wall
     except KeyboardInterrupt:
         stop_group(signal.SIGINT)
         raise
@@ -203,7 +204,15 @@ def one_run(mode: str, n: int, args, domain: int, work: Path, label: str) -> dic
     summary_path = out / "summary.json"
     summary = None
     problem = None
-    if code != 0:
+    if code is None:
+        problem = f"timed out after {args.timeout:g} s"
+    elif code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = "?"
+        problem = f"the launcher was killed by signal {-code} ({name})"
+    elif code != 0:
         problem = f"exit code {code}"
     elif not summary_path.is_file():
         problem = "no summary.json"
