@@ -57,7 +57,9 @@ TARGET_MATCHED_S = 3.0                     # below
 
 
 class RunFailed(Exception):
-    pass
+    def __init__(self, report: str, reason: str):
+        super().__init__(report)
+        self.reason = reason
 
 
 def log(msg: str) -> None:
@@ -240,7 +242,8 @@ def one_run(mode: str, n: int, args, domain: int, work: Path, label: str) -> dic
             msg.append(f"  also failed (logs in {out / 'logs'}): "
                        + ", ".join(p.stem for p in blamed[MAX_LOG_TAILS:]))
         msg.append(f"  run directory kept: {out}")
-        raise RunFailed("\n".join(msg))
+        first = next((l.strip() for l in output.splitlines() if l.startswith("formation")), "")
+        raise RunFailed("\n".join(msg), problem + (f": {first}" if first else ""))
 
     result = {k: float(summary[k]) for k in keys}
     result.update(mode=mode, robots=n, domain=domain, command_wall_s=wall,
@@ -399,7 +402,7 @@ def main() -> int:
                     raise
                 log(str(e))
                 failures.append({"mode": mode, "robots": n, "repeat": rep + 1, "domain": domain,
-                                 "report": str(e)})
+                                 "reason": e.reason, "report": str(e)})
                 continue
             runs.append(r)
             if mode == "lockstep":
@@ -431,8 +434,8 @@ def main() -> int:
     if failures:
         print()
         print("Failed runs: " + "; ".join(
-            f"{f['mode']} N={f['robots']} rep {f['repeat']} (domain {f['domain']}): "
-            + f["report"].splitlines()[0].split(" failed ", 1)[-1] for f in failures))
+            f"{f['mode']} N={f['robots']} rep {f['repeat']} (domain {f['domain']}): {f['reason']}"
+            for f in failures))
     print()
     print("Targets:")
     for t in targets:

@@ -27,8 +27,6 @@ int run_fault(const FaultOptions& o) {
       std::fprintf(stderr, "formation fault: --link must be FROM-TO (e.g. 1-2) or all, got '%s'\n", o.link.c_str());
       return kExitBadInput;
     }
-  } else if (o.kind == "neighbour") {
-    f.kind = "all";
   }
   f.clear = o.clear;
   if (o.drop >= 0.0) f.loss_p = o.drop;

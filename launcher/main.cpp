@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--out", sweep.out, "Sweep directory (default <output.dir>/sweep-<name>-<utc>); an "
                                             "existing one is resumed: finished points are not rerun");
   sweep_cmd->add_option("--set", sweep.overrides, "Override a scenario key for every point (repeatable)");
-  sweep_cmd->add_option("--metric", sweep.metric, "summary.json key to plot against the first varied key");
+  sweep_cmd->add_option("--metric", sweep.metric, "sweep.csv column to plot against the first varied key (e.g. formation_growth_rate)");
   sweep_cmd->add_option("--domain-base", sweep.domain_base, "engine run: first DDS domain id (one per job)")
       ->check(CLI::Range(0, 232));
   sweep_cmd->add_flag("--keep-runs", sweep.keep_runs, "engine run: keep every point's run directory");
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
   fault_cmd->add_option("--transport", fault.transport, "Transport of the run: shm | udp")
       ->check(CLI::IsMember({"shm", "udp"}));
   fault_cmd->add_option("--link", fault.link, "FROM-TO: the neighbour link FROM -> TO (robot indices), or all");
-  fault_cmd->add_option("--kind", fault.kind, "Link kind: neighbour (default) | leader | plant | command (with --link all)")
+  fault_cmd->add_option("--kind", fault.kind, "Link kind: neighbour (default) | leader | plant | command (use --link all or --link R-R for robot R)")
       ->check(CLI::IsMember({"neighbour", "leader", "plant", "command"}));
   fault_cmd->add_option("--drop", fault.drop, "Bernoulli loss probability")->check(CLI::Range(0.0, 1.0));
   fault_cmd->add_option("--delay", fault.delay_s, "Constant delay (s)")->check(CLI::NonNegativeNumber);

@@ -181,6 +181,11 @@ int run_sweep(const SweepOptions& o) {
     return kExitBadInput;
   }
 
+  if (base.has_process_faults()) {
+    std::fprintf(stderr, "formation sweep: %s: faults: kill / restart events need formation run --mode realtime\n",
+                 o.scenario.c_str());
+    return kExitBadInput;
+  }
   // The grid, seeds innermost.
   std::vector<Point> points;
   std::vector<std::size_t> idx(grid.size(), 0);
@@ -345,8 +350,15 @@ int run_sweep(const SweepOptions& o) {
   for (const auto& g : grid) vary.push_back({{"key", g.first}, {"values", g.second}});
   meta["vary"] = vary;
   const bool delay_sweep = !grid.empty() && grid[0].first == "network.delay_s";
-  if (delay_sweep && base.consensus.order == ConsensusOrder::kSingle && base.network.symmetric_delay &&
-      base.network.applies("neighbour") && is_symmetric(base.adjacency)) {
+  // The theorem's model exactly: uniform constant delay on the neighbour links only, nothing
+  // random, no other fault, single-integrator points.
+  const auto& net = base.network;
+  const bool model_is_theory = base.consensus.order == ConsensusOrder::kSingle && net.symmetric_delay &&
+                               net.applies_to == std::vector<std::string>{"neighbour"} && net.defaults.jitter == "none" &&
+                               net.defaults.loss == "none" && net.defaults.outages.empty() && net.links.empty() &&
+                               net.partitions.empty() && base.faults.empty() && base.plant.model == "single_integrator" &&
+                               is_symmetric(base.adjacency);
+  if (delay_sweep && model_is_theory) {
     const double tau = delay_margin_s(base.adjacency, base.pinning());
     meta["theory"] = {{"critical_delay_s", tau},
                       {"formula", "pi / (2 lambda_max(L + diag(b))), symmetric uniform delay, single integrator"}};

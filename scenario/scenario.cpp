@@ -304,6 +304,11 @@ void read_consensus(MapReader& root, Scenario& sc) {
                         consensus_order_name(traits.order) + ", got " + order);
   }
   sc.consensus.kp = c.number("kp", 1.0, Range::non_negative());
+  if (sc.consensus.order == ConsensusOrder::kSingle) {
+    for (const char* k : {"kv", "acceleration_feedforward"}) {
+      if (c.has(k)) c.fail(k, "only used with consensus.order: double (this plant runs single-integrator consensus)");
+    }
+  }
   if (sc.consensus.order == ConsensusOrder::kDouble) {
     sc.consensus.kv = c.number("kv", 2.0, Range::non_negative());
     sc.consensus.acceleration_feedforward = c.boolean("acceleration_feedforward", true);
@@ -407,8 +412,10 @@ void read_network(MapReader& root, Scenario& sc) {
       const YAML::Node r = pm.node("robots");
       if (!r.IsSequence() || r.size() == 0) pm.fail("robots", "expected a non-empty list of robot indices");
       for (std::size_t k = 0; k < r.size(); ++k) {
-        part.robots.push_back(static_cast<long>(read_number(r[k], pm.path_of("robots") + "." + std::to_string(k),
-                                                            *m.source(), Range::closed(0, static_cast<double>(n - 1)))));
+        const std::string rp = pm.path_of("robots") + "." + std::to_string(k);
+        const double v = read_number(r[k], rp, *m.source(), Range::closed(0, static_cast<double>(n - 1)));
+        if (std::floor(v) != v) fail_at(r[k], rp, *m.source(), "expected a robot index (an integer)");
+        part.robots.push_back(static_cast<long>(v));
       }
       part.start_s = pm.number("start_s", Range::non_negative());
       part.end_s = pm.number("end_s", Range::non_negative());
@@ -448,12 +455,14 @@ void read_faults(MapReader& root, Scenario& sc) {
       ev.process = m.text(key);
       const bool agent = ev.process.rfind("agent", 0) == 0;
       const bool plant = ev.process.rfind("plant", 0) == 0;
-      const std::string digits = ev.process.substr(5);
-      const bool numeric = !digits.empty() && std::all_of(digits.begin(), digits.end(), ::isdigit);
+      const std::string digits = ev.process.size() > 5 ? ev.process.substr(5) : "";
+      const bool numeric = !digits.empty() && digits.size() < 9 &&
+                           std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; });
       if (!(agent || plant) || !numeric || std::stol(digits) >= n) {
         m.fail(key, "expected agent<i> or plant<i> with i < robots.count, got '" + ev.process + "'");
       }
       if (is_kill && is_restart) m.fail("restart", "one action per event");
+      if (m.has("link")) m.fail("link", "a kill / restart event has no link change; make it a separate event");
     } else {
       FaultCommand f;
       if (!m.has("link")) m.fail("link", "a fault event needs link (or kill / restart)");

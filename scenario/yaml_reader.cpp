@@ -300,6 +300,9 @@ void apply_override(YAML::Node& root, const std::string& assignment, Source& sou
   }
   const std::string path = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
+  if (text.find_first_not_of(" \t") == std::string::npos) {
+    throw ScenarioError("--set " + path + ": empty value (write the value, or null to use the default)");
+  }
   const std::vector<std::string> parts = split_path(path);
   for (const auto& p : parts) {
     if (p.empty()) throw ScenarioError("--set " + assignment + ": empty key in path '" + path + "'");

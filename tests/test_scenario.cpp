@@ -575,3 +575,40 @@ TEST(ScenarioBuild, EveryConfigBuildsAndStepsFinitely) {
 
 }  // namespace
 }  // namespace formation::scenario
+
+namespace formation::scenario {
+namespace {
+
+TEST(ScenarioFaults, NetworkAndFaultEventsParseAndRoundTrip) {
+  const std::string yaml = minimal_plus(
+      "network:\n  applies_to: [neighbour]\n  delay_s: 0.1\n  jitter: uniform\n  jitter_s: 0.02\n"
+      "  loss: gilbert_elliott\n  ge_p_fail: 0.1\n  ge_p_recover: 0.5\n"
+      "  partitions: [{robots: [0], start_s: 1, end_s: 2}]\n"
+      "faults:\n  - {at_s: 0.25, link: {kind: neighbour, from: 1, to: 0}, loss_p: 0.3}\n"
+      "  - {at_s: 0.5, kill: agent1}\n");
+  const Scenario sc = parse_scenario(yaml, kFile);
+  EXPECT_EQ(sc.network.applies_to, std::vector<std::string>{"neighbour"});
+  const LinkConfig c = sc.network.defaults.to_link_config();
+  EXPECT_EQ(c.delay.kind, DelayModel::Kind::kUniform);
+  EXPECT_DOUBLE_EQ(c.delay.jitter_s, 0.02);
+  EXPECT_EQ(c.loss.kind, LossModel::Kind::kGilbertElliott);
+  ASSERT_EQ(sc.faults.size(), 2u);
+  EXPECT_DOUBLE_EQ(*sc.faults[0].link->loss_p, 0.3);
+  EXPECT_EQ(sc.faults[1].action, "kill");
+  EXPECT_TRUE(sc.has_process_faults());
+  const Scenario again = parse_scenario(to_yaml(sc), "again.yaml");
+  EXPECT_EQ(to_yaml(again), to_yaml(sc));
+}
+
+TEST(ScenarioFaults, BadFaultEventsNameTheKey) {
+  expect_contains(error_of(minimal_plus("faults:\n  - {at_s: 1, kill: ab}\n")), "faults.0.kill");
+  expect_contains(error_of(minimal_plus("faults:\n  - {at_s: 1, kill: agent99999999999999}\n")), "faults.0.kill");
+  expect_contains(error_of(minimal_plus("faults:\n  - {at_s: 1, kill: agent0, link: all}\n")), "faults.0.link");
+  expect_contains(error_of(minimal_plus("faults:\n  - {at_s: 1, link: all, loss_p: 2}\n")), "faults.0.loss_p");
+  expect_contains(error_of(minimal_plus("network:\n  partitions: [{robots: [0.5], start_s: 0, end_s: 1}]\n")),
+                  "network.partitions.0.robots.0");
+  expect_contains(error_of(minimal_plus("network:\n  loss: bursty\n")), "network.loss");
+}
+
+}  // namespace
+}  // namespace formation::scenario

@@ -88,7 +88,7 @@ struct SlipSignals {
   Signal gamma_rate_right;  // gamma_R' (m/s), longitudinal slip rate, right wheel
   Signal gamma_rate_left;   // gamma_L' (m/s)
   Signal eta_rate;          // eta' (m/s), lateral slip rate of M
-  Signal torque_disturbance_right;  // tau_d (N m), added on the right wheel equation
+  Signal torque_disturbance_right;  // tau_d (N m) of eq. (23): v' = M^-1 (tau - ... - tau_d)
   Signal torque_disturbance_left;
 };
 

@@ -51,12 +51,12 @@ const AgentShared& AgentRuntime::share(long k, const LeaderState& leader, const 
   halted_ = !finite(*used_plant_);
   if (halted_) {
     ++invalid_;
-    return shared_;
+  } else {
+    shared_ = agent_->share(*l, used_plant_->output);
   }
-  shared_ = agent_->share(*l, used_plant_->output);
-  if (options_.symmetric_delay) {
-    own_errors_.emplace_back(k, shared_.formation_error());
-  }
+  // One entry per step, halted ones included (they hold the previous share): compute()
+  // indexes this history by step.
+  if (options_.symmetric_delay) own_errors_.emplace_back(k, shared_.formation_error());
   return shared_;
 }
 
