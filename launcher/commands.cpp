@@ -191,7 +191,9 @@ int run_graph(const std::string& file, const std::vector<std::string>& overrides
                 lmax + sc.consensus.kp > 0 ? kPi / (2.0 * (lmax + sc.consensus.kp)) : INFINITY);
     std::printf("delay margin, pinned         pi / (2 lambda_max(L + diag(b)))  = %.6g s\n",
                 delay_margin_s(a, b));
-    std::printf("(symmetric uniform delay in single-integrator consensus, Olfati-Saber & Murray 2004)\n");
+    std::printf("(x' = -M x(t - tau) with M = L, or L + diag(b) when the pinning term is delayed alike, is\n"
+                " stable iff tau < pi / (2 lambda_max(M)): Olfati-Saber & Murray 2004, Thm. 10. network.\n"
+                " symmetric_delay delays the neighbour terms only, so with kp = 0 it is this model exactly.)\n");
   } else {
     std::printf("directed graph: the delay margins pi / (2 lambda_max) hold for undirected graphs "
                 "only and are not printed\n");

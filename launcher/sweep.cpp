@@ -350,10 +350,11 @@ int run_sweep(const SweepOptions& o) {
   for (const auto& g : grid) vary.push_back({{"key", g.first}, {"values", g.second}});
   meta["vary"] = vary;
   const bool delay_sweep = !grid.empty() && grid[0].first == "network.delay_s";
-  // The theorem's model exactly: uniform constant delay on the neighbour links only, nothing
-  // random, no other fault, single-integrator points.
+  // The theorem's model exactly: no leader term, uniform constant delay on the neighbour
+  // links only, nothing random, no other fault, single-integrator points.
   const auto& net = base.network;
-  const bool model_is_theory = base.consensus.order == ConsensusOrder::kSingle && net.symmetric_delay &&
+  const bool model_is_theory = base.consensus.order == ConsensusOrder::kSingle && base.consensus.kp == 0.0 &&
+                               net.symmetric_delay &&
                                net.applies_to == std::vector<std::string>{"neighbour"} && net.defaults.jitter == "none" &&
                                net.defaults.loss == "none" && net.defaults.outages.empty() && net.links.empty() &&
                                net.partitions.empty() && base.faults.empty() && base.plant.model == "single_integrator" &&

@@ -34,9 +34,15 @@ set_tests_properties(plot_script PROPERTIES TIMEOUT 300)
 formation_add_test(test_dds test_dds.cpp)
 target_link_libraries(test_dds PRIVATE formation_dds)
 
-# Multi-process tests through `formation run`.
-formation_add_test(test_run test_run.cpp)
-target_link_libraries(test_run PRIVATE nlohmann_json::nlohmann_json formation_dds)
+# Multi-process tests through `formation run`. They run one at a time (RUN_SERIAL): each
+# launches up to 42 processes, and the realtime ones must not compete with each other for the
+# two cores.
+add_executable(test_run test_run.cpp)
+target_link_libraries(test_run PRIVATE formation_core GTest::gtest_main nlohmann_json::nlohmann_json formation_dds)
+target_compile_definitions(test_run PRIVATE
+  FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FORMATION_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+gtest_discover_tests(test_run DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 add_dependencies(test_run formation formation-leader formation-plant formation-agent formation-monitor)
 
 # Theory checks of the fault experiments (delay margins, pure transmission delay, loss).

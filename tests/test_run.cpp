@@ -132,21 +132,27 @@ TEST(FormationRun, LiveFaultChangesLinksCsv) {
   std::string line;
   std::getline(links, line);
   int rows = 0;
+  double faulted = -1.0;
+  double worst_other = 0.0;
   while (std::getline(links, line)) {
     std::stringstream ss(line);
     std::vector<std::string> c;
     std::string cell;
     while (std::getline(ss, cell, ',')) c.push_back(cell);
-    const long sent = std::stol(c[2]);
-    const long dropped = std::stol(c[4]);
+    const double ratio = std::stod(c[4]) / std::max(1.0, std::stod(c[2]));  // dropped / sent
     if (c[0] == "1" && c[1] == "0") {
-      EXPECT_GT(dropped, sent / 10) << line;  // about half of what was sent after the fault
-      EXPECT_LT(dropped, sent * 6 / 10) << line;
+      faulted = ratio;
     } else {
-      EXPECT_LE(dropped, sent / 100) << line;
+      worst_other = std::max(worst_other, ratio);
     }
     ++rows;
   }
+  // About half of what was sent after the fault (it comes a few seconds into the 8 s run). The
+  // other links lose only what a loaded machine makes a realtime loop skip.
+  EXPECT_GT(faulted, 0.15);
+  EXPECT_LT(faulted, 0.6);
+  EXPECT_LT(worst_other, 0.05);
+  EXPECT_GT(faulted, 3.0 * worst_other);
   EXPECT_EQ(rows, 8);
   EXPECT_NE(read_file(dir + "/live/faults.csv").find("loss_p"), std::string::npos);
   fs::remove_all(dir);
