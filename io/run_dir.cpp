@@ -56,10 +56,16 @@ std::FILE* open_or_throw(const fs::path& p) {
   return f;
 }
 
+/// Written to a temporary file and renamed over the target: a reader (another process of the
+/// run loading scenario.yaml) sees the old or the new file, never a half-written one.
 void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream out(p);
-  out << text;
-  if (!out) throw std::runtime_error("cannot write " + p.string());
+  const fs::path tmp = p.string() + ".tmp" + std::to_string(getpid());
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, p);
 }
 
 std::string host_name() {
