@@ -63,6 +63,9 @@ int run(const NodeOptions& options, bool quiet) {
     info.state_names.push_back(plants.back()->state_names());
   }
 
+  // lockstep with perfect leader and plant links: each command carries the true plant output
+  // it was computed from, so the plant states need not be read (n fewer samples per step).
+  const bool from_commands = lockstep && scenario::agents_see_truth(sc);
   Inbox inbox;
   inbox.commands.resize(n);
   inbox.plants.resize(n);
@@ -106,7 +109,7 @@ int run(const NodeOptions& options, bool quiet) {
           }
           if (lockstep) node.notify_step(m.step());
         }));
-    {
+    if (!from_commands) {
       plant_readers.push_back(std::make_unique<Reader<msg::PlantStatePubSubType>>(
           node.participant(), plant_state_topic(i), qos,
           [&, i, state_dim](const msg::PlantState& m, const auto&) {
@@ -141,7 +144,7 @@ int run(const NodeOptions& options, bool quiet) {
     if (leader_reader.matched() < 1) s += " formation/leader";
     for (int i = 0; i < n; ++i) {
       if (command_readers[i]->matched() < 1) s += " " + command_topic(i);
-      if (plant_readers[i]->matched() < 1) s += " " + plant_state_topic(i);
+      if (!from_commands && plant_readers[i]->matched() < 1) s += " " + plant_state_topic(i);
     }
     return s;
   };
@@ -215,8 +218,10 @@ int run(const NodeOptions& options, bool quiet) {
             for (const auto& c : inbox.commands) {
               if (!c.count(k)) return false;
             }
-            for (const auto& p : inbox.plants) {
-              if (!p.count(k)) return false;
+            if (!from_commands) {
+              for (const auto& p : inbox.plants) {
+                if (!p.count(k)) return false;
+              }
             }
             return true;
           },
@@ -234,8 +239,14 @@ int run(const NodeOptions& options, bool quiet) {
         inbox.commands[i].erase(k);
         RobotRecord& r = rec.robots[i];
         // The truth: the plant's own state and the desired state from the leader's.
-        r.output = output_of(inbox.plants[i][k]);
-        inbox.plants[i].erase(k);
+        if (from_commands) {
+          r.output.position = Vec2(c.x_m(), c.y_m());
+          r.output.velocity = Vec2(c.vx_mps(), c.vy_mps());
+          r.output.heading_rad = c.theta_rad();
+        } else {
+          r.output = output_of(inbox.plants[i][k]);
+          inbox.plants[i].erase(k);
+        }
         r.desired = agents[i]->desired(rec.leader);
         r.command = Vec2(c.ux(), c.uy());
         r.input.resize(static_cast<Eigen::Index>(c.input().size()));

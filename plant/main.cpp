@@ -70,8 +70,8 @@ int run(const NodeOptions& options) {
         if (lockstep) node.notify_step(c.step());
       });
 
-  // Agent i and the monitor read the state.
-  const int expected_readers = 2;
+  // Agent i reads the state, and the monitor too unless (lockstep) the agents see the truth.
+  const int expected_readers = lockstep && scenario::agents_see_truth(sc) ? 1 : 2;
   if (!node.await_start(
           [&] { return writer.matched() >= expected_readers && reader.matched() >= 1; },
           [&] {

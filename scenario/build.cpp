@@ -147,6 +147,19 @@ std::vector<LinkEvent> make_link_events(const Scenario& sc) {
   return events;
 }
 
+bool agents_see_truth(const Scenario& sc) {
+  const NetworkConfig& n = sc.network;
+  const bool defaults_perfect = n.defaults.to_link_config().is_perfect();
+  if (!defaults_perfect && (n.applies("leader") || n.applies("plant"))) return false;
+  for (const LinkOverride& o : n.links) {
+    if ((o.kind == "leader" || o.kind == "plant") && !o.fault.to_link_config().is_perfect()) return false;
+  }
+  for (const FaultEvent& f : sc.faults) {
+    if (f.link && (f.link->kind == "leader" || f.link->kind == "plant" || f.link->kind == "all")) return false;
+  }
+  return true;
+}
+
 SimSetup make_sim_setup(const Scenario& sc) {
   SimSetup s;
   s.adjacency = sc.adjacency;

@@ -30,5 +30,9 @@ std::vector<LinkEvent> make_link_events(const Scenario& scenario);
 /// A LinkChange applying one fault command.
 LinkChange make_link_change(const FaultCommand& command);
 SimSetup make_sim_setup(const Scenario& scenario);
+/// True when no leader or plant link can ever be faulty (no default, override or scheduled
+/// fault reaches them): every agent then sees the true plant state and leader, so a lockstep
+/// monitor can take positions from the commands instead of subscribing to every plant state.
+bool agents_see_truth(const Scenario& scenario);
 
 }  // namespace formation::scenario

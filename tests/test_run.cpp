@@ -76,11 +76,14 @@ std::vector<pid_t> processes_with(const std::vector<std::string>& needles) {
   return pids;
 }
 
-void expect_same_as_sim(const std::string& config, int domain, const std::string& transport) {
+void expect_same_as_sim(const std::string& config, int domain, const std::string& transport,
+                        const std::string& sets = "") {
   const std::string dir = temp_dir();
   std::string out;
-  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + config + " --quiet --out " + dir + "/sim", out), 0) << out;
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/" + config + " --quiet --domain " +
+  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + config + " --quiet " + sets + " --out " + dir + "/sim", out),
+            0)
+      << out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/" + config + " --quiet " + sets + " --domain " +
                    std::to_string(domain) + " --transport " + transport + " --out " + dir + "/run",
                out),
             0)
@@ -183,6 +186,14 @@ TEST(FormationRun, KilledAndRestartedAgentIsSurvivedAndReported) {
 
 TEST(FormationRun, LockstepEqualsSimWithLinkFaults) {
   expect_same_as_sim("faults_demo.yaml", 159, "shm");
+}
+
+// Delayed plant -> agent and leader -> agent links: the monitor measures the true plant states
+// (not the agents' delayed view) and still writes what `formation sim` writes.
+TEST(FormationRun, LockstepEqualsSimWithDelayedPlantAndLeaderLinks) {
+  expect_same_as_sim("default.yaml", 163, "shm",
+                     "--set 'network.applies_to=[plant, leader]' --set network.delay_s=0.03 --set network.jitter=uniform "
+                     "--set network.jitter_s=0.02");
 }
 
 TEST(FormationRun, LockstepEqualsSimTriangleLineOverUdp) {
