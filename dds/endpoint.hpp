@@ -12,7 +12,11 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include <spdlog/spdlog.h>
+
 #include <atomic>
+#include <chrono>
+#include <thread>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -72,8 +76,19 @@ class Writer {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
-  /// False if the middleware refused the sample (e.g. a full history past max_blocking_s).
-  bool write(Msg& m) { return writer_->write(&m); }
+  /// False if the middleware refused the sample on every attempt (about 2 s): a lockstep
+  /// step must not silently lose a publication.
+  bool write(Msg& m) {
+    for (int attempt = 0; attempt < 400; ++attempt) {
+      if (writer_->write(&m)) {
+        if (attempt > 0) spdlog::warn("{}: write succeeded after {} retries", topic_, attempt);
+        return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    spdlog::error("{}: the middleware refused the sample", topic_);
+    return false;
+  }
   int matched() const { return listener_.matched(); }
   const std::string& topic() const { return topic_; }
   eprosima::fastdds::dds::DataWriter* get() { return writer_; }

@@ -75,7 +75,10 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
   switch (o.transport) {
     case Transport::kShm: {
       auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
-      shm->segment_size(2 * 1024 * 1024);
+      // Room for the bursts of lockstep (the leader's window, the monitor's many readers): a
+      // full segment or port queue drops datagrams that reliability must then repair.
+      shm->segment_size(16 * 1024 * 1024);
+      shm->port_queue_capacity(4096);
       qos.transport().user_transports.push_back(shm);
       break;
     }

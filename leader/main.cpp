@@ -21,7 +21,7 @@ using namespace formation::dds;
 
 // The leader's reference is a pure function of k, so it may run ahead of the robots; the
 // window bounds the queues of a slow monitor.
-constexpr long long kWindow = 256;
+constexpr long long kWindow = 64;
 
 int run(const NodeOptions& options) {
   Node node(options, "leader", kLeaderId);

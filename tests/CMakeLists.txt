@@ -45,7 +45,12 @@ target_compile_definitions(test_run PRIVATE
 gtest_discover_tests(test_run DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 add_dependencies(test_run formation formation-leader formation-plant formation-agent formation-monitor)
 
-# Theory checks of the fault experiments (delay margins, pure transmission delay, loss).
-formation_add_test(test_theory test_theory.cpp)
-target_link_libraries(test_theory PRIVATE formation_scenario nlohmann_json::nlohmann_json)
+# Theory checks of the fault experiments (delay margins, pure transmission delay, loss). They
+# keep both cores busy, so they too run alone (not beside a lockstep multi-process test).
+add_executable(test_theory test_theory.cpp)
+target_link_libraries(test_theory PRIVATE formation_core formation_scenario GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_definitions(test_theory PRIVATE
+  FORMATION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FORMATION_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+gtest_discover_tests(test_theory DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 add_dependencies(test_theory formation)
