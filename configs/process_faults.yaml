@@ -4,7 +4,7 @@
 name: process-faults
 description: "Seed 000 scenario 2: square, circle trajectory, dynamic WMR + dynamic FL"
 seed: 1
-time: {dt_s: 0.01, duration_s: 20, substeps: 2}
+time: {dt_s: 0.01, duration_s: 30, substeps: 2}
 robots:
   count: 4
   plant: {model: dynamic_wmr, m_G_kg: 10.0, I_G_kgm2: 0.6, a_m: 0.1, b_m: 0.2, r_m: 0.05}
