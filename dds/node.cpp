@@ -178,6 +178,32 @@ bool Node::await_start(const std::function<bool()>& matched,
   return true;
 }
 
+void Node::finish(long long step) {
+  report(StatusState::kDone, step);
+  wait_until([] { return false; }, options_.match_timeout_s);
+}
+
+int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix,
+              bool with_id, const std::function<int(const NodeOptions&)>& run,
+              const std::function<void(CLI::App&)>& extra) {
+  CLI::App app{description};
+  NodeOptions options;
+  add_node_options(app, options, with_id);
+  if (extra) extra(app);
+  CLI11_PARSE(app, argc, argv);
+  install_signal_handlers();
+  setup_logging(with_id ? name_prefix + std::to_string(options.id) : name_prefix);
+  try {
+    return run(options);
+  } catch (const scenario::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return kExitFailure;
+  }
+}
+
 bool Node::stop_requested() const { return stop_ || signal_received(); }
 
 std::vector<std::string> Node::take_fault_commands() {

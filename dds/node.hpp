@@ -104,6 +104,10 @@ class Node {
   /// Fault commands received (text) since the last call; for issue 4's live faults.
   std::vector<std::string> take_fault_commands();
 
+  /// End of a process's work: reports done, then waits (bounded by the match timeout) for the
+  /// launcher's stop, so that its last samples stay available to late readers.
+  void finish(long long step);
+
   /// Status reports of other processes (the leader paces itself on the monitor's progress).
   long long progress_of(const std::string& name) const;
 
@@ -126,6 +130,13 @@ class Node {
   std::vector<std::string> faults_;
   std::map<std::string, long long> progress_;
 };
+
+/// main() of every process: parses the common options (and those `extra` adds), installs the
+/// signal handlers and logging (name: name_prefix, plus the robot id when with_id), runs `run`
+/// and maps a scenario error to exit 2 and any other exception to exit 1.
+int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix,
+              bool with_id, const std::function<int(const NodeOptions&)>& run,
+              const std::function<void(CLI::App&)>& extra = {});
 
 /// Per-process log file setup: spdlog to stderr (the launcher redirects it to
 /// RUN_DIR/logs/<name>.log), pattern with time and process name.

@@ -55,16 +55,7 @@ std::string json_cell(const nlohmann::json& v) {
 nlohmann::json run_point_sim(const std::string& file, const std::vector<std::string>& overrides) {
   const scenario::Scenario sc = scenario::load_scenario(file, overrides);
   Simulator sim(scenario::make_sim_setup(sc));
-  MetricsAccumulator acc(sc.dt_s, static_cast<int>(sc.robot_count));
-  std::vector<PlantInput> inputs(sc.robot_count);
-  while (!sim.done()) {
-    const StepRecord& r = sim.step();
-    for (int i = 0; i < sim.robot_count(); ++i) inputs[i] = r.robots[i].input;
-    acc.add(r.t_s, r.metrics, inputs);
-  }
-  const StepRecord& f = sim.final_record();
-  acc.add(f.t_s, f.metrics, {});
-  nlohmann::json j = nlohmann::json::parse(io::summary_json(acc.summary(), 0.0));
+  nlohmann::json j = nlohmann::json::parse(io::summary_json(run_to_end(sim), 0.0));
   // Link totals the same way the run directory computes them.
   const auto rows = io::link_rows(sim, sc.dt_s);
   std::uint64_t sent = 0, delivered = 0;

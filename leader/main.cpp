@@ -72,27 +72,12 @@ int run(const NodeOptions& options) {
                      {"write_failures", write_failures}};
     write_stats(options.run_dir + "/logs/leader.stats.json", j.dump());
   }
-  node.report(StatusState::kDone, steps);
-  node.wait_until([] { return false; }, options.match_timeout_s);  // until stop
+  node.finish(steps);
   return write_failures == 0 ? kExitOk : kExitFailure;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"formation-leader: the virtual leader of a Formation run"};
-  NodeOptions options;
-  add_node_options(app, options, false);
-  CLI11_PARSE(app, argc, argv);
-  install_signal_handlers();
-  setup_logging("leader");
-  try {
-    return run(options);
-  } catch (const formation::scenario::ScenarioError& e) {
-    spdlog::error("{}", e.what());
-    return kExitBadInput;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return kExitFailure;
-  }
+  return formation::dds::node_main(argc, argv, "formation-leader: the virtual leader of a Formation run", "leader", false, run);
 }

@@ -319,29 +319,16 @@ int run(const NodeOptions& options, bool quiet) {
   write_stats(options.run_dir + "/logs/monitor.stats.json", j.dump());
   spdlog::info("done: {} steps in {:.3f} s ({:.0f} steps/s), {} samples, {} invalid", steps, wall,
                steps / std::max(wall, 1e-9), inbox.received, inbox.invalid);
-  node.report(StatusState::kDone, steps);
-  node.wait_until([] { return false; }, options.match_timeout_s);
+  node.finish(steps);
   return kExitOk;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"formation-monitor: measures a Formation run and writes its run directory"};
-  NodeOptions options;
   bool quiet = false;
-  add_node_options(app, options, false);
-  app.add_flag("--quiet", quiet, "No progress lines");
-  CLI11_PARSE(app, argc, argv);
-  install_signal_handlers();
-  setup_logging("monitor");
-  try {
-    return run(options, quiet);
-  } catch (const formation::scenario::ScenarioError& e) {
-    spdlog::error("{}", e.what());
-    return kExitBadInput;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return kExitFailure;
-  }
+  return formation::dds::node_main(
+      argc, argv, "formation-monitor: measures a Formation run and writes its run directory", "monitor", false,
+      [&](const NodeOptions& options) { return run(options, quiet); },
+      [&](CLI::App& app) { app.add_flag("--quiet", quiet, "No progress lines"); });
 }

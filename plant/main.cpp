@@ -200,27 +200,12 @@ int run(const NodeOptions& options) {
                      {"latency_max_s", latency_s.max()}};
     write_stats(options.run_dir + "/logs/" + name + ".stats.json", j.dump());
   }
-  node.report(StatusState::kDone, steps);
-  node.wait_until([] { return false; }, options.match_timeout_s);
+  node.finish(steps);
   return kExitOk;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"formation-plant: one simulated robot body of a Formation run"};
-  NodeOptions options;
-  add_node_options(app, options, true);
-  CLI11_PARSE(app, argc, argv);
-  install_signal_handlers();
-  setup_logging("plant" + std::to_string(options.id));
-  try {
-    return run(options);
-  } catch (const formation::scenario::ScenarioError& e) {
-    spdlog::error("{}", e.what());
-    return kExitBadInput;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return kExitFailure;
-  }
+  return formation::dds::node_main(argc, argv, "formation-plant: one simulated robot body of a Formation run", "plant", true, run);
 }

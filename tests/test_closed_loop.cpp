@@ -17,16 +17,7 @@ namespace {
 
 Summary run(const scenario::Scenario& sc) {
   Simulator sim(scenario::make_sim_setup(sc));
-  MetricsAccumulator acc(sc.dt_s, static_cast<int>(sc.robot_count));
-  std::vector<PlantInput> inputs(sc.robot_count);
-  while (!sim.done()) {
-    const StepRecord& r = sim.step();
-    for (int i = 0; i < sim.robot_count(); ++i) inputs[i] = r.robots[i].input;
-    acc.add(r.t_s, r.metrics, inputs);
-  }
-  const StepRecord& f = sim.final_record();
-  acc.add(f.t_s, f.metrics, {});
-  return acc.summary();
+  return run_to_end(sim);
 }
 
 std::string config(const std::string& name) {

@@ -104,4 +104,17 @@ const StepRecord& Simulator::final_record() {
   return record_;
 }
 
+Summary run_to_end(Simulator& sim) {
+  MetricsAccumulator acc(sim.setup().dt_s, sim.robot_count());
+  std::vector<PlantInput> inputs(static_cast<std::size_t>(sim.robot_count()));
+  while (!sim.done()) {
+    const StepRecord& r = sim.step();
+    for (int i = 0; i < sim.robot_count(); ++i) inputs[i] = r.robots[i].input;
+    acc.add(r.t_s, r.metrics, inputs);
+  }
+  const StepRecord& f = sim.final_record();
+  acc.add(f.t_s, f.metrics, {});
+  return acc.summary();
+}
+
 }  // namespace formation

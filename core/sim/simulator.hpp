@@ -99,4 +99,8 @@ class Simulator {
   StepRecord record_;
 };
 
+/// Runs the simulator to its end and returns the metrics of every step and of the final state
+/// (as the run directory's summary.json computes them).
+Summary run_to_end(Simulator& sim);
+
 }  // namespace formation
