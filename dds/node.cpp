@@ -101,7 +101,7 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id)
           switch (static_cast<ControlKind>(c.kind())) {
             case ControlKind::kStart:
               started_ = true;
-              // The launcher sends the wall-clock start; convert to this host's steady clock.
+              // The steady-clock time at which the run starts (one host: one CLOCK_MONOTONIC).
               start_time_s_ = c.send_time_s();
               break;
             case ControlKind::kStop:

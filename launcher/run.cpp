@@ -516,6 +516,7 @@ int run_distributed(const RunOptions& o) {
     if (!f.action.empty()) schedule.push_back({f.at_s, f.action, f.process});
   }
   nlohmann::json process_events = nlohmann::json::array();
+  std::vector<double> restart_starts;  // times at which to repeat the start command
   double start_steady_s = 0.0;
   const bool survivable = o.mode == "realtime";
   enum class Phase { kStarting, kRunning, kStopping };
@@ -633,6 +634,9 @@ int run_distributed(const RunOptions& o) {
             c.exited = false;
             c.killed_on_purpose = false;
             c.pid = spawn(c, dir / "logs" / (c.name + ".log"), false);
+            // The start command is transient-local, but a late joiner has been seen to miss it:
+            // repeat it (same start time; a running process ignores a repeated start).
+            for (double d = 0.5; d <= 4.0; d += 0.5) restart_starts.push_back(now + d);
             process_events.push_back({{"process", c.name}, {"action", "restarted"}, {"t_s", now - start_steady_s},
                                       {"steady_s", now}});
             if (!o.quiet) std::printf("formation run: t = %.2f s: restarted %s\n", ev.at_s, c.name.c_str());
@@ -640,6 +644,10 @@ int run_distributed(const RunOptions& o) {
           std::fflush(stdout);
         }
       }
+    }
+    while (!restart_starts.empty() && now >= restart_starts.front() && phase == Phase::kRunning) {
+      send(dds::ControlKind::kStart, start_steady_s);
+      restart_starts.erase(restart_starts.begin());
     }
     bool monitor_done = false;
     {
