@@ -633,6 +633,10 @@ int run_distributed(const RunOptions& o) {
             }
             c.exited = false;
             c.killed_on_purpose = false;
+            // The killed process left its shared-memory port files behind (locked by a dead
+            // owner); clear them before the new process opens ports of the same domain.
+            clean_shared_memory(launcher_log);
+            clean_domain_shm(domain);
             c.pid = spawn(c, dir / "logs" / (c.name + ".log"), false);
             // The start command is transient-local, but a late joiner has been seen to miss it:
             // repeat it (same start time; a running process ignores a repeated start).
