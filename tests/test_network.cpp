@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "core/network/delayed_inbox.hpp"
 #include "core/network/link_model.hpp"
+#include "core/sim/runtime.hpp"
 
 namespace formation {
 namespace {
@@ -406,129 +406,38 @@ TEST(LinkModel, ReconfigureValidatesAndKeepsLinkOnError) {
   EXPECT_FALSE(link.decide(0, 0.0).delivered);
 }
 
-// --- DelayedInbox -----------------------------------------------------------------------------
+// --- StepLink: the lockstep receive side used by sim and the processes -------------------------
 
-void expect_counters_add_up(const DelayedInbox<int>& inbox) {
-  const LinkCounters& c = inbox.counters();
-  EXPECT_EQ(c.sent, c.delivered + c.dropped + inbox.pending());
-  EXPECT_LE(c.delayed, c.delivered);
-  EXPECT_LE(c.stale_skipped, c.delivered);
-}
-
-TEST(DelayedInbox, ConstantDelayOfThreeSteps) {
-  const double delay_s = 0.03;
-  ASSERT_EQ(delay_steps(delay_s, kDt), 3);
-  LinkModel link(delayed(DelayModel::Kind::kConstant, delay_s, 0.0), kSeed, 1);
-  DelayedInbox<int> inbox;
-  for (int k = 0; k < 100; ++k) {
-    inbox.push(link, k, k * kDt, 1000 + k);
-    const auto* newest = inbox.newest_at(k * kDt);
-    if (k < 3) {
-      EXPECT_EQ(newest, nullptr) << k;
-    } else {
-      ASSERT_NE(newest, nullptr) << k;
-      EXPECT_EQ(newest->seq, static_cast<std::uint64_t>(k - 3));
-      EXPECT_EQ(newest->message, 1000 + k - 3);
-    }
-    expect_counters_add_up(inbox);
+TEST(StepLink, ConstantDelayDeliversStepKMinusThreeAndTheInitialMessageBefore) {
+  LinkConfig c;
+  c.delay.kind = DelayModel::Kind::kConstant;
+  c.delay.delay_s = 0.03;
+  StepLink<int> link(LinkModel(c, kSeed, 1), 0.01);
+  for (long k = 0; k < 10; ++k) {
+    link.offer(k, 100 + static_cast<int>(k));
+    bool fresh = false;
+    const int* m = link.newest_at(k, &fresh);
+    ASSERT_NE(m, nullptr);
+    EXPECT_EQ(*m, k < 3 ? 100 : 100 + static_cast<int>(k) - 3) << "step " << k;  // step 0 before any delivery
+    EXPECT_EQ(fresh, k >= 3) << "step " << k;
+    EXPECT_EQ(link.last_age_steps(), k < 3 ? k : 3);
   }
-  EXPECT_EQ(inbox.counters().delivered, 97u);
-  EXPECT_EQ(inbox.counters().delayed, 97u);
-  EXPECT_EQ(inbox.pending(), 3u);
-  EXPECT_EQ(inbox.counters().stale_skipped, 0u);
+  EXPECT_EQ(link.counters().sent, 10u);
+  EXPECT_EQ(link.counters().delivered, 7u);  // steps 0..6 delivered by step 9
+  EXPECT_EQ(link.counters().delayed, 7u);
+  EXPECT_EQ(link.age_percentile_steps(99), 3);
 }
 
-TEST(DelayedInbox, HoldsLastValueThroughLoss) {
-  const LinkConfig c = bernoulli(0.5);
-  LinkModel link(c, kSeed, 2);
-  LinkModel oracle(c, kSeed, 2);  // same key: the same decisions
-  DelayedInbox<int> inbox;
-  std::optional<int> expected;
-  std::uint64_t lost = 0;
-  for (int k = 0; k < 1000; ++k) {
-    if (oracle.decide(k, k * kDt).delivered) {
-      expected = k;
-    } else {
-      ++lost;
-    }
-    inbox.push(link, k, k * kDt, k);
-    const auto* newest = inbox.newest_at(k * kDt);
-    if (!expected) {
-      EXPECT_EQ(newest, nullptr);
-    } else {
-      ASSERT_NE(newest, nullptr);
-      EXPECT_EQ(newest->message, *expected);
-    }
-    expect_counters_add_up(inbox);
-  }
-  EXPECT_EQ(inbox.counters().dropped, lost);
-  EXPECT_EQ(inbox.counters().delayed, 0u);
-  EXPECT_GT(lost, 400u);
-  EXPECT_LT(lost, 600u);
-}
-
-TEST(DelayedInbox, ReorderedMessageNeverReplacesNewer) {
-  LinkModel link(delayed(DelayModel::Kind::kConstant, 0.05, 0.0), kSeed, 3);
-  DelayedInbox<int> inbox;
-  inbox.push(link, 0, 0.0, 100);  // due at 0.05
-  link.reconfigure(LinkConfig{});
-  inbox.push(link, 1, 0.01, 101);  // due at once: overtakes message 0
-  ASSERT_NE(inbox.newest_at(0.01), nullptr);
-  EXPECT_EQ(inbox.newest_at(0.01)->message, 101);
-  EXPECT_EQ(inbox.pending(), 1u);
-  const auto* newest = inbox.newest_at(0.05);
-  ASSERT_NE(newest, nullptr);
-  EXPECT_EQ(newest->seq, 1u);
-  EXPECT_EQ(newest->message, 101);
-  EXPECT_EQ(inbox.counters().delivered, 2u);
-  EXPECT_EQ(inbox.counters().stale_skipped, 1u);
-  EXPECT_EQ(inbox.counters().delayed, 1u);
-  expect_counters_add_up(inbox);
-}
-
-TEST(DelayedInbox, InOrderBurstIsNotStale) {
-  // Two messages falling due between two polls arrived in order: neither is stale.
-  LinkModel link(delayed(DelayModel::Kind::kConstant, 0.02, 0.0), kSeed, 4);
-  DelayedInbox<int> inbox;
-  inbox.push(link, 0, 0.0, 0);
-  inbox.push(link, 1, 0.01, 1);
-  const auto* newest = inbox.newest_at(1.0);
-  ASSERT_NE(newest, nullptr);
-  EXPECT_EQ(newest->seq, 1u);
-  EXPECT_EQ(inbox.counters().stale_skipped, 0u);
-}
-
-TEST(DelayedInbox, JitteryLinkCountsAreConsistentAndPollRateIndependent) {
-  LinkConfig c = delayed(DelayModel::Kind::kUniform, 0.0, 0.1);
-  c.loss = {LossModel::Kind::kBernoulli, 0.2};
-  LinkModel fast_link(c, kSeed, 5);
-  LinkModel slow_link(c, kSeed, 5);
-  DelayedInbox<int> every_step;
-  DelayedInbox<int> every_tenth;
-  std::uint64_t last_seq = 0;
-  for (int k = 0; k < 5000; ++k) {
-    const double t = k * kDt;
-    every_step.push(fast_link, k, t, k);
-    every_tenth.push(slow_link, k, t, k);
-    if (const auto* newest = every_step.newest_at(t)) {
-      EXPECT_GE(newest->seq, last_seq);  // the newest seq never goes back
-      last_seq = newest->seq;
-    }
-    if (k % 10 == 9) every_tenth.newest_at(t);
-    expect_counters_add_up(every_step);
-    expect_counters_add_up(every_tenth);
-  }
-  every_step.newest_at(100.0);
-  every_tenth.newest_at(100.0);
-  const LinkCounters& a = every_step.counters();
-  const LinkCounters& b = every_tenth.counters();
-  EXPECT_EQ(every_step.pending(), 0u);
-  EXPECT_EQ(a.sent, 5000u);
-  EXPECT_EQ(a.sent, a.delivered + a.dropped);
-  EXPECT_GT(a.stale_skipped, 100u);
-  EXPECT_EQ(a.stale_skipped, b.stale_skipped);
-  EXPECT_EQ(a.delivered, b.delivered);
-  EXPECT_EQ(a.delayed, b.delayed);
+TEST(StepLink, LostMessagesHoldTheLastAndTheCommandLinkStartsEmpty) {
+  StepLink<int> lossy(LinkModel(bernoulli(1.0), kSeed, 2), 0.01);
+  lossy.offer(0, 7);
+  EXPECT_EQ(*lossy.newest_at(0), 7);  // the pre-history (step 0) even though it was lost
+  lossy.offer(1, 8);
+  EXPECT_EQ(*lossy.newest_at(1), 7);
+  EXPECT_EQ(lossy.counters().dropped, 2u);
+  StepLink<int> command(LinkModel(bernoulli(1.0), kSeed, 3), 0.01, false);
+  command.offer(0, 7);
+  EXPECT_EQ(command.newest_at(0), nullptr);
 }
 
 }  // namespace

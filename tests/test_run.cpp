@@ -54,6 +54,16 @@ int sh(const std::string& cmd, std::string& output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+/// Starts `sh -c cmd` in the background (a `formation run` the test acts on while it runs).
+pid_t start_shell(const std::string& cmd) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
 nlohmann::json summary(const fs::path& run) {
   return nlohmann::json::parse(read_file(run / "summary.json"));
 }
@@ -113,12 +123,8 @@ TEST(FormationRun, LiveFaultChangesLinksCsv) {
   const std::string domain = "161";
   const std::string cmd = kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
                           domain + " --set time.duration_s=8 --out " + dir + "/live > " + dir + "/out.txt 2>&1";
-  const pid_t launcher = fork();
+  const pid_t launcher = start_shell(cmd);
   ASSERT_GE(launcher, 0);
-  if (launcher == 0) {
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Once the run is recording (bounded wait), inject.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (std::chrono::steady_clock::now() < deadline) {
@@ -221,12 +227,8 @@ TEST(FormationRun, NonFiniteCommandsAreDroppedAndCounted) {
   const std::string cmd = kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
                           std::to_string(domain) + " --set time.duration_s=12 --out " + dir + "/nan > " + dir +
                           "/out.txt 2>&1";
-  const pid_t launcher = fork();
+  const pid_t launcher = start_shell(cmd);
   ASSERT_GE(launcher, 0);
-  if (launcher == 0) {
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
   long sent = 0;
   {
     formation::dds::ParticipantOptions po;
@@ -333,12 +335,8 @@ TEST(FormationRun, KilledAgentIsReportedAndNothingIsLeftBehind) {
   const std::string domain = "155";
   const std::string cmd = kBin + "/formation run " + kSrc + "/configs/default.yaml --quiet --domain " + domain +
                           " --set time.duration_s=100000 --out " + dir + "/k > " + dir + "/out.txt 2>&1";
-  const pid_t launcher = fork();
+  const pid_t launcher = start_shell(cmd);
   ASSERT_GE(launcher, 0);
-  if (launcher == 0) {
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Wait (bounded) until the run is under way: the monitor has written rows.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   std::vector<pid_t> agent;
