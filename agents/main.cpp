@@ -352,7 +352,7 @@ int run(const NodeOptions& options) {
       halt = c.halted;
     } else if (!halt) {
       command = agent->consensus_command(shared, terms);
-      input = agent->plant_input(t, x, command);
+      input = agent->plant_input(t, sc.dt_s, x, output, command);
       if (!input.allFinite()) {
         input.setZero();  // never send a non-finite input
         halt = true;

@@ -13,6 +13,9 @@ add_library(formation_core STATIC
   sim/simulator.cpp
   network/link_model.cpp
   sim/runtime.cpp
+  params.cpp
+  catalog.cpp
+  # The seeds' controllers and robot models, one module per seed.
 )
 target_include_directories(formation_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(formation_core PUBLIC Eigen3::Eigen)

@@ -103,7 +103,7 @@ RunRecorder::RunRecorder(fs::path dir, const scenario::Scenario& sc, const RunIn
   for (long i = 0; i < sc.robot_count; ++i) {
     robots.push_back({{"id", i},
                       {"plant", info.plant_models.at(i)},
-                      {"tracker", info.tracker},
+                      {"tracker", sc.tracker_of(i).type},
                       {"input_names", info.input_names.at(i)},
                       {"state_names", info.state_names.at(i)}});
   }

@@ -33,7 +33,6 @@ struct RunInfo {
   std::vector<std::string> plant_models;
   std::vector<std::vector<std::string>> input_names;
   std::vector<std::vector<std::string>> state_names;
-  std::string tracker;
 };
 
 /// Writes one run. Lifetime: construct (writes scenario.yaml, manifest.json, CSV headers),

@@ -97,7 +97,6 @@ int run_sim(const SimOptions& o) {
   io::RunInfo info;
   info.mode = "sim";
   info.command = o.command_line;
-  info.tracker = sc.tracker;
   for (const RobotSetup& r : sim.setup().robots) {
     info.plant_models.push_back(r.plant->model_name());
     info.input_names.push_back(r.plant->input_names());

@@ -54,7 +54,6 @@ int run(const NodeOptions& options, bool quiet) {
   io::RunInfo info;
   info.mode = lockstep ? "lockstep" : "realtime";
   info.command = "formation run";
-  info.tracker = sc.tracker;
   for (int i = 0; i < n; ++i) {
     plants.push_back(scenario::make_plant(sc, i));
     agents.push_back(scenario::make_agent(sc, i));

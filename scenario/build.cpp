@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/catalog.hpp"
 #include "core/graph.hpp"
 
 #include "core/model/plants.hpp"
@@ -21,7 +22,8 @@ Signal make_signal(const SignalConfig& c, std::uint64_t seed, std::uint64_t stre
 }
 
 std::unique_ptr<Plant> make_plant(const Scenario& sc, int robot) {
-  const PlantConfig& p = sc.plant;
+  const PlantConfig& p = sc.plant_of(robot);
+  if (const PlantKind* kind = find_plant_kind(p.model)) return kind->make(p.params);
   if (p.model == "single_integrator") return std::make_unique<SingleIntegratorPlant>();
   if (p.model == "double_integrator") return std::make_unique<DoubleIntegratorPlant>();
   if (p.model == "unicycle") return std::make_unique<UnicyclePlant>(p.unicycle);
@@ -39,21 +41,27 @@ std::unique_ptr<Plant> make_plant(const Scenario& sc, int robot) {
   throw std::invalid_argument("unknown plant model '" + p.model + "'");
 }
 
-std::unique_ptr<Tracker> make_tracker(const Scenario& sc, int /*robot*/) {
-  const std::string& model = sc.plant.model;
-  if (sc.tracker == "direct" && (model == "single_integrator" || model == "double_integrator")) {
+std::unique_ptr<Tracker> make_tracker(const Scenario& sc, int robot) {
+  const PlantConfig& plant = sc.plant_of(robot);
+  const TrackerConfig& tracker = sc.tracker_of(robot);
+  const std::string& model = plant.model;
+  if (const TrackerKind* kind = find_tracker_kind(tracker.type)) {
+    const std::unique_ptr<Plant> p = make_plant(sc, robot);
+    return kind->make(TrackerContext{tracker.params, plant.params, *p, sc.dt_s});
+  }
+  if (tracker.type == "direct" && (model == "single_integrator" || model == "double_integrator")) {
     return std::make_unique<DirectTracker>();
   }
-  if (sc.tracker == "kinematic_fl" && model == "unicycle") {
-    return std::make_unique<KinematicFlTracker>(sc.plant.unicycle);
+  if (tracker.type == "kinematic_fl" && model == "unicycle") {
+    return std::make_unique<KinematicFlTracker>(plant.unicycle);
   }
-  if (sc.tracker == "dynamic_fl" && model == "dynamic_wmr") {
-    return std::make_unique<DynamicFlTracker>(sc.plant.dynamic);
+  if (tracker.type == "dynamic_fl" && model == "dynamic_wmr") {
+    return std::make_unique<DynamicFlTracker>(plant.dynamic);
   }
-  if (sc.tracker == "dynamic_fl" && model == "slip_wmr") {
-    return std::make_unique<SlipWmrFlTracker>(sc.plant.slip);
+  if (tracker.type == "dynamic_fl" && model == "slip_wmr") {
+    return std::make_unique<SlipWmrFlTracker>(plant.slip);
   }
-  throw std::invalid_argument("tracker '" + sc.tracker + "' cannot drive plant '" + model + "'");
+  throw std::invalid_argument("tracker '" + tracker.type + "' cannot drive plant '" + model + "'");
 }
 
 std::unique_ptr<AgentController> make_agent(const Scenario& sc, int robot) {
@@ -64,6 +72,7 @@ std::unique_ptr<AgentController> make_agent(const Scenario& sc, int robot) {
 }
 
 std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& l) {
+  if (const TrajectoryKind* kind = find_trajectory_kind(l.trajectory)) return kind->make(l.params);
   if (l.trajectory == "line") return std::make_unique<LineTrajectory>(l.start_m, l.velocity_mps);
   if (l.trajectory == "circle") {
     return std::make_unique<CircleTrajectory>(l.centre_m, l.radius_m, l.rate_radps, l.phase_rad);

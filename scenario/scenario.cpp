@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 
+#include "core/catalog.hpp"
 #include "core/graph.hpp"
 
 namespace formation::scenario {
@@ -17,23 +18,73 @@ namespace {
 
 const std::vector<std::string> kPlantModels = {"single_integrator", "double_integrator",
                                                "unicycle", "dynamic_wmr", "slip_wmr"};
-const std::vector<std::string> kTrackers = {"direct", "kinematic_fl", "dynamic_fl"};
+const std::vector<std::string> kSeed000Trackers = {"direct", "kinematic_fl", "dynamic_fl"};
+
+template <class Kinds>
+std::vector<std::string> with_kinds(std::vector<std::string> names, const Kinds& kinds) {
+  for (const auto& k : kinds) names.push_back(k.name);
+  return names;
+}
+std::vector<std::string> plant_model_names() { return with_kinds(kPlantModels, plant_kinds()); }
+std::vector<std::string> tracker_names() { return with_kinds(kSeed000Trackers, tracker_kinds()); }
 const std::vector<std::string> kTopologies = {"complete", "ring", "path", "star", "explicit"};
 const std::vector<std::string> kShapes = {"triangle", "square", "polygon", "line", "explicit"};
 const std::vector<std::string> kTrajectories = {"line",    "circle",         "curve",    "square",
                                                 "hexagon", "growing_circle", "waypoints"};
+std::vector<std::string> trajectory_names() { return with_kinds(kTrajectories, trajectory_kinds()); }
 const std::vector<std::string> kSignalKinds = {"constant", "sinusoid", "random"};
 
-/// The consensus order a plant needs and the only tracker it has (issue 2 scope).
-struct PlantTraits {
-  ConsensusOrder order;
-  const char* tracker;
-};
-PlantTraits traits_of(const std::string& model) {
-  if (model == "single_integrator") return {ConsensusOrder::kSingle, "direct"};
-  if (model == "double_integrator") return {ConsensusOrder::kDouble, "direct"};
-  if (model == "unicycle") return {ConsensusOrder::kSingle, "kinematic_fl"};
-  return {ConsensusOrder::kDouble, "dynamic_fl"};  // dynamic_wmr, slip_wmr
+/// The seed-000 trackers: which plants each drives, and the consensus order it needs (the
+/// feedback-linearised robot is the integrator the consensus law drives).
+bool seed000_tracker_drives(const std::string& tracker, const std::string& model) {
+  if (tracker == "direct") return model == "single_integrator" || model == "double_integrator";
+  if (tracker == "kinematic_fl") return model == "unicycle";
+  if (tracker == "dynamic_fl") return model == "dynamic_wmr" || model == "slip_wmr";
+  return false;
+}
+
+bool tracker_drives(const std::string& tracker, const std::string& model) {
+  if (const TrackerKind* k = find_tracker_kind(tracker)) {
+    return std::find(k->plants.begin(), k->plants.end(), model) != k->plants.end();
+  }
+  return seed000_tracker_drives(tracker, model);
+}
+
+/// The trackers that can drive a plant model, the first being its default.
+std::vector<std::string> trackers_for(const std::string& model) {
+  std::vector<std::string> out;
+  for (const std::string& t : tracker_names()) {
+    if (tracker_drives(t, model)) out.push_back(t);
+  }
+  return out;
+}
+
+std::string join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+/// The consensus order a robot needs: reference trackers follow a virtual double integrator;
+/// the seed-000 trackers make the robot itself the integrator of its plant's order.
+ConsensusOrder required_order(const PlantConfig& plant, const TrackerConfig& tracker) {
+  if (find_tracker_kind(tracker.type) != nullptr) return ConsensusOrder::kDouble;
+  if (plant.model == "single_integrator" || plant.model == "unicycle") return ConsensusOrder::kSingle;
+  return ConsensusOrder::kDouble;
+}
+
+/// Reads the keys of a parameter table from a map (fallbacks for missing keys).
+ParamValues read_params(MapReader& m, const std::vector<ParamField>& fields) {
+  ParamValues values(fields);
+  for (const ParamField& f : fields) {
+    const Range range{f.min, f.max, f.min_open, false};
+    if (f.fallback.size() == 1) {
+      values.set(f.key, {m.number(f.key, f.fallback[0], range)});
+    } else {
+      values.set(f.key, m.numbers(f.key, f.fallback.size(), f.fallback, range));
+    }
+  }
+  return values;
 }
 
 SignalConfig read_signal(MapReader& parent, const std::string& key) {
@@ -67,12 +118,13 @@ SignalConfig read_signal(MapReader& parent, const std::string& key) {
   return s;
 }
 
-void read_plant(MapReader& robots, Scenario& sc) {
-  MapReader p = robots.map("plant");
-  PlantConfig& pc = sc.plant;
-  pc.model = p.choice("model", kPlantModels);
+PlantConfig read_plant(MapReader& p) {
+  PlantConfig pc;
+  pc.model = p.choice("model", plant_model_names());
   const Range pos = Range::positive();
-  if (pc.model == "unicycle") {
+  if (const PlantKind* kind = find_plant_kind(pc.model)) {
+    pc.params = read_params(p, kind->fields);
+  } else if (pc.model == "unicycle") {
     pc.unicycle.a_m = p.number("a_m", pc.unicycle.a_m, pos);
   } else if (pc.model == "dynamic_wmr") {
     DynamicWmrParams& d = pc.dynamic;
@@ -100,6 +152,56 @@ void read_plant(MapReader& robots, Scenario& sc) {
     slip.finish();
   }
   p.finish();
+  return pc;
+}
+
+/// `key: name` or `key: {type: name, <parameters>}`; absent: the plant's default tracker.
+TrackerConfig read_tracker(MapReader& parent, const std::string& key, const PlantConfig& plant) {
+  TrackerConfig t;
+  const std::vector<std::string> fits = trackers_for(plant.model);
+  if (!parent.has(key)) {
+    parent.node(key);
+    t.type = fits.empty() ? "" : fits.front();
+  } else if (parent.node(key).IsScalar()) {
+    t.type = parent.choice(key, tracker_names());
+  } else {
+    MapReader m = parent.map(key);
+    t.type = m.choice("type", tracker_names());
+    if (const TrackerKind* kind = find_tracker_kind(t.type)) t.params = read_params(m, kind->fields);
+    m.finish();
+  }
+  if (!tracker_drives(t.type, plant.model)) {
+    parent.fail(key, "tracker " + t.type + " cannot drive plant model " + plant.model +
+                         "; trackers for it: " + join(fits));
+  }
+  return t;
+}
+
+void read_robot_overrides(MapReader& robots, Scenario& sc) {
+  if (!robots.has("per_robot")) {
+    robots.node("per_robot");
+    return;
+  }
+  const YAML::Node list = robots.node("per_robot");
+  const std::string path = robots.path_of("per_robot");
+  if (!list.IsSequence()) fail_at(list, path, *robots.source(), "expected a list of {robot, plant, tracker}");
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    MapReader m(list[i], path + "." + std::to_string(i), robots.source());
+    RobotOverride o;
+    o.robot = m.integer("robot", Range::closed(0, static_cast<double>(sc.robot_count - 1)));
+    for (const RobotOverride& earlier : sc.per_robot) {
+      if (earlier.robot == o.robot) m.fail("robot", "robot " + std::to_string(o.robot) + " is listed twice");
+    }
+    if (m.has("plant")) {
+      MapReader p = m.map("plant");
+      o.plant = read_plant(p);
+    }
+    const PlantConfig& plant = o.plant ? *o.plant : sc.plant;
+    if (m.has("tracker") || o.plant) o.tracker = read_tracker(m, "tracker", plant);
+    if (!o.plant && !o.tracker) m.fail("robot", "give a plant, a tracker or both for this robot");
+    m.finish();
+    sc.per_robot.push_back(std::move(o));
+  }
 }
 
 void read_initial(MapReader& robots, Scenario& sc) {
@@ -253,9 +355,11 @@ std::vector<double> list(const Vec2& v) { return {v.x(), v.y()}; }
 void read_leader(MapReader& root, Scenario& sc) {
   MapReader l = root.map("leader");
   LeaderConfig& c = sc.leader;
-  c.trajectory = l.choice("trajectory", kTrajectories);
+  c.trajectory = l.choice("trajectory", trajectory_names());
   const Range pos = Range::positive();
-  if (c.trajectory == "line") {
+  if (const TrajectoryKind* kind = find_trajectory_kind(c.trajectory)) {
+    c.params = read_params(l, kind->fields);
+  } else if (c.trajectory == "line") {
     c.start_m = vec(l.numbers("start_m", 2, list(c.start_m), Range::any()));
     c.velocity_mps = vec(l.numbers("velocity_mps", 2, list(c.velocity_mps), Range::any()));
   } else if (c.trajectory == "circle") {
@@ -296,22 +400,29 @@ void read_leader(MapReader& root, Scenario& sc) {
 
 void read_consensus(MapReader& root, Scenario& sc) {
   MapReader c = root.map("consensus", true);
-  const PlantTraits traits = traits_of(sc.plant.model);
-  const std::string order = c.choice("order", consensus_order_name(traits.order), {"single", "double"});
+  const ConsensusOrder needed = required_order(sc.plant_of(0), sc.tracker_of(0));
+  const std::string order = c.choice("order", consensus_order_name(needed), {"single", "double"});
   sc.consensus.order = parse_consensus_order(order);
-  if (sc.consensus.order != traits.order) {
-    c.fail("order", "plant model " + sc.plant.model + " needs consensus.order: " +
-                        consensus_order_name(traits.order) + ", got " + order);
+  for (long i = 0; i < sc.robot_count; ++i) {
+    const PlantConfig& plant = sc.plant_of(i);
+    const TrackerConfig& tracker = sc.tracker_of(i);
+    if (required_order(plant, tracker) != sc.consensus.order) {
+      c.fail("order", "robot " + std::to_string(i) + " (plant " + plant.model + ", tracker " +
+                          tracker.type + ") needs consensus.order: " +
+                          consensus_order_name(required_order(plant, tracker)) + ", got " + order);
+    }
   }
   sc.consensus.kp = c.number("kp", 1.0, Range::non_negative());
   if (sc.consensus.order == ConsensusOrder::kSingle) {
-    for (const char* k : {"kv", "acceleration_feedforward"}) {
+    for (const char* k : {"kv", "acceleration_feedforward", "reference_start"}) {
       if (c.has(k)) c.fail(k, "only used with consensus.order: double (this plant runs single-integrator consensus)");
     }
   }
   if (sc.consensus.order == ConsensusOrder::kDouble) {
     sc.consensus.kv = c.number("kv", 2.0, Range::non_negative());
     sc.consensus.acceleration_feedforward = c.boolean("acceleration_feedforward", true);
+    sc.consensus.reference_start =
+        parse_reference_start(c.choice("reference_start", "robot", {"robot", "desired"}));
   }
   c.finish();
 }
@@ -545,6 +656,20 @@ bool NetworkConfig::applies(const std::string& kind) const {
 
 long Scenario::steps() const { return std::lround(duration_s / dt_s); }
 
+const PlantConfig& Scenario::plant_of(long robot) const {
+  for (const RobotOverride& o : per_robot) {
+    if (o.robot == robot && o.plant) return *o.plant;
+  }
+  return plant;
+}
+
+const TrackerConfig& Scenario::tracker_of(long robot) const {
+  for (const RobotOverride& o : per_robot) {
+    if (o.robot == robot && o.tracker) return *o.tracker;
+  }
+  return tracker;
+}
+
 Eigen::VectorXd Scenario::pinning() const {
   Eigen::VectorXd b = Eigen::VectorXd::Zero(robot_count);
   if (pinned_all) {
@@ -588,13 +713,12 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
 
   MapReader robots = top.map("robots");
   sc.robot_count = robots.integer("count", Range::closed(1, 1000));
-  read_plant(robots, sc);
-  const PlantTraits traits = traits_of(sc.plant.model);
-  sc.tracker = robots.choice("tracker", traits.tracker, kTrackers);
-  if (sc.tracker != traits.tracker) {
-    robots.fail("tracker", "plant model " + sc.plant.model + " is driven by tracker " +
-                               traits.tracker + ", got " + sc.tracker);
+  {
+    MapReader p = robots.map("plant");
+    sc.plant = read_plant(p);
   }
+  sc.tracker = read_tracker(robots, "tracker", sc.plant);
+  read_robot_overrides(robots, sc);
   read_initial(robots, sc);
   robots.finish();
 
@@ -672,6 +796,62 @@ void emit_vec(YAML::Emitter& e, const char* key, const Vec2& v) {
 
 }  // namespace
 
+namespace {
+
+void emit_params(YAML::Emitter& e, const ParamValues& values) {
+  for (const auto& [key, v] : values.items()) {
+    e << YAML::Key << key << YAML::Value;
+    if (v.size() == 1) {
+      e << v[0];
+    } else {
+      e << YAML::Flow << v;
+    }
+  }
+}
+
+void emit_plant(YAML::Emitter& e, const PlantConfig& pc) {
+  e << YAML::BeginMap;
+  e << YAML::Key << "model" << YAML::Value << pc.model;
+  if (find_plant_kind(pc.model) != nullptr) {
+    emit_params(e, pc.params);
+  } else if (pc.model == "unicycle") {
+    e << YAML::Key << "a_m" << YAML::Value << pc.unicycle.a_m;
+  } else if (pc.model == "dynamic_wmr") {
+    const DynamicWmrParams& d = pc.dynamic;
+    e << YAML::Key << "m_G_kg" << YAML::Value << d.m_G_kg << YAML::Key << "I_G_kgm2"
+      << YAML::Value << d.I_G_kgm2 << YAML::Key << "a_m" << YAML::Value << d.a_m << YAML::Key
+      << "b_m" << YAML::Value << d.b_m << YAML::Key << "r_m" << YAML::Value << d.r_m;
+  } else if (pc.model == "slip_wmr") {
+    const SlipWmrParams& s = pc.slip;
+    e << YAML::Key << "m_G_kg" << YAML::Value << s.m_G_kg << YAML::Key << "I_G_kgm2"
+      << YAML::Value << s.I_G_kgm2 << YAML::Key << "m_W_kg" << YAML::Value << s.m_W_kg
+      << YAML::Key << "I_W_kgm2" << YAML::Value << s.I_W_kgm2 << YAML::Key << "I_D_kgm2"
+      << YAML::Value << s.I_D_kgm2 << YAML::Key << "a_m" << YAML::Value << s.a_m << YAML::Key
+      << "b_m" << YAML::Value << s.b_m << YAML::Key << "r_m" << YAML::Value << s.r_m;
+    const SlipConfig& sl = pc.slip_signals;
+    e << YAML::Key << "slip" << YAML::Value << YAML::BeginMap;
+    emit_signal(e, "gamma_rate_right_mps", sl.gamma_rate_right);
+    emit_signal(e, "gamma_rate_left_mps", sl.gamma_rate_left);
+    emit_signal(e, "eta_rate_mps", sl.eta_rate);
+    emit_signal(e, "torque_right_Nm", sl.torque_right);
+    emit_signal(e, "torque_left_Nm", sl.torque_left);
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap;
+}
+
+void emit_tracker(YAML::Emitter& e, const TrackerConfig& t) {
+  if (find_tracker_kind(t.type) == nullptr) {
+    e << t.type;
+    return;
+  }
+  e << YAML::BeginMap << YAML::Key << "type" << YAML::Value << t.type;
+  emit_params(e, t.params);
+  e << YAML::EndMap;
+}
+
+}  // namespace
+
 std::string to_yaml(const Scenario& sc) {
   YAML::Emitter e;
   e.SetDoublePrecision(17);
@@ -688,33 +868,26 @@ std::string to_yaml(const Scenario& sc) {
 
   e << YAML::Key << "robots" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "count" << YAML::Value << sc.robot_count;
-  e << YAML::Key << "plant" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "model" << YAML::Value << sc.plant.model;
-  if (sc.plant.model == "unicycle") {
-    e << YAML::Key << "a_m" << YAML::Value << sc.plant.unicycle.a_m;
-  } else if (sc.plant.model == "dynamic_wmr") {
-    const DynamicWmrParams& d = sc.plant.dynamic;
-    e << YAML::Key << "m_G_kg" << YAML::Value << d.m_G_kg << YAML::Key << "I_G_kgm2"
-      << YAML::Value << d.I_G_kgm2 << YAML::Key << "a_m" << YAML::Value << d.a_m << YAML::Key
-      << "b_m" << YAML::Value << d.b_m << YAML::Key << "r_m" << YAML::Value << d.r_m;
-  } else if (sc.plant.model == "slip_wmr") {
-    const SlipWmrParams& s = sc.plant.slip;
-    e << YAML::Key << "m_G_kg" << YAML::Value << s.m_G_kg << YAML::Key << "I_G_kgm2"
-      << YAML::Value << s.I_G_kgm2 << YAML::Key << "m_W_kg" << YAML::Value << s.m_W_kg
-      << YAML::Key << "I_W_kgm2" << YAML::Value << s.I_W_kgm2 << YAML::Key << "I_D_kgm2"
-      << YAML::Value << s.I_D_kgm2 << YAML::Key << "a_m" << YAML::Value << s.a_m << YAML::Key
-      << "b_m" << YAML::Value << s.b_m << YAML::Key << "r_m" << YAML::Value << s.r_m;
-    const SlipConfig& sl = sc.plant.slip_signals;
-    e << YAML::Key << "slip" << YAML::Value << YAML::BeginMap;
-    emit_signal(e, "gamma_rate_right_mps", sl.gamma_rate_right);
-    emit_signal(e, "gamma_rate_left_mps", sl.gamma_rate_left);
-    emit_signal(e, "eta_rate_mps", sl.eta_rate);
-    emit_signal(e, "torque_right_Nm", sl.torque_right);
-    emit_signal(e, "torque_left_Nm", sl.torque_left);
-    e << YAML::EndMap;
+  e << YAML::Key << "plant" << YAML::Value;
+  emit_plant(e, sc.plant);
+  e << YAML::Key << "tracker" << YAML::Value;
+  emit_tracker(e, sc.tracker);
+  if (!sc.per_robot.empty()) {
+    e << YAML::Key << "per_robot" << YAML::Value << YAML::BeginSeq;
+    for (const RobotOverride& o : sc.per_robot) {
+      e << YAML::BeginMap << YAML::Key << "robot" << YAML::Value << o.robot;
+      if (o.plant) {
+        e << YAML::Key << "plant" << YAML::Value;
+        emit_plant(e, *o.plant);
+      }
+      if (o.tracker) {
+        e << YAML::Key << "tracker" << YAML::Value;
+        emit_tracker(e, *o.tracker);
+      }
+      e << YAML::EndMap;
+    }
+    e << YAML::EndSeq;
   }
-  e << YAML::EndMap;
-  e << YAML::Key << "tracker" << YAML::Value << sc.tracker;
   e << YAML::Key << "initial" << YAML::Value << YAML::BeginSeq;
   for (const Pose2& p : sc.initial_poses) {
     e << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value << p.x << YAML::Key
@@ -772,6 +945,8 @@ std::string to_yaml(const Scenario& sc) {
     e << YAML::Key << "c0_m2" << YAML::Value << l.c0_m2 << YAML::Key << "c1_m2ps" << YAML::Value
       << l.c1_m2ps << YAML::Key << "rate_radps" << YAML::Value << l.rate_radps << YAML::Key
       << "phase_rad" << YAML::Value << l.phase_rad;
+  } else if (find_trajectory_kind(l.trajectory) != nullptr) {
+    emit_params(e, l.params);
   } else if (l.trajectory == "waypoints") {
     e << YAML::Key << "points_m" << YAML::Value << YAML::BeginSeq;
     for (const Vec2& p : l.points_m) e << YAML::Flow << YAML::BeginSeq << p.x() << p.y() << YAML::EndSeq;
@@ -789,6 +964,8 @@ std::string to_yaml(const Scenario& sc) {
     e << YAML::Key << "kv" << YAML::Value << sc.consensus.kv;
     e << YAML::Key << "acceleration_feedforward" << YAML::Value
       << sc.consensus.acceleration_feedforward;
+    e << YAML::Key << "reference_start" << YAML::Value
+      << reference_start_name(sc.consensus.reference_start);
   }
   e << YAML::EndMap;
 

@@ -3,6 +3,7 @@
 /// once in configs/README.md.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "core/formation.hpp"
 #include "core/model/plants.hpp"
 #include "core/network/link_model.hpp"
+#include "core/params.hpp"
 #include "core/types.hpp"
 #include "scenario/fault.hpp"
 #include "scenario/yaml_reader.hpp"
@@ -39,11 +41,27 @@ struct SlipConfig {
 };
 
 struct PlantConfig {
-  std::string model;  // single_integrator | double_integrator | unicycle | dynamic_wmr | slip_wmr
+  /// single_integrator | double_integrator | unicycle | dynamic_wmr | slip_wmr (seed 000), or
+  /// a catalogue kind (core/catalog.hpp: platform, dc_motor_wmr, two_wheel, pioneer)
+  std::string model;
   UnicycleParams unicycle;
   DynamicWmrParams dynamic;
   SlipWmrParams slip;
   SlipConfig slip_signals;
+  ParamValues params;  // catalogue kinds
+};
+
+/// direct | kinematic_fl | dynamic_fl (seed 000, no parameters), or a catalogue kind.
+struct TrackerConfig {
+  std::string type;
+  ParamValues params;  // catalogue kinds
+};
+
+/// robots.per_robot: a robot with its own plant and/or tracker.
+struct RobotOverride {
+  long robot = 0;
+  std::optional<PlantConfig> plant;
+  std::optional<TrackerConfig> tracker;
 };
 
 struct LeaderConfig {
@@ -61,6 +79,7 @@ struct LeaderConfig {
   std::vector<Vec2> points_m;           // waypoints
   bool closed = false;                  // waypoints
   double initial_heading_rad = 0.0;     // heading while the leader stands still
+  ParamValues params;                   // catalogue trajectory kinds
 };
 
 /// Fault model of one link (or the default of a kind of link), as configured.
@@ -126,8 +145,11 @@ struct Scenario {
   long substeps = 1;
 
   long robot_count = 0;
-  PlantConfig plant;
-  std::string tracker;  // direct | kinematic_fl | dynamic_fl
+  PlantConfig plant;      // every robot's, unless per_robot says otherwise
+  TrackerConfig tracker;  // every robot's, unless per_robot says otherwise
+  std::vector<RobotOverride> per_robot;
+  const PlantConfig& plant_of(long robot) const;
+  const TrackerConfig& tracker_of(long robot) const;
   std::vector<Pose2> initial_poses;
   std::string initial_layout = "list";  // list | circle | line (how the poses were given)
   double initial_radius_m = 0.0;        // circle layout

@@ -113,7 +113,7 @@ TEST(ScenarioParse, MinimalScenarioFillsDefaults) {
 
   EXPECT_EQ(sc.robot_count, 2);
   EXPECT_EQ(sc.plant.model, "single_integrator");
-  EXPECT_EQ(sc.tracker, "direct");
+  EXPECT_EQ(sc.tracker.type, "direct");
   EXPECT_EQ(sc.initial_layout, "list");
   ASSERT_EQ(sc.initial_poses.size(), 2u);
   EXPECT_DOUBLE_EQ(sc.initial_poses[0].x, 0.0);
@@ -286,12 +286,12 @@ TEST(ScenarioErrors, TrackerMustMatchPlant) {
   lines[5] = "    model: unicycle";
   lines[6] = "  tracker: direct\n  initial:";
   expect_error(join_lines(lines), 7, "robots.tracker",
-               {"plant model unicycle is driven by tracker kinematic_fl, got direct"});
+               {"tracker direct cannot drive plant model unicycle; trackers for it: kinematic_fl"});
 }
 
 TEST(ScenarioErrors, ConsensusOrderMustMatchPlant) {
   expect_error(minimal_plus("consensus:\n  order: double\n"), 17, "consensus.order",
-               {"single_integrator needs consensus.order: single, got double"});
+               {"robot 0 (plant single_integrator, tracker direct) needs consensus.order: single, got double"});
 }
 
 TEST(ScenarioErrors, DurationMustBeWholeSteps) {
@@ -424,7 +424,7 @@ void expect_same_resolved(const Scenario& a, const Scenario& b) {
   EXPECT_EQ(a.substeps, b.substeps);
 
   EXPECT_EQ(a.robot_count, b.robot_count);
-  EXPECT_EQ(a.tracker, b.tracker);
+  EXPECT_EQ(a.tracker.type, b.tracker.type);
   const PlantConfig& pa = a.plant;
   const PlantConfig& pb = b.plant;
   EXPECT_EQ(pa.model, pb.model);

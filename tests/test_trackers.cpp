@@ -9,6 +9,14 @@
 namespace formation {
 namespace {
 
+PlantInput compute(Tracker& tracker, double t_s, const PlantState& x, const Vec2& command) {
+  TrackerInput in;
+  in.t_s = t_s;
+  in.x = &x;
+  in.command = command;
+  return tracker.compute(in);
+}
+
 PlantState state_of(std::initializer_list<double> values) {
   PlantState x(static_cast<int>(values.size()));
   int i = 0;
@@ -41,8 +49,8 @@ Vec2 finite_difference_acceleration(const Plant& plant, double t, const PlantSta
 }
 
 TEST(DirectTracker, CommandIsInput) {
-  const DirectTracker tracker;
-  const PlantInput u = tracker.compute(0.0, state_of({1.0, 2.0}), Vec2(0.3, -0.7));
+  DirectTracker tracker;
+  const PlantInput u = compute(tracker, 0.0, state_of({1.0, 2.0}), Vec2(0.3, -0.7));
   ASSERT_EQ(u.size(), 2);
   EXPECT_EQ(u(0), 0.3);
   EXPECT_EQ(u(1), -0.7);
@@ -52,12 +60,12 @@ TEST(DirectTracker, CommandIsInput) {
 // Kinematic FL, eq. (28)
 
 TEST(KinematicFlTracker, HandCaseAtQuarterTurn) {
-  const KinematicFlTracker tracker({0.1});
+  KinematicFlTracker tracker({0.1});
   // theta = pi/2: a command along +x is sideways, so Theta = 0 and Omega = -u_x/a.
-  const PlantInput v = tracker.compute(0.0, state_of({0.0, 0.0, kPi / 2.0}), Vec2(1.0, 0.0));
+  const PlantInput v = compute(tracker, 0.0, state_of({0.0, 0.0, kPi / 2.0}), Vec2(1.0, 0.0));
   EXPECT_NEAR(v(0), 0.0, 1e-15);
   EXPECT_NEAR(v(1), -10.0, 1e-14);
-  const PlantInput w = tracker.compute(0.0, state_of({0.0, 0.0, kPi / 2.0}), Vec2(0.0, 0.5));
+  const PlantInput w = compute(tracker, 0.0, state_of({0.0, 0.0, kPi / 2.0}), Vec2(0.0, 0.5));
   EXPECT_NEAR(w(0), 0.5, 1e-15);
   EXPECT_NEAR(w(1), 0.0, 1e-15);
 }
@@ -67,11 +75,11 @@ TEST(KinematicFlTracker, OutputVelocityEqualsCommand) {
   std::uniform_real_distribution<double> uni(-3.0, 3.0);
   for (double a : {0.1, -0.2, 0.05}) {
     const UnicyclePlant plant({a});
-    const KinematicFlTracker tracker({a});
+    KinematicFlTracker tracker({a});
     for (int i = 0; i < 20; ++i) {
       const PlantState x = state_of({uni(rng), uni(rng), uni(rng)});
       const Vec2 command(uni(rng), uni(rng));
-      const PlantState d = plant.derivative(0.0, x, tracker.compute(0.0, x, command));
+      const PlantState d = plant.derivative(0.0, x, compute(tracker, 0.0, x, command));
       EXPECT_NEAR(d(0), command(0), 1e-13);
       EXPECT_NEAR(d(1), command(1), 1e-13);
     }
@@ -82,14 +90,14 @@ TEST(KinematicFlTracker, ClosedLoopConvergesExponentially) {
   // u = -k (p - p*) held over each step gives p - p* = e0 (1 - k dt)^n, up to the heading
   // turning within a step (S(th) changes while S^-1 u is held).
   const UnicyclePlant plant({0.1});
-  const KinematicFlTracker tracker({0.1});
+  KinematicFlTracker tracker({0.1});
   const Vec2 target(1.0, -0.5);
   const double k = 2.0;
   const double dt = 0.001;
   PlantState x = plant.initial_state({0.0, 0.0, 0.3});
   for (int step = 0; step < 1000; ++step) {
     const Vec2 p = plant.output(step * dt, x).position;
-    x = rk4_step(plant, step * dt, x, tracker.compute(step * dt, x, -k * (p - target)), dt, 1);
+    x = rk4_step(plant, step * dt, x, compute(tracker, step * dt, x, -k * (p - target)), dt, 1);
   }
   const Vec2 e = plant.output(1.0, x).position - target;
   const Vec2 expected = -target * std::pow(1.0 - k * dt, 1000);
@@ -100,14 +108,14 @@ TEST(KinematicFlTracker, ClosedLoopConvergesExponentially) {
 // Dynamic FL, eq. (37)
 
 TEST(DynamicFlTracker, HandCaseAtRest) {
-  const DynamicFlTracker tracker(wmr_params());
+  DynamicFlTracker tracker(wmr_params());
   const PlantState rest = state_of({0.0, 0.0, 0.0, 0.0, 0.0});
   // u along the heading: tau_R + tau_L = r m_G u_t = 0.5, no turning torque.
-  const PlantInput f = tracker.compute(0.0, rest, Vec2(1.0, 0.0));
+  const PlantInput f = compute(tracker, 0.0, rest, Vec2(1.0, 0.0));
   EXPECT_NEAR(f(0), 0.25, 1e-15);
   EXPECT_NEAR(f(1), 0.25, 1e-15);
   // u sideways: tau_R - tau_L = (r/b)(I_G + m_G a^2) u_n / a = 0.25 * 0.7 / 0.1 = 1.75.
-  const PlantInput s = tracker.compute(0.0, rest, Vec2(0.0, 1.0));
+  const PlantInput s = compute(tracker, 0.0, rest, Vec2(0.0, 1.0));
   EXPECT_NEAR(s(0), 0.875, 1e-14);
   EXPECT_NEAR(s(1), -0.875, 1e-14);
 }
@@ -118,11 +126,11 @@ TEST(DynamicFlTracker, AccelerationEqualsCommand) {
   DynamicWmrParams other{7.0, 0.3, -0.15, 0.25, 0.08};
   for (const DynamicWmrParams& p : {wmr_params(), other}) {
     const DynamicWmrPlant plant(p);
-    const DynamicFlTracker tracker(p);
+    DynamicFlTracker tracker(p);
     for (int i = 0; i < 20; ++i) {
       const PlantState x = state_of({uni(rng), uni(rng), uni(rng), uni(rng), uni(rng)});
       const Vec2 command(uni(rng), uni(rng));
-      const PlantInput tau = tracker.compute(0.0, x, command);
+      const PlantInput tau = compute(tracker, 0.0, x, command);
       EXPECT_LT((wmr_acceleration(plant, x, tau) - command).norm(), 1e-12);
       EXPECT_LT((finite_difference_acceleration(plant, 0.0, x, tau, 1e-4) - command).norm(), 1e-5);
     }
@@ -133,7 +141,7 @@ TEST(DynamicFlTracker, ClosedLoopConvergesToSetpoint) {
   // u = -k1 (p - p*) - k2 p' with k1 = 4, k2 = 4: e'' + 4 e' + 4 e = 0, a double pole at -2,
   // so from rest e(t) = e0 (1 + 2 t) exp(-2 t).
   const DynamicWmrPlant plant(wmr_params());
-  const DynamicFlTracker tracker(wmr_params());
+  DynamicFlTracker tracker(wmr_params());
   const Vec2 target(1.0, 0.5);
   const double dt = 0.001;
   PlantState x = plant.initial_state({0.0, 0.0, 0.0});
@@ -143,7 +151,7 @@ TEST(DynamicFlTracker, ClosedLoopConvergesToSetpoint) {
     if (step == 1000) error_at_1s = plant.output(t, x).position - target;
     const PlantOutput out = plant.output(t, x);
     const Vec2 u = -4.0 * (out.position - target) - 4.0 * out.velocity;
-    x = rk4_step(plant, t, x, tracker.compute(t, x, u), dt, 1);
+    x = rk4_step(plant, t, x, compute(tracker, t, x, u), dt, 1);
   }
   const Vec2 expected_at_1s = -target * 3.0 * std::exp(-2.0);
   EXPECT_LT((error_at_1s - expected_at_1s).norm(), 1e-2 * expected_at_1s.norm());
@@ -180,12 +188,12 @@ TEST(SlipWmrFlTracker, AccelerationEqualsCommandWithoutSlip) {
   other.I_G_kgm2 = 0.9;
   for (const SlipWmrParams& p : {SlipWmrParams{}, other}) {
     const SlipWmrPlant plant(p, SlipSignals{});
-    const SlipWmrFlTracker tracker(p);
+    SlipWmrFlTracker tracker(p);
     for (int i = 0; i < 20; ++i) {
       const PlantState x =
           state_of({uni(rng), uni(rng), uni(rng), 10.0 * uni(rng), 10.0 * uni(rng)});
       const Vec2 command(uni(rng), uni(rng));
-      const PlantInput tau = tracker.compute(0.0, x, command);
+      const PlantInput tau = compute(tracker, 0.0, x, command);
       EXPECT_LT((slip_free_acceleration(plant, x, tau) - command).norm(), 1e-11);
       EXPECT_LT((finite_difference_acceleration(plant, 0.0, x, tau, 1e-4) - command).norm(), 1e-5);
     }
@@ -198,18 +206,18 @@ TEST(SlipWmrFlTracker, SlipIsNotCompensated) {
   sig.eta_rate = Signal::sinusoid(0.0, 0.05, 1.0, 0.0);
   const SlipWmrParams p;
   const SlipWmrPlant plant(p, std::move(sig));
-  const SlipWmrFlTracker tracker(p);
+  SlipWmrFlTracker tracker(p);
   const PlantState x = state_of({0.0, 0.0, 0.0, 4.0, 3.0});
   const Vec2 command(0.2, 0.1);
   const Vec2 acc =
-      finite_difference_acceleration(plant, 0.0, x, tracker.compute(0.0, x, command), 1e-4);
+      finite_difference_acceleration(plant, 0.0, x, compute(tracker, 0.0, x, command), 1e-4);
   EXPECT_GT((acc - command).norm(), 1e-2);
 }
 
 TEST(SlipWmrFlTracker, ClosedLoopConvergesToSetpointWithoutSlip) {
   const SlipWmrParams p;
   const SlipWmrPlant plant(p, SlipSignals{});
-  const SlipWmrFlTracker tracker(p);
+  SlipWmrFlTracker tracker(p);
   const Vec2 target(-0.5, 0.8);
   const double dt = 0.001;
   PlantState x = plant.initial_state({0.0, 0.0, 1.0});
@@ -217,7 +225,7 @@ TEST(SlipWmrFlTracker, ClosedLoopConvergesToSetpointWithoutSlip) {
     const double t = step * dt;
     const PlantOutput out = plant.output(t, x);
     const Vec2 u = -4.0 * (out.position - target) - 4.0 * out.velocity;
-    x = rk4_step(plant, t, x, tracker.compute(t, x, u), dt, 1);
+    x = rk4_step(plant, t, x, compute(tracker, t, x, u), dt, 1);
   }
   const PlantOutput final_out = plant.output(10.0, x);
   EXPECT_LT((final_out.position - target).norm(), 1e-6);

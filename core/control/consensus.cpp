@@ -14,6 +14,16 @@ const char* consensus_order_name(ConsensusOrder order) {
   return order == ConsensusOrder::kSingle ? "single" : "double";
 }
 
+ReferenceStart parse_reference_start(const std::string& name) {
+  if (name == "robot") return ReferenceStart::kRobot;
+  if (name == "desired") return ReferenceStart::kDesired;
+  throw std::invalid_argument("unknown reference start '" + name + "' (robot | desired)");
+}
+
+const char* reference_start_name(ReferenceStart start) {
+  return start == ReferenceStart::kRobot ? "robot" : "desired";
+}
+
 Vec2 consensus_input(const ConsensusParams& params, const ConsensusSelf& self,
                      std::span<const NeighbourTerm> neighbours) {
   const Vec2 e_i = self.p - self.desired.p;

@@ -14,6 +14,13 @@ enum class ConsensusOrder { kSingle, kDouble };
 ConsensusOrder parse_consensus_order(const std::string& name);  // "single" | "double"
 const char* consensus_order_name(ConsensusOrder order);
 
+/// Where a reference tracker's virtual double integrator (seed 000 eq. 30) starts: at the
+/// robot's measured point and velocity, or at its desired state (then a pinned single robot's
+/// reference is the leader's trajectory from the first step).
+enum class ReferenceStart { kRobot, kDesired };
+ReferenceStart parse_reference_start(const std::string& name);  // "robot" | "desired"
+const char* reference_start_name(ReferenceStart start);
+
 struct ConsensusParams {
   ConsensusOrder order = ConsensusOrder::kSingle;
   double kp = 1.0;  // leader pinning gain (1/s for single, 1/s^2 for double)
@@ -22,6 +29,7 @@ struct ConsensusParams {
   /// then lags any accelerating reference (circle, curve) by a constant error; with it the
   /// formation error of every agent obeys e'' = -kv e' - ((kp I + L) (x) I2) e exactly.
   bool acceleration_feedforward = true;
+  ReferenceStart reference_start = ReferenceStart::kRobot;
 };
 
 /// What agent i knows of itself at step k: its consensus state (position and, for the

@@ -13,13 +13,36 @@ PlantInput make_input(double u0, double u1) {
 
 }  // namespace
 
-PlantInput DirectTracker::compute(double /*t_s*/, const PlantState& /*x*/,
-                                  const Vec2& command) const {
+double wrap_angle(double rad) {
+  double w = std::remainder(rad, 2.0 * kPi);  // [-pi, pi]
+  if (w <= -kPi) w += 2.0 * kPi;
+  return w;
+}
+
+ReferencePose reference_pose(const TrackingReference& ref, double fallback_rad,
+                             double min_speed_mps) {
+  ReferencePose r;
+  r.p = ref.p;
+  const double speed = ref.v.norm();
+  r.speed_mps = speed;
+  if (speed < min_speed_mps) {
+    r.heading_rad = fallback_rad;
+    return r;
+  }
+  r.heading_rad = std::atan2(ref.v.y(), ref.v.x());
+  r.heading_rate_radps = (ref.v.x() * ref.a.y() - ref.v.y() * ref.a.x()) / (speed * speed);
+  r.speed_rate_mps2 = ref.v.dot(ref.a) / speed;
+  return r;
+}
+
+PlantInput DirectTracker::compute(const TrackerInput& in) {
+  const Vec2& command = in.command;
   return make_input(command(0), command(1));
 }
 
-PlantInput KinematicFlTracker::compute(double /*t_s*/, const PlantState& x,
-                                       const Vec2& command) const {
+PlantInput KinematicFlTracker::compute(const TrackerInput& in) {
+  const PlantState& x = *in.x;
+  const Vec2& command = in.command;
   // seed 000 eq. (28): v = S^-1 u, S^-1 = [[c, s], [-s/a, c/a]]
   const double c = std::cos(x(2));
   const double s = std::sin(x(2));
@@ -27,8 +50,9 @@ PlantInput KinematicFlTracker::compute(double /*t_s*/, const PlantState& x,
   return make_input(c * command(0) + s * command(1), (-s * command(0) + c * command(1)) / a);
 }
 
-PlantInput DynamicFlTracker::compute(double /*t_s*/, const PlantState& x,
-                                     const Vec2& command) const {
+PlantInput DynamicFlTracker::compute(const TrackerInput& in) {
+  const PlantState& x = *in.x;
+  const Vec2& command = in.command;
   // seed 000 eq. (37), closed form of derivations section 1: the command in body axes, minus
   // (S' + S B) v = I_G/(I_G + m_G a^2) Theta Omega e_n, solved for the wheel torques.
   const double c = std::cos(x(2));
@@ -47,8 +71,9 @@ PlantInput DynamicFlTracker::compute(double /*t_s*/, const PlantState& x,
   return make_input(0.5 * (tau_sum + tau_diff), 0.5 * (tau_sum - tau_diff));
 }
 
-PlantInput SlipWmrFlTracker::compute(double /*t_s*/, const PlantState& x,
-                                     const Vec2& command) const {
+PlantInput SlipWmrFlTracker::compute(const TrackerInput& in) {
+  const PlantState& x = *in.x;
+  const Vec2& command = in.command;
   // Nominal model (zero slip) in wheel-speed coordinates v = [phiR', phiL']:
   // p' = S v, S = R(th) P1 (seed 000 eq. (4)); S' = omega R(th) J2 P1 with J2 = quarter_turn().
   // tau = M S^-1 (u - S' v) + B v, and S^-1 (u - S' v) = P1^-1 (R^T u - omega J2 P1 v).

@@ -8,21 +8,61 @@
 
 namespace formation {
 
-/// A tracker maps (plant state, consensus command) to a plant input. For single-integrator
-/// consensus the command is the desired velocity of the controlled point (m/s); for
-/// double-integrator consensus its desired acceleration (m/s^2).
+/// The point a reference tracker follows, world frame: position (m), velocity (m/s),
+/// acceleration (m/s^2). In a formation it is the agent's virtual double integrator (seed 000
+/// eq. 30, p_ri' = v_ri, v_ri' = u_i) that the consensus law drives, so a = u_i.
+struct TrackingReference {
+  Vec2 p = Vec2::Zero();
+  Vec2 v = Vec2::Zero();
+  Vec2 a = Vec2::Zero();
+};
+
+/// Everything a tracker sees at one control step.
+struct TrackerInput {
+  double t_s = 0.0;   // time of the step
+  double dt_s = 0.01;  // control period: the input is held (ZOH) over [t, t + dt]
+  const PlantState* x = nullptr;  // measured plant state (never null when compute is called)
+  PlantOutput output;             // the plant's output for that state
+  Vec2 command = Vec2::Zero();    // consensus command u_i
+  TrackingReference reference;    // follows_reference() trackers only
+};
+
+/// A tracker maps (plant state, consensus command or reference) to a plant input. Command
+/// trackers (seed 000 feedback linearisation) make the robot's controlled point the integrator
+/// the consensus law drives: for single-integrator consensus the command is its desired
+/// velocity (m/s), for double-integrator consensus its desired acceleration (m/s^2).
+/// Reference trackers (the seeds' other controllers) follow TrackingReference instead.
+/// compute() is called once per control step, in step order; a tracker with internal state
+/// (observer, adaptation, integrators) advances it over that step. Each robot owns its tracker.
 class Tracker {
  public:
   virtual ~Tracker() = default;
   virtual const char* type_name() const = 0;
-  virtual PlantInput compute(double t_s, const PlantState& x, const Vec2& command) const = 0;
+  virtual bool follows_reference() const { return false; }
+  virtual PlantInput compute(const TrackerInput& in) = 0;
 };
+
+/// Heading of a reference from its velocity: th_r = atan2(v_y, v_x),
+/// th_r' = (v x a)/|v|^2, speed |v| and its rate (v . a)/|v|. Below min_speed_mps the heading
+/// is fallback_rad and its rate 0.
+struct ReferencePose {
+  Vec2 p = Vec2::Zero();
+  double heading_rad = 0.0;
+  double heading_rate_radps = 0.0;
+  double speed_mps = 0.0;
+  double speed_rate_mps2 = 0.0;
+};
+ReferencePose reference_pose(const TrackingReference& ref, double fallback_rad,
+                             double min_speed_mps = 1e-6);
+
+/// Wraps an angle to (-pi, pi].
+double wrap_angle(double rad);
 
 /// Point plants: the command is the plant input.
 class DirectTracker final : public Tracker {
  public:
   const char* type_name() const override { return "direct"; }
-  PlantInput compute(double t_s, const PlantState& x, const Vec2& command) const override;
+  PlantInput compute(const TrackerInput& in) override;
 };
 
 /// Seed 000 eq. (28): v = S^-1 u, S = [[c, -a s], [s, a c]], so p_G' = u.
@@ -30,7 +70,7 @@ class KinematicFlTracker final : public Tracker {
  public:
   explicit KinematicFlTracker(const UnicycleParams& model) : model_(model) {}
   const char* type_name() const override { return "kinematic_fl"; }
-  PlantInput compute(double t_s, const PlantState& x, const Vec2& command) const override;
+  PlantInput compute(const TrackerInput& in) override;
 
  private:
   UnicycleParams model_;
@@ -42,7 +82,7 @@ class DynamicFlTracker final : public Tracker {
  public:
   explicit DynamicFlTracker(const DynamicWmrParams& model) : model_(model) {}
   const char* type_name() const override { return "dynamic_fl"; }
-  PlantInput compute(double t_s, const PlantState& x, const Vec2& command) const override;
+  PlantInput compute(const TrackerInput& in) override;
 
  private:
   DynamicWmrParams model_;
@@ -55,7 +95,7 @@ class SlipWmrFlTracker final : public Tracker {
  public:
   explicit SlipWmrFlTracker(const SlipWmrParams& model) : model_(model) {}
   const char* type_name() const override { return "dynamic_fl"; }
-  PlantInput compute(double t_s, const PlantState& x, const Vec2& command) const override;
+  PlantInput compute(const TrackerInput& in) override;
 
  private:
   SlipWmrParams model_;

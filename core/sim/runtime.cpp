@@ -96,7 +96,7 @@ CommandSample AgentRuntime::compute(long k, std::span<const AgentShared> shares)
     return out;
   }
   out.command = agent_->consensus_command(shared_, terms_);
-  out.input = agent_->plant_input(t_, used_plant_->x, out.command);
+  out.input = agent_->plant_input(t_, options_.dt_s, used_plant_->x, used_plant_->output, out.command);
   if (!out.input.allFinite()) {
     out.input.setZero();  // never apply a non-finite input
     out.halted = true;

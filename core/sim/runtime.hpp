@@ -187,6 +187,7 @@ class AgentRuntime {
   /// The plant sample the step used (delivered newest) and its desired state.
   const PlantSample& used_plant() const { return *used_plant_; }
   const AgentShared& shared() const { return shared_; }
+  const AgentController& agent() const { return *agent_; }
   const std::vector<int>& in_neighbours() const { return neighbours_; }
   /// Non-finite samples (plant states, neighbour states) that were delivered but not used.
   long invalid_samples() const { return invalid_; }

@@ -37,8 +37,8 @@ Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
     if (r.links.neighbours.empty()) r.links.neighbours.resize(in_neighbours_[i].size());
     max_degree = std::max(max_degree, in_neighbours_[i].size());
     states_.push_back(r.plant->initial_state(r.initial_pose));
-    // The runtime owns the controller from here on; robots[i].agent keeps a copy for desired().
-    agents_.emplace_back(i, std::make_unique<AgentController>(*r.agent), in_neighbours_[i], weights,
+    // The runtime owns the controller from here on (robots[i].agent is then empty).
+    agents_.emplace_back(i, std::move(r.agent), in_neighbours_[i], weights,
                          r.links, setup_.network, r.plant->input_dim());
     plants_.emplace_back(r.command_link, i, setup_.network, r.plant->input_dim());
   }
@@ -69,7 +69,7 @@ void Simulator::evaluate() {
     const RobotSetup& r = setup_.robots[i];
     rr.state = states_[i];
     rr.output = r.plant->output(t, states_[i]);
-    rr.desired = r.agent->desired(record_.leader);
+    rr.desired = agents_[i].agent().desired(record_.leader);
     rr.shared = agents_[i].share(k_, record_.leader, PlantSample{states_[i], rr.output});
     positions_[i] = rr.output.position;
     desired_positions_[i] = rr.desired.p;
