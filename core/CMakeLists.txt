@@ -16,6 +16,8 @@ add_library(formation_core STATIC
   params.cpp
   catalog.cpp
   # The seeds' controllers and robot models, one module per seed.
+  seeds/seed004_pioneer.cpp
+  seeds/seed003_two_wheel.cpp
 )
 target_include_directories(formation_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(formation_core PUBLIC Eigen3::Eigen)

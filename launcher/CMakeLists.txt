@@ -5,6 +5,7 @@ add_executable(formation
   run.cpp
   sweep.cpp
   fault.cpp
+  compare.cpp
 )
 target_link_libraries(formation PRIVATE formation_core formation_scenario formation_io formation_dds CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(formation PRIVATE

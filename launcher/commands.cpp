@@ -76,6 +76,41 @@ fs::path plot_script() {
 
 }  // namespace
 
+Summary simulate_to_dir(const Scenario& sc, const fs::path& dir, const std::string& command_line,
+                        bool quiet) {
+  Simulator sim(scenario::make_sim_setup(sc));
+  io::RunInfo info;
+  info.mode = "sim";
+  info.command = command_line;
+  for (const RobotSetup& r : sim.setup().robots) {
+    info.plant_models.push_back(r.plant->model_name());
+    info.input_names.push_back(r.plant->input_names());
+    info.state_names.push_back(r.plant->state_names());
+  }
+
+  const auto start = std::chrono::steady_clock::now();
+  auto next_progress = start + std::chrono::seconds(1);
+  const long steps = sc.steps();
+  const double duration = sc.duration_s;
+  io::RunRecorder recorder(dir, sc, info);
+  while (!sim.done()) {
+    const StepRecord& rec = sim.step();
+    recorder.record(rec, rec.k % sc.output_every == 0, true);
+    if (!quiet && (rec.k & 255) == 0 && std::chrono::steady_clock::now() >= next_progress) {
+      next_progress += std::chrono::seconds(1);
+      std::fprintf(stderr, "sim %.2f / %.2f s (%3.0f %%)  formation rms %.4g m  tracking rms %.4g m\n",
+                   rec.t_s, duration, 100.0 * static_cast<double>(rec.k) / steps,
+                   rec.metrics.formation_rms_m, rec.metrics.tracking_rms_m);
+    }
+  }
+  recorder.record(sim.final_record(), true, false);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const Summary summary = recorder.finish(wall);
+  io::add_link_totals(dir, io::write_links_csv(dir, io::link_rows(sim, sc.dt_s)));
+  if (!quiet) print_summary(summary, wall, dir);
+  return summary;
+}
+
 int run_sim(const SimOptions& o) {
   Scenario sc;
   if (!load(o.scenario, o.overrides, sc)) return kExitBadInput;
@@ -93,39 +128,9 @@ int run_sim(const SimOptions& o) {
     return kExitBadInput;
   }
 
-  Simulator sim(scenario::make_sim_setup(sc));
-  io::RunInfo info;
-  info.mode = "sim";
-  info.command = o.command_line;
-  for (const RobotSetup& r : sim.setup().robots) {
-    info.plant_models.push_back(r.plant->model_name());
-    info.input_names.push_back(r.plant->input_names());
-    info.state_names.push_back(r.plant->state_names());
-  }
-
-  const auto start = std::chrono::steady_clock::now();
-  auto next_progress = start + std::chrono::seconds(1);
-  const long steps = sc.steps();
-  const double duration = sc.duration_s;
   Summary summary;
   try {
-    io::RunRecorder recorder(dir, sc, info);
-    while (!sim.done()) {
-      const StepRecord& rec = sim.step();
-      recorder.record(rec, rec.k % sc.output_every == 0, true);
-      if (!o.quiet && (rec.k & 255) == 0 && std::chrono::steady_clock::now() >= next_progress) {
-        next_progress += std::chrono::seconds(1);
-        std::fprintf(stderr, "sim %.2f / %.2f s (%3.0f %%)  formation rms %.4g m  tracking rms %.4g m\n",
-                     rec.t_s, duration, 100.0 * static_cast<double>(rec.k) / steps,
-                     rec.metrics.formation_rms_m, rec.metrics.tracking_rms_m);
-      }
-    }
-    recorder.record(sim.final_record(), true, false);
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    summary = recorder.finish(wall);
-    io::add_link_totals(dir, io::write_links_csv(dir, io::link_rows(sim, sc.dt_s)));
-    if (!o.quiet) print_summary(summary, wall, dir);
+    summary = simulate_to_dir(sc, dir, o.command_line, o.quiet);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "formation sim: %s\n", e.what());
     return kExitFailure;
@@ -200,22 +205,19 @@ int run_graph(const std::string& file, const std::vector<std::string>& overrides
   return kExitOk;
 }
 
-int run_plot(const std::string& run_dir, int snapshots) {
-  if (!fs::is_directory(run_dir)) {
-    std::fprintf(stderr, "formation plot: %s is not a directory\n", run_dir.c_str());
-    return kExitBadInput;
-  }
+namespace {
+
+/// Runs a tools/ script with Debian's python3; returns its exit code.
+int run_tool(const fs::path& script, std::vector<std::string> args, const char* command) {
   const std::string python = python_interpreter();
-  const std::string script = plot_script().string();
-  const std::string snaps = std::to_string(snapshots);
-  std::vector<std::string> args = {python, script, run_dir, "--snapshots", snaps};
+  args.insert(args.begin(), {python, script.string()});
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
   if (posix_spawnp(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0) {
-    std::fprintf(stderr, "formation plot: cannot start %s (apt-get install python3-matplotlib)\n",
-                 python.c_str());
+    std::fprintf(stderr, "formation %s: cannot start %s (apt-get install python3-matplotlib)\n",
+                 command, python.c_str());
     return kExitFailure;
   }
   int status = 0;
@@ -224,6 +226,20 @@ int run_plot(const std::string& run_dir, int snapshots) {
   }
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   return kExitFailure;
+}
+
+}  // namespace
+
+int run_plot(const std::string& run_dir, int snapshots) {
+  if (!fs::is_directory(run_dir)) {
+    std::fprintf(stderr, "formation plot: %s is not a directory\n", run_dir.c_str());
+    return kExitBadInput;
+  }
+  return run_tool(plot_script(), {run_dir, "--snapshots", std::to_string(snapshots)}, "plot");
+}
+
+int run_compare_plot(const std::string& compare_dir) {
+  return run_tool(plot_script().parent_path() / "plot_compare.py", {compare_dir}, "compare");
 }
 
 }  // namespace formation::cli

@@ -2,8 +2,12 @@
 /// The subcommands of `formation`. Each returns the process exit code:
 /// 0 success, 1 runtime failure, 2 bad input (scenario, flags).
 
+#include <filesystem>
 #include <string>
 #include <vector>
+
+#include "core/metrics/metrics.hpp"
+#include "scenario/scenario.hpp"
 
 namespace formation::cli {
 
@@ -27,5 +31,14 @@ int run_validate(const std::string& scenario, const std::vector<std::string>& ov
 int run_graph(const std::string& scenario, const std::vector<std::string>& overrides);
 
 int run_plot(const std::string& run_dir, int snapshots);
+
+/// tools/plot_compare.py on a `formation compare` directory.
+int run_compare_plot(const std::string& compare_dir);
+
+/// One in-process run of a validated scenario into a run directory (scenario.yaml,
+/// manifest.json, states.csv, metrics.csv, summary.json, links.csv), with a progress line
+/// on stderr unless quiet. Throws on I/O errors.
+Summary simulate_to_dir(const scenario::Scenario& scenario, const std::filesystem::path& dir,
+                        const std::string& command_line, bool quiet);
 
 }  // namespace formation::cli

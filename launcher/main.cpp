@@ -8,6 +8,7 @@
 
 #include "launcher/commands.hpp"
 #include "launcher/run.hpp"
+#include "launcher/compare.hpp"
 #include "launcher/sweep.hpp"
 #include "launcher/fault.hpp"
 
@@ -92,6 +93,19 @@ int main(int argc, char** argv) {
   fault_cmd->add_option("--timeout", fault.timeout_s, "Seconds to wait for the run's processes")
       ->check(CLI::PositiveNumber);
 
+  cli::CompareOptions compare;
+  bool compare_no_plot = false;
+  auto* compare_cmd = app.add_subcommand(
+      "compare", "Run every scenario in a directory (formation sim) and print one table: tracker, "
+                 "formation/tracking error, IAE, ISE, ITAE, control effort, chattering");
+  compare_cmd->add_option("dir", compare.dir, "Directory of *.yaml scenarios, e.g. configs/compare")
+      ->required()->check(CLI::ExistingDirectory);
+  compare_cmd->add_option("--set", compare.overrides, "Override a scenario key in every scenario (repeatable)");
+  compare_cmd->add_option("--out", compare.out, "Output directory (default <output.dir>/compare-<utc>); "
+                                                "gets compare.md, compare.csv, runs/<scenario>/");
+  compare_cmd->add_flag("--no-plot", compare_no_plot, "Do not write plots/compare.png");
+  compare_cmd->add_flag("--quiet", compare.quiet, "No progress lines");
+
   std::string validate_file;
   std::vector<std::string> validate_set;
   bool print_resolved = false;
@@ -131,6 +145,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "formation fault: %s\n", e.what());
       return cli::kExitFailure;
     }
+  }
+  if (*compare_cmd) {
+    compare.plot = !compare_no_plot;
+    compare.command_line = command_line;
+    return cli::run_compare(compare);
   }
   if (*sweep_cmd) {
     sweep.plot = !sweep_no_plot;

@@ -1,0 +1,173 @@
+#pragma once
+/// Seed 004 (Boubaker et al., Mathematics 13(19) 3178, 2025): the Pioneer velocity-input model
+/// (1)-(3), feedback linearisation + SMC (14) and FL + SMC + FLNN (21)-(37). Implemented from
+/// ../shared/derivations/README.md, section 7 (corrected Lie derivatives and B(x)).
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+
+#include "core/control/tracker.hpp"
+#include "core/model/plant.hpp"
+
+namespace formation {
+
+/// Dynamic parameters theta_1..6 of seed 004 eq. (2) and the offset a (m) of the controlled point
+/// h ahead of the wheel-axle centre. Units: th1, th2 (s), th3 (s m/rad^2), th4 (1), th5 (s/m),
+/// th6 (1). Default: seed 004 Table 1 (Pioneer 2DX) with th5 = -0.003818 as printed (public
+/// Pioneer simulators list +0.003818; the derivations keep the seed's sign, and the sign moves
+/// the FL + SMC path by ~2e-5 m, tests/test_seed004.cpp). The published Pioneer 3-DX set,
+/// selectable as the plant's `theta`, is kPioneer3dxTheta.
+struct PioneerModel {
+  std::array<double, 6> theta = {0.3037, 0.2768, -0.0004018, 0.9835, -0.003818, 1.0725};
+  double a_m = 0.2;  // not in the seed: assumed (the value used with these parameters)
+};
+
+/// Pioneer 3-DX identified set, an alternative value of the plant's `theta`.
+inline constexpr std::array<double, 6> kPioneer3dxTheta = {0.2604, 0.2509,  -0.000499,
+                                                           0.9965, 0.00263, 1.0768};
+
+/// The simulated robot: the nominal model and a payload that multiplies theta entry-wise by
+/// payload_theta_scale from payload_at_s on (the tracker does not know it). Seed 004 section
+/// 7.1: the added weight raises the mass (th1, th2, and th3, th5 ~ M b R_t, App. B), moves the
+/// centre of gravity and raises the friction (th4, th6).
+struct PioneerParams {
+  PioneerModel model;
+  double payload_at_s = 0.0;
+  std::array<double, 6> payload_theta_scale = {1.5, 1.5, 1.5, 1.2, 1.5, 1.2};
+};
+
+/// Seed 004 eq. (1)-(3): state [r_x, r_y, Psi, v, w] (m, m, rad, m/s, rad/s), where h = (r_x, r_y)
+/// is the point a ahead of the axle centre; input [u_v, u_w] (velocity commands, m/s and rad/s).
+/// Output: position and velocity of h, heading Psi.
+class PioneerPlant final : public Plant {
+ public:
+  explicit PioneerPlant(const PioneerParams& params) : params_(params) {}
+  const PioneerParams& params() const { return params_; }
+  /// theta the simulated robot has at time t (nominal, or scaled by the payload).
+  std::array<double, 6> theta_at(double t_s) const;
+  const char* model_name() const override { return "pioneer"; }
+  int state_dim() const override { return 5; }
+  int input_dim() const override { return 2; }
+  std::vector<std::string> state_names() const override;
+  std::vector<std::string> input_names() const override;
+  PlantState initial_state(const Pose2& pose) const override;
+  PlantState derivative(double t_s, const PlantState& x, const PlantInput& u) const override;
+  PlantOutput output(double t_s, const PlantState& x) const override;
+
+ private:
+  PioneerParams params_;
+};
+
+/// Seed 004 eq. (4) with theta and a of `model`: x' = f(x) + g u.
+PlantState pioneer_derivative(const PioneerModel& model, const PlantState& x, const Vec2& u);
+
+/// Velocity of h: L_f h = [x4 c - a x5 s, x4 s + a x5 c] (m/s).
+Vec2 pioneer_point_velocity(const PioneerModel& model, const PlantState& x);
+
+/// y'' = L_f^2 h + B(x) u (seed 004 eq. (8), App. A as corrected in the derivations).
+struct PioneerLieTerms {
+  Vec2 lf2h = Vec2::Zero();  // L_f^2 h (m/s^2)
+  Mat2 b = Mat2::Zero();     // decoupling matrix [[c/th1, -a s/th2], [s/th1, a c/th2]]
+};
+PioneerLieTerms pioneer_lie_terms(const PioneerModel& model, const PlantState& x);
+
+/// Gains of the sliding surface (10) and the SMC law (14), per output axis.
+struct SmcGains {
+  Vec2 kappa = Vec2(2.0, 2.0);          // 1/s; seed 004 section 7.1: kappa_1 = kappa_2 = 2
+  Vec2 gamma = Vec2(1.0, 1.0);          // 1/s; not legible in the seed (derivations: 1)
+  Vec2 kappa_sigma = Vec2(0.02, 0.02);  // m/s^2; not given (derivations' check value)
+};
+
+/// e = y - y_ref, e', sigma = e' + Gamma e (seed 004 eq. (9)-(10)).
+struct SlidingError {
+  Vec2 e = Vec2::Zero();
+  Vec2 e_dot = Vec2::Zero();
+  Vec2 sigma = Vec2::Zero();
+};
+SlidingError sliding_error(const PioneerModel& model, const SmcGains& gains, const PlantState& x,
+                           const TrackingReference& ref);
+
+/// Seed 004 eq. (21) (eq. (14) when nu_hat = 0):
+/// u = B^-1 [-kappa sigma - L_f^2 h + y_ref'' - Gamma e' - nu_hat - kappa_sigma sign(sigma)].
+/// With the exact model: sigma' = -kappa sigma - nu_hat - kappa_sigma sign(sigma).
+Vec2 fl_smc_input(const PioneerModel& model, const SmcGains& gains, const PlantState& x,
+                  const TrackingReference& ref, const SlidingError& err, const Vec2& nu_hat);
+
+/// FL + SMC, seed 004 eq. (14) on the nominal model.
+class FlSmcTracker final : public Tracker {
+ public:
+  FlSmcTracker(const PioneerModel& model, const SmcGains& gains) : model_(model), gains_(gains) {}
+  const char* type_name() const override { return "fl_smc"; }
+  bool follows_reference() const override { return true; }
+  PlantInput compute(const TrackerInput& in) override;
+
+ private:
+  PioneerModel model_;
+  SmcGains gains_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// FLNN (seed 004 section 5-6)
+
+inline constexpr int kFlnnInputs = 12;     // xbar = [x (5); x' (5); sigma (2)]
+inline constexpr int kFlnnMaxHidden = 16;  // capacity, so that adaptation never allocates
+using FlnnOutWeights = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::ColMajor, kFlnnMaxHidden, 2>;
+using FlnnInWeights = Eigen::Matrix<double, kFlnnInputs, Eigen::Dynamic, Eigen::ColMajor,
+                                    kFlnnInputs, kFlnnMaxHidden>;
+using FlnnInput = Eigen::Matrix<double, kFlnnInputs, 1>;
+
+/// w (m x 2, output layer) and W (b x m, input layer) of nu_hat = w^T tanh(W^T xbar) (eq. (24)).
+struct FlnnWeights {
+  FlnnOutWeights w;
+  FlnnInWeights W;
+};
+
+struct FlnnParams {
+  int hidden = 5;            // m; seed 004 section 7.1
+  double gamma_w = 20.0;     // Gamma_w = gamma_w I (m x m); not given (derivations' check)
+  double h_gain = 2.0;       // H = h_gain I (b x b); not given (derivations' check)
+  double eta = 0.01;         // e-modification; "very small" (seed), 0.01 (derivations)
+  double w_init_std = 0.01;  // initial w ~ N(0, std^2); "set randomly" (seed)
+  double W_init_std = 0.1;   // initial W ~ N(0, std^2)
+  std::uint64_t seed = 1;    // core/random.hpp seed of the initial weights
+  double on_s = 75.0;        // FLNN switched on (seed 004 section 7.1: 75 s)
+};
+
+/// Random initial weights from (seed, stream 0 for w, stream 1 for W).
+FlnnWeights flnn_initial_weights(const FlnnParams& params);
+
+/// nu_hat = w^T tanh(W^T xbar), seed 004 eq. (24).
+Vec2 flnn_output(const FlnnWeights& weights, const FlnnInput& xbar);
+
+/// One Euler step of the tuning laws (37) (derivations section 7, Lewis-Yesildirek-Liu with
+/// e-modification), phi' = diag(1 - tanh^2(W^T xbar)):
+///   w' = Gamma_w (phi - phi' W^T xbar) sigma^T - eta Gamma_w |sigma| w
+///   W' = H xbar sigma^T w^T phi' - eta H |sigma| W
+FlnnWeights flnn_step(const FlnnWeights& weights, const FlnnParams& params, const FlnnInput& xbar,
+                      const Vec2& sigma, double dt_s);
+
+/// FL + SMC + FLNN, seed 004 eq. (21)-(37): the NN estimate nu_hat of the lumped uncertainty
+/// Delta enters (21) and adapts from params.on_s on (before: the FL + SMC law, weights frozen).
+/// The NN input xbar = [x with Psi wrapped to (-pi, pi]; x' by backward difference of the
+/// measured state; sigma].
+class FlSmcNnTracker final : public Tracker {
+ public:
+  FlSmcNnTracker(const PioneerModel& model, const SmcGains& gains, const FlnnParams& nn);
+  const char* type_name() const override { return "fl_smc_nn"; }
+  bool follows_reference() const override { return true; }
+  PlantInput compute(const TrackerInput& in) override;
+  const FlnnWeights& weights() const { return weights_; }
+  Vec2 last_nu_hat() const { return nu_hat_; }
+
+ private:
+  PioneerModel model_;
+  SmcGains gains_;
+  FlnnParams nn_;
+  FlnnWeights weights_;
+  PlantState x_prev_;
+  bool has_prev_ = false;
+  Vec2 nu_hat_ = Vec2::Zero();
+};
+
+}  // namespace formation
