@@ -16,6 +16,8 @@ add_library(formation_core STATIC
   params.cpp
   catalog.cpp
   # The seeds' controllers and robot models, one module per seed.
+  seeds/seed001_platform.cpp
+  seeds/seed002_dc_motor.cpp
   seeds/seed004_pioneer.cpp
   seeds/seed003_two_wheel.cpp
 )

@@ -12,6 +12,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "core/catalog.hpp"
 #include "core/graph.hpp"
 #include "core/sim/simulator.hpp"
 #include "io/run_dir.hpp"
@@ -236,6 +237,63 @@ int run_plot(const std::string& run_dir, int snapshots) {
     return kExitBadInput;
   }
   return run_tool(plot_script(), {run_dir, "--snapshots", std::to_string(snapshots)}, "plot");
+}
+
+namespace {
+
+std::string number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::string field_default(const ParamField& f) {
+  if (f.fallback.size() == 1) return number_text(f.fallback[0]);
+  std::string out = "[";
+  for (std::size_t i = 0; i < f.fallback.size(); ++i) out += (i ? ", " : "") + number_text(f.fallback[i]);
+  return out + "]";
+}
+
+std::string field_range(const ParamField& f) {
+  const bool lo = f.min > -1e299;
+  const bool hi = f.max < 1e299;
+  if (!lo && !hi) return "any";
+  return std::string(f.min_open ? "(" : "[") + (lo ? number_text(f.min) : "-inf") + ", " +
+         (hi ? number_text(f.max) + "]" : "inf)");
+}
+
+void print_fields(const std::vector<ParamField>& fields) {
+  if (fields.empty()) {
+    std::printf("No parameters.\n\n");
+    return;
+  }
+  std::printf("| key | default | range | meaning |\n|---|---|---|---|\n");
+  for (const ParamField& f : fields) {
+    std::printf("| `%s` | %s | %s | %s |\n", f.key.c_str(), field_default(f).c_str(),
+                field_range(f).c_str(), f.help.c_str());
+  }
+  std::printf("\n");
+}
+
+}  // namespace
+
+int run_catalog() {
+  for (const PlantKind& k : plant_kinds()) {
+    std::printf("#### plant `%s`\n\n%s\n\n", k.name.c_str(), k.summary.c_str());
+    print_fields(k.fields);
+  }
+  for (const TrackerKind& k : tracker_kinds()) {
+    std::string plants;
+    for (const std::string& p : k.plants) plants += (plants.empty() ? "" : ", ") + p;
+    std::printf("#### tracker `%s` (plants: %s)\n\n%s\n\n", k.name.c_str(), plants.c_str(),
+                k.summary.c_str());
+    print_fields(k.fields);
+  }
+  for (const TrajectoryKind& k : trajectory_kinds()) {
+    std::printf("#### trajectory `%s`\n\n%s\n\n", k.name.c_str(), k.summary.c_str());
+    print_fields(k.fields);
+  }
+  return kExitOk;
 }
 
 int run_compare_plot(const std::string& compare_dir) {

@@ -32,6 +32,10 @@ int run_graph(const std::string& scenario, const std::vector<std::string>& overr
 
 int run_plot(const std::string& run_dir, int snapshots);
 
+/// Prints the catalogue's plant, tracker and trajectory kinds with their parameter tables
+/// (markdown; configs/README.md holds the same text).
+int run_catalog();
+
 /// tools/plot_compare.py on a `formation compare` directory.
 int run_compare_plot(const std::string& compare_dir);
 

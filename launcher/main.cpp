@@ -106,6 +106,9 @@ int main(int argc, char** argv) {
   compare_cmd->add_flag("--no-plot", compare_no_plot, "Do not write plots/compare.png");
   compare_cmd->add_flag("--quiet", compare.quiet, "No progress lines");
 
+  auto* catalog_cmd = app.add_subcommand(
+      "catalog", "Print the seeds' plant, tracker and trajectory kinds with every parameter (markdown)");
+
   std::string validate_file;
   std::vector<std::string> validate_set;
   bool print_resolved = false;
@@ -146,6 +149,7 @@ int main(int argc, char** argv) {
       return cli::kExitFailure;
     }
   }
+  if (*catalog_cmd) return cli::run_catalog();
   if (*compare_cmd) {
     compare.plot = !compare_no_plot;
     compare.command_line = command_line;

@@ -18,6 +18,8 @@ formation_add_test(test_consensus test_consensus.cpp)
 formation_add_test(test_metrics test_metrics.cpp)
 formation_add_test(test_network test_network.cpp)
 # The seeds' controllers and their papers' claims (one file per seed).
+formation_add_test(test_seed001 test_seed001.cpp)
+formation_add_test(test_seed002 test_seed002.cpp)
 formation_add_test(test_seed004 test_seed004.cpp)
 formation_add_test(test_seed003 test_seed003.cpp)
 formation_add_test(test_closed_loop test_closed_loop.cpp)

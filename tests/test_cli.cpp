@@ -191,7 +191,7 @@ TEST_F(FormationCli, ValidateDefaultConfig) {
 }
 
 TEST_F(FormationCli, ValidateEveryConfig) {
-  for (const auto& entry : fs::directory_iterator(kSourceDir / "configs")) {
+  for (const auto& entry : fs::recursive_directory_iterator(kSourceDir / "configs")) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().string());
     const Result r = run({"validate", entry.path().string()});

@@ -391,11 +391,74 @@ TEST(ScenarioOverrides, MalformedAssignment) {
   expect_contains(error_of(minimal(), {"time..dt_s=0.1"}), "empty key");
 }
 
+// --- catalogue kinds and per-robot plants and trackers ---------------------------------------
+
+/// Two robots on a line, double-integrator consensus, robot 1 a Pioneer with FL + SMC.
+std::string mixed(const std::string& per_robot, const std::string& default_tracker = "") {
+  return "time: {duration_s: 1}\n"
+         "robots:\n"
+         "  count: 2\n"
+         "  plant: {model: two_wheel}\n" +
+         default_tracker +
+         "  per_robot:\n" + per_robot +
+         "  initial: [{x: 0, y: 0}, {x: 1, y: 0}]\n"
+         "graph: {topology: complete}\n"
+         "formation: {shape: line}\n"
+         "leader: {trajectory: line}\n"
+         "consensus: {order: double}\n";
+}
+
+TEST(ScenarioCatalog, PerRobotPlantAndTrackerWithParameters) {
+  const Scenario sc = parse_scenario(
+      mixed("    - {robot: 1, plant: {model: pioneer, a_m: 0.25}, tracker: {type: fl_smc, kappa_per_s: [3, 4]}}\n",
+            "  tracker: {type: computed_torque, sigma1_1ps: 15}\n"),
+      kFile);
+  EXPECT_EQ(sc.plant_of(0).model, "two_wheel");
+  EXPECT_EQ(sc.tracker_of(0).type, "computed_torque");
+  EXPECT_EQ(sc.tracker_of(0).params.get("sigma1_1ps"), 15.0);
+  EXPECT_EQ(sc.tracker_of(0).params.get("sigma2_1ps"), 20.0);  // the paper's value by default
+  EXPECT_EQ(sc.plant_of(1).model, "pioneer");
+  EXPECT_EQ(sc.plant_of(1).params.get("a_m"), 0.25);
+  EXPECT_EQ(sc.tracker_of(1).params.list("kappa_per_s"), (std::vector<double>{3.0, 4.0}));
+  SimSetup setup = make_sim_setup(sc);
+  EXPECT_STREQ(setup.robots[0].plant->model_name(), "two_wheel");
+  EXPECT_STREQ(setup.robots[1].plant->model_name(), "pioneer");
+  EXPECT_STREQ(setup.robots[1].agent->tracker().type_name(), "fl_smc");
+  EXPECT_TRUE(setup.robots[1].agent->follows_reference());
+}
+
+TEST(ScenarioCatalog, PlantWithoutTrackerGetsItsFirstTracker) {
+  const Scenario sc = parse_scenario(mixed("    - {robot: 1, plant: {model: pioneer}}\n"), kFile);
+  EXPECT_EQ(sc.tracker_of(0).type, "computed_torque");
+  EXPECT_EQ(sc.tracker_of(1).type, "fl_smc");
+}
+
+TEST(ScenarioCatalog, Errors) {
+  // line 6 is the per_robot entry
+  expect_error(mixed("    - {robot: 1, tracker: {type: fl_smc}}\n"), 6, "robots.per_robot.0.tracker",
+               {"tracker fl_smc cannot drive plant model two_wheel; trackers for it: computed_torque"});
+  expect_error(mixed("    - {robot: 2, tracker: computed_torque}\n"), 6, "robots.per_robot.0.robot",
+               {"in [0, 1]"});
+  expect_error(mixed("    - {robot: 1, tracker: {type: computed_torque, sigma_1ps: 3}}\n"), 6,
+               "robots.per_robot.0.tracker.sigma_1ps", {"sigma1_1ps"});
+  expect_error(mixed("    - {robot: 1, plant: {model: pioneer, theta: [1, 2]}}\n"), 6,
+               "robots.per_robot.0.plant.theta", {"6"});
+  expect_error(mixed("    - {robot: 1}\n"), 6, "robots.per_robot.0.robot", {"give a plant, a tracker or both"});
+  expect_error(mixed("    - {robot: 1, tracker: computed_torque}\n    - {robot: 1, tracker: computed_torque}\n"),
+               7, "robots.per_robot.1.robot", {"listed twice"});
+  // A reference tracker needs double-integrator consensus; a unicycle needs single.
+  std::string text = mixed("    - {robot: 1, plant: {model: unicycle}}\n");
+  text.replace(text.find("order: double"), 13, "order: single");
+  expect_contains(error_of(text), "robot 0 (plant two_wheel, tracker computed_torque) needs consensus.order: double");
+  expect_contains(error_of(mixed("    - {robot: 1, plant: {model: unicycle}}\n")),
+                  "robot 1 (plant unicycle, tracker kinematic_fl) needs consensus.order: single");
+}
+
 // --- round trip and build of every shipped config ---------------------------------------------
 
 std::vector<fs::path> config_files() {
   std::vector<fs::path> files;
-  for (const auto& entry : fs::directory_iterator(fs::path(FORMATION_SOURCE_DIR) / "configs")) {
+  for (const auto& entry : fs::recursive_directory_iterator(fs::path(FORMATION_SOURCE_DIR) / "configs")) {
     if (entry.path().extension() == ".yaml") files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
@@ -488,6 +551,17 @@ void expect_same_resolved(const Scenario& a, const Scenario& b) {
   EXPECT_EQ(a.consensus.kp, b.consensus.kp);
   EXPECT_EQ(a.consensus.kv, b.consensus.kv);
   EXPECT_EQ(a.consensus.acceleration_feedforward, b.consensus.acceleration_feedforward);
+  EXPECT_EQ(a.consensus.reference_start, b.consensus.reference_start);
+
+  // Catalogue kinds: every parameter, per robot.
+  EXPECT_EQ(la.params.items(), lb.params.items());
+  ASSERT_EQ(a.per_robot.size(), b.per_robot.size());
+  for (long i = 0; i < a.robot_count; ++i) {
+    EXPECT_EQ(a.plant_of(i).model, b.plant_of(i).model) << "robot " << i;
+    EXPECT_EQ(a.plant_of(i).params.items(), b.plant_of(i).params.items()) << "robot " << i;
+    EXPECT_EQ(a.tracker_of(i).type, b.tracker_of(i).type) << "robot " << i;
+    EXPECT_EQ(a.tracker_of(i).params.items(), b.tracker_of(i).params.items()) << "robot " << i;
+  }
 
   EXPECT_EQ(a.output_dir, b.output_dir);
   EXPECT_EQ(a.output_every, b.output_every);

@@ -1,0 +1,21 @@
+# Seed 002, nominal case (Fig. 2, 4): seed002_lqi_fast.yaml (LQI, K_x = 56.57, K_r = 1600) with
+# the perturbation off. tests/test_seed002.cpp measures over 40 s, per axis [x, y]:
+#   ISE [8.75e-4, 1.13e-4] m^2 s, IAE [3.21e-2, 2.22e-2] m s, RMS |e| 5.0e-3 m, max |e| 0.098 m.
+name: seed002-lqi-fast-nominal
+description: "Seed 002: DC-motor WMR nominal, square 30 m at 3 m/s, kinematic law (39) + LQI (K_x 56.6, K_r 1600)"
+seed: 1
+time: {dt_s: 0.001, duration_s: 40, substeps: 1}
+robots:
+  count: 1
+  plant: {model: dc_motor_wmr, a_m: 0.3, perturbation: 0.0}
+  tracker:
+    type: lqi
+    m_1ps: [10.0, 10.0]
+    n_mps: [4.0, 4.0]
+    k_x_1ps: [56.5685, 56.5685]
+    k_r_1ps2: [1600.0, 1600.0]
+  initial: [{x: 0.0, y: 0.0, theta: 0.0}]
+graph: {topology: complete}
+formation: {shape: explicit, offsets: [[0.0, 0.0]]}
+leader: {trajectory: square, centre_m: [15.0, 15.0], side_m: 30.0, speed_mps: 3.0}
+consensus: {order: double, kp: 1.0, kv: 2.0, reference_start: desired}

@@ -1,0 +1,726 @@
+#include "core/seeds/seed001_platform.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "core/catalog.hpp"
+
+namespace formation {
+namespace {
+
+PlantInput make_input(const Vec2& tau) {
+  PlantInput in(2);
+  in << tau(0), tau(1);
+  return in;
+}
+
+Vec2 smooth_sign(const Vec2& s, double eps) {
+  return Vec2(s(0) / (std::abs(s(0)) + eps), s(1) / (std::abs(s(1)) + eps));
+}
+
+Vec3 smooth_sign(const Vec3& s, double eps) {
+  return Vec3(s(0) / (std::abs(s(0)) + eps), s(1) / (std::abs(s(1)) + eps),
+              s(2) / (std::abs(s(2)) + eps));
+}
+
+Vec2 sig_pow_each(const Vec2& s, double gamma) {
+  return Vec2(sig_pow(s(0), gamma), sig_pow(s(1), gamma));
+}
+
+Vec3 sig_pow_each(const Vec3& s, double gamma) {
+  return Vec3(sig_pow(s(0), gamma), sig_pow(s(1), gamma), sig_pow(s(2), gamma));
+}
+
+}  // namespace
+
+double PlatformDisturbance::at(double t_s) const {
+  return offset + amplitude * std::sin(rate_radps * t_s + phase_rad);
+}
+
+double platform_mass_kg(const PlatformParams& p) {
+  // seed 001 eq. (32), derivations section 4: m_v = m_p + 2 m_w + 2 I_w / r^2, plus the arm
+  return p.m_p_kg + 2.0 * p.m_w_kg + 2.0 * p.I_w_kgm2 / (p.r_m * p.r_m) + p.m_arm_kg;
+}
+
+double platform_inertia_kgm2(const PlatformParams& p) {
+  // seed 001 eq. (32), derivations section 4: I_v = I_z + 2 I_zw + 2 d^2 (m_w + I_w / r^2)
+  return p.I_z_kgm2 + 2.0 * p.I_zw_kgm2 +
+         2.0 * p.d_m * p.d_m * (p.m_w_kg + p.I_w_kgm2 / (p.r_m * p.r_m));
+}
+
+Mat2 platform_input_matrix(double r_m, double d_m) {
+  Mat2 b;
+  b << 1.0 / r_m, 1.0 / r_m, d_m / r_m, -d_m / r_m;  // seed 001 eq. (32): B'_v = J_v^T B_v
+  return b;
+}
+
+Mat2 platform_input_matrix_inverse(double r_m, double d_m) {
+  Mat2 b;
+  b << 0.5 * r_m, 0.5 * r_m / d_m, 0.5 * r_m, -0.5 * r_m / d_m;
+  return b;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Plant
+
+std::vector<std::string> PlatformPlant::state_names() const {
+  return {"x_m", "y_m", "phi_rad", "v_l_mps", "omega_radps"};
+}
+
+std::vector<std::string> PlatformPlant::input_names() const { return {"tau_r_Nm", "tau_l_Nm"}; }
+
+PlantState PlatformPlant::initial_state(const Pose2& pose) const {
+  PlantState x = PlantState::Zero(5);
+  x(0) = pose.x;
+  x(1) = pose.y;
+  x(2) = pose.theta;
+  return x;
+}
+
+Mat2 PlatformPlant::mass_matrix(double t_s) const {
+  const PlatformParams& p = params_;
+  Mat2 m = Mat2::Zero();
+  m(0, 0) = platform_mass_kg(p);
+  m(1, 1) = platform_inertia_kgm2(p);
+  if (t_s >= p.payload_at_s) {
+    const double a = p.payload_offset_m(0);
+    const double b = p.payload_offset_m(1);
+    m(0, 0) += p.payload_kg;
+    m(0, 1) -= p.payload_kg * b;
+    m(1, 0) -= p.payload_kg * b;
+    m(1, 1) += p.payload_I_kgm2 + p.payload_kg * (a * a + b * b);
+  }
+  return m;
+}
+
+double PlatformPlant::kinetic_energy_J(double t_s, const PlantState& x) const {
+  const Vec2 v(x(3), x(4));
+  return 0.5 * v.dot(mass_matrix(t_s) * v);
+}
+
+PlantState PlatformPlant::derivative(double t_s, const PlantState& x, const PlantInput& u) const {
+  const PlatformParams& p = params_;
+  const double phi = x(2);
+  const double v_l = x(3);
+  const double omega = x(4);
+  // Payload at body offset (a, b): velocity-product terms m_e a omega [-omega, v_l] (the b terms
+  // cancel); zero when the payload sits at C or is absent.
+  Vec2 bias = Vec2::Zero();
+  if (t_s >= p.payload_at_s) {
+    const double ma = p.payload_kg * p.payload_offset_m(0);
+    bias = Vec2(-ma * omega * omega, ma * omega * v_l);
+  }
+  const Vec2 disturbance(p.force_N.at(t_s), p.torque_Nm.at(t_s));  // F'_dv
+  // seed 001 eq. (32): M'_v v' + C'_v v + F'_dv = B'_v tau_v, C'_v = 0 (derivations section 4)
+  const Vec2 rhs = platform_input_matrix(p.r_m, p.d_m) * Vec2(u(0), u(1)) - bias - disturbance;
+  const Vec2 v_dot = mass_matrix(t_s).inverse() * rhs;
+  PlantState dx = PlantState::Zero(5);
+  // seed 001 eq. (15): q_v' = J_v(phi) v
+  dx << v_l * std::cos(phi), v_l * std::sin(phi), omega, v_dot(0), v_dot(1);
+  return dx;
+}
+
+PlantOutput PlatformPlant::output(double /*t_s*/, const PlantState& x) const {
+  PlantOutput out;
+  out.position = Vec2(x(0), x(1));
+  out.velocity = x(3) * Vec2(std::cos(x(2)), std::sin(x(2)));
+  out.heading_rad = x(2);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Control laws
+
+double sig_pow(double z, double gamma) {
+  const double m = std::pow(std::abs(z), gamma);
+  return z > 0.0 ? m : (z < 0.0 ? -m : 0.0);
+}
+
+Vec2 outer_smc_command(const PlatformOuterSmcGains& g, double phi_rad, const Vec3& q_ve,
+                       const Vec3& s_vo, const Vec3& q_vc_dot) {
+  // seed 001 eq. (29); J_v^+ = [[c, s, 0], [0, 0, 1]] (derivations section 4)
+  const Vec3 w = q_vc_dot - g.k_voe.cwiseProduct(q_ve) - g.k_vo1.cwiseProduct(s_vo) -
+                 g.k_vo2.cwiseProduct(smooth_sign(s_vo, g.eps_vo)) -
+                 g.k_vo3.cwiseProduct(sig_pow_each(s_vo, g.gamma_vo));
+  return Vec2(std::cos(phi_rad) * w(0) + std::sin(phi_rad) * w(1), w(2));
+}
+
+Vec3 kanayama_error(const Vec3& q, const Vec3& q_r) {
+  // seed 001 eq. (20)
+  const double c = std::cos(q(2));
+  const double s = std::sin(q(2));
+  const double dx = q(0) - q_r(0);
+  const double dy = q(1) - q_r(1);
+  return Vec3(c * dx + s * dy, -s * dx + c * dy, wrap_angle(q(2) - q_r(2)));
+}
+
+Vec2 kanayama_command(const KanayamaGains& g, const Vec3& e, double v_lr_mps,
+                      double omega_r_radps) {
+  // seed 001 eq. (22) (with (21)'s third row corrected to e3' = omega - omega_r, derivations
+  // section 4, the signs below make V' <= 0)
+  return Vec2(-g.k_v1 * e(0) + v_lr_mps * std::cos(e(2)),
+              omega_r_radps - g.k_v2 * v_lr_mps * e(1) - g.k_v3 * v_lr_mps * std::sin(e(2)));
+}
+
+double kanayama_lyapunov(const KanayamaGains& g, const Vec3& e) {
+  return 0.5 * (e(0) * e(0) + e(1) * e(1)) + (1.0 - std::cos(e(2))) / g.k_v2;
+}
+
+Vec2 inner_smc_force(const PlatformInnerSmcGains& g, const Vec2& s_vi, const Vec2& r_vi,
+                     const Vec2& r_vi_dot) {
+  // seed 001 eq. (39), feed-forward signed K_mv r' + K_cv r + K_dv (derivations section 4; the
+  // text's norms would break the proof (59)-(60))
+  return -g.k_vi1.cwiseProduct(s_vi) + g.K_mv.cwiseProduct(r_vi_dot) + g.K_cv.cwiseProduct(r_vi) +
+         g.K_dv - g.k_vi2.cwiseProduct(smooth_sign(s_vi, g.eps_vi)) -
+         g.k_vi3.cwiseProduct(sig_pow_each(s_vi, g.gamma_vi));
+}
+
+PlatformInnerSmc::PlatformInnerSmc(const PlatformInnerSmcGains& gains, double r_m, double d_m)
+    : gains_(gains), b_inv_(platform_input_matrix_inverse(r_m, d_m)) {}
+
+Vec2 PlatformInnerSmc::step(const Vec2& v, const Vec2& v_vc, double dt_s) {
+  if (has_prev_ && dt_s > 0.0) {
+    const Vec2 backward = (v_vc - v_vc_prev_) / dt_s;
+    // Discrete first-order low-pass; rate_filter_s = 0 gives the plain backward difference.
+    v_vc_rate_ += (dt_s / (gains_.rate_filter_s + dt_s)) * (backward - v_vc_rate_);
+  }
+  const Vec2 v_vc_dot = v_vc_rate_;
+  const Vec2 e_vi = v - v_vc;                                           // eq. (35)
+  const Vec2 r_vi = v_vc - gains_.lambda_vi.cwiseProduct(e_integral_);  // eq. (36)
+  const Vec2 r_vi_dot = v_vc_dot - gains_.lambda_vi.cwiseProduct(e_vi);
+  const Vec2 s_vi = v - r_vi;  // eq. (37)
+  const Vec2 tau = b_inv_ * inner_smc_force(gains_, s_vi, r_vi, r_vi_dot);
+  e_integral_ += dt_s * e_vi;
+  v_vc_prev_ = v_vc;
+  has_prev_ = true;
+  return tau;
+}
+
+PlatformDualLoopTracker::PlatformDualLoopTracker(const char* type_name, PlatformOuterLaw law,
+                                                 const PlatformOuterSmcGains& outer,
+                                                 const KanayamaGains& kanayama,
+                                                 const PlatformInnerSmcGains& inner,
+                                                 const PlatformVelocityLimits& limits, double r_m,
+                                                 double d_m, double min_speed_mps)
+    : type_name_(type_name),
+      law_(law),
+      outer_(outer),
+      kanayama_(kanayama),
+      limits_(limits),
+      min_speed_mps_(min_speed_mps),
+      inner_(inner, r_m, d_m) {}
+
+PlantInput PlatformDualLoopTracker::compute(const TrackerInput& in) {
+  const PlantState& x = *in.x;
+  const Vec3 q(x(0), x(1), x(2));
+  const Vec2 v(x(3), x(4));
+  if (!started_) {
+    heading_hold_rad_ = x(2);
+    started_ = true;
+  }
+  // Command posture q_vc = (p, heading of v) and q_vc' = (v_x, v_y, heading rate).
+  const ReferencePose ref = reference_pose(in.reference, heading_hold_rad_, min_speed_mps_);
+  heading_hold_rad_ = ref.heading_rad;
+  const Vec3 q_c(ref.p.x(), ref.p.y(), ref.heading_rad);
+
+  Vec2 command;
+  if (law_ == PlatformOuterLaw::kSlidingMode) {
+    Vec3 q_ve = q - q_c;  // seed 001 eq. (24)
+    q_ve(2) = wrap_angle(q_ve(2));
+    const Vec3 s_vo = q_ve + outer_.k_voe.cwiseProduct(q_integral_);  // eq. (25)
+    const Vec3 q_c_dot(in.reference.v.x(), in.reference.v.y(), ref.heading_rate_radps);
+    command = outer_smc_command(outer_, x(2), q_ve, s_vo, q_c_dot);
+    q_integral_ += in.dt_s * q_ve;
+  } else {
+    command =
+        kanayama_command(kanayama_, kanayama_error(q, q_c), ref.speed_mps, ref.heading_rate_radps);
+  }
+  // Derivations section 4: with the paper's k_vo2 the unsaturated command reaches 8.9 m/s.
+  v_vc_ = Vec2(std::clamp(command(0), -limits_.v_max_mps, limits_.v_max_mps),
+               std::clamp(command(1), -limits_.omega_max_radps, limits_.omega_max_radps));
+  return make_input(inner_.step(v, v_vc_, in.dt_s));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Trajectory
+
+LineArcTrajectory::LineArcTrajectory(const LineArcParams& params) : params_(params) {
+  const LineArcParams& p = params;
+  const bool ok = p.start_m.allFinite() && std::isfinite(p.heading_rad) &&
+                  std::isfinite(p.speed_mps) && p.speed_mps >= 0.0 && std::isfinite(p.ramp_s) &&
+                  p.ramp_s >= 0.0 && std::isfinite(p.line_m) && p.line_m >= 0.0 &&
+                  std::isfinite(p.radius_m) && p.radius_m > 0.0 && std::isfinite(p.turn_rad);
+  if (!ok) {
+    throw std::invalid_argument(
+        "LineArcTrajectory: need finite values, speed_mps >= 0, ramp_s >= 0, line_m >= 0, "
+        "radius_m > 0; got speed_mps = " +
+        std::to_string(p.speed_mps) + ", ramp_s = " + std::to_string(p.ramp_s) +
+        ", line_m = " + std::to_string(p.line_m) + ", radius_m = " + std::to_string(p.radius_m) +
+        ", turn_rad = " + std::to_string(p.turn_rad));
+  }
+}
+
+TrajectorySample LineArcTrajectory::sample(double t_s) const {
+  const LineArcParams& p = params_;
+  const double speed = p.speed_mps;
+  const double t = std::max(t_s, 0.0);
+  // Arc length sigma(t) and its derivatives.
+  double sigma, sigma_d, sigma_dd = 0.0, sigma_ddd = 0.0;
+  if (t < p.ramp_s) {
+    const double u = t / p.ramp_s;
+    sigma = speed * p.ramp_s * (u * u * u - 0.5 * u * u * u * u);
+    sigma_d = speed * (3.0 * u * u - 2.0 * u * u * u);
+    sigma_dd = speed / p.ramp_s * (6.0 * u - 6.0 * u * u);
+    sigma_ddd = speed / (p.ramp_s * p.ramp_s) * (6.0 - 12.0 * u);
+  } else {
+    sigma = speed * (0.5 * p.ramp_s + (t - p.ramp_s));
+    sigma_d = speed;
+  }
+
+  const auto tangent = [](double psi) { return Vec2(std::cos(psi), std::sin(psi)); };
+  const auto normal = [](double psi) { return Vec2(-std::sin(psi), std::cos(psi)); };
+  const double arc_m = p.radius_m * std::abs(p.turn_rad);
+  const double kappa =
+      p.turn_rad > 0.0 ? 1.0 / p.radius_m : (p.turn_rad < 0.0 ? -1.0 / p.radius_m : 0.0);
+  const Vec2 p1 = p.start_m + p.line_m * tangent(p.heading_rad);
+
+  Vec2 pos;
+  double psi = p.heading_rad;
+  double k = 0.0;  // curvature of the current segment (1/m)
+  if (sigma <= p.line_m || kappa == 0.0) {
+    pos = p.start_m + sigma * tangent(psi);
+  } else {
+    const Vec2 centre = p1 + normal(p.heading_rad) / kappa;
+    if (sigma <= p.line_m + arc_m) {
+      psi = p.heading_rad + kappa * (sigma - p.line_m);
+      pos = centre - normal(psi) / kappa;
+      k = kappa;
+    } else {
+      psi = p.heading_rad + p.turn_rad;
+      pos = centre - normal(psi) / kappa + (sigma - p.line_m - arc_m) * tangent(psi);
+    }
+  }
+  const Vec2 t_hat = tangent(psi);
+  const Vec2 n_hat = normal(psi);
+  TrajectorySample s;
+  s.p = pos;
+  s.v = sigma_d * t_hat;
+  s.a = sigma_dd * t_hat + k * sigma_d * sigma_d * n_hat;
+  s.j = sigma_ddd * t_hat + 3.0 * k * sigma_d * sigma_dd * n_hat -
+        k * k * sigma_d * sigma_d * sigma_d * t_hat;
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Catalogue
+
+namespace {
+
+Vec2 vec2_of(const ParamValues& v, const std::string& key) {
+  const std::vector<double>& l = v.list(key);
+  return Vec2(l.at(0), l.at(1));
+}
+
+Vec3 vec3_of(const ParamValues& v, const std::string& key) {
+  const std::vector<double>& l = v.list(key);
+  return Vec3(l.at(0), l.at(1), l.at(2));
+}
+
+PlatformDisturbance disturbance_of(const ParamValues& v, const std::string& key) {
+  const std::vector<double>& l = v.list(key);
+  return PlatformDisturbance{l.at(0), l.at(1), l.at(2), l.at(3)};
+}
+
+constexpr double kBig = 1e300;
+
+std::vector<ParamField> platform_fields() {
+  const PlatformParams d;
+  return {
+      {"m_p_kg", {d.m_p_kg}, 0.0, kBig, true, "platform body mass (kg), seed 001 Table 1"},
+      {"m_w_kg", {d.m_w_kg}, 0.0, kBig, false, "mass of each driving wheel (kg), seed 001 Table 1"},
+      {"d_m", {d.d_m}, 0.0, kBig, true, "distance from C to each wheel (m), seed 001 Table 1"},
+      {"r_m", {d.r_m}, 0.0, kBig, true, "wheel radius (m), seed 001 Table 1"},
+      {"I_z_kgm2",
+       {d.I_z_kgm2},
+       0.0,
+       kBig,
+       false,
+       "body inertia about the vertical through C (kg m^2); not in seed 001, derivations section 4 "
+       "assumption"},
+      {"I_w_kgm2",
+       {d.I_w_kgm2},
+       0.0,
+       kBig,
+       false,
+       "wheel spin inertia (kg m^2); assumed m_w r^2 / 2 (derivations section 4)"},
+      {"I_zw_kgm2",
+       {d.I_zw_kgm2},
+       0.0,
+       kBig,
+       false,
+       "wheel inertia about its vertical diameter (kg m^2); assumed m_w r^2 / 4 (derivations "
+       "section 4)"},
+      {"m_arm_kg",
+       {d.m_arm_kg},
+       0.0,
+       kBig,
+       false,
+       "arm mass carried rigidly at C (kg); m_2 + m_3 of seed 001 Table 1 (derivations section 4)"},
+      {"payload_kg",
+       {d.payload_kg},
+       0.0,
+       kBig,
+       false,
+       "extra mass added from payload_at_s (kg), unknown to the tracker; 1.5 = link 3 at 4x its "
+       "0.5 kg (seed 001 section 4.1)"},
+      {"payload_at_s", {d.payload_at_s}, 0.0, kBig, false, "time the payload is added (s)"},
+      {"payload_offset_m",
+       {0.0, 0.0},
+       -10.0,
+       10.0,
+       false,
+       "payload position from C in the body frame [forward, left] (m)"},
+      {"payload_I_kgm2",
+       {d.payload_I_kgm2},
+       0.0,
+       kBig,
+       false,
+       "payload inertia about its own vertical axis (kg m^2)"},
+      {"disturbance_force_N",
+       {0.0, 0.0, 0.0, 0.0},
+       -kBig,
+       kBig,
+       false,
+       "F'_dv(1) = offset + amplitude sin(rate t + phase): [offset N, amplitude N, rate rad/s, "
+       "phase rad], opposes the forward force (seed 001 eq. (32)); derivations check: [0.1, 0.05, "
+       "1, 0]"},
+      {"disturbance_torque_Nm",
+       {0.0, 0.0, 0.0, 0.0},
+       -kBig,
+       kBig,
+       false,
+       "F'_dv(2) the same for the yaw torque: [offset N m, amplitude N m, rate rad/s, phase rad]; "
+       "derivations check: [0, 0.005, 0.5, 1.5708]"},
+  };
+}
+
+PlatformParams platform_params_of(const ParamValues& v) {
+  PlatformParams p;
+  p.m_p_kg = v.get("m_p_kg");
+  p.m_w_kg = v.get("m_w_kg");
+  p.d_m = v.get("d_m");
+  p.r_m = v.get("r_m");
+  p.I_z_kgm2 = v.get("I_z_kgm2");
+  p.I_w_kgm2 = v.get("I_w_kgm2");
+  p.I_zw_kgm2 = v.get("I_zw_kgm2");
+  p.m_arm_kg = v.get("m_arm_kg");
+  p.payload_kg = v.get("payload_kg");
+  p.payload_at_s = v.get("payload_at_s");
+  p.payload_offset_m = vec2_of(v, "payload_offset_m");
+  p.payload_I_kgm2 = v.get("payload_I_kgm2");
+  p.force_N = disturbance_of(v, "disturbance_force_N");
+  p.torque_Nm = disturbance_of(v, "disturbance_torque_Nm");
+  return p;
+}
+
+std::vector<ParamField> outer_smc_fields(bool finite_time) {
+  const PlatformOuterSmcGains g;
+  std::vector<ParamField> f = {
+      {"k_voe",
+       {0.5, 0.5, 0.5},
+       0.0,
+       kBig,
+       true,
+       "integral gain of the outer surface (25), [x, y, phi] (1/s); seed 001 section 4"},
+      {"k_vo1",
+       {2.0, 2.0, 2.0},
+       0.0,
+       kBig,
+       true,
+       "linear reaching gain of (29), [x, y, phi] (1/s); seed 001 section 4"},
+      {"k_vo2",
+       {10.0, 10.0, 5.0},
+       0.0,
+       kBig,
+       false,
+       "smoothed switching gain of (29), [x, y, phi] (m/s, m/s, rad/s); seed 001 section 4"},
+      {"eps_vo",
+       {g.eps_vo},
+       0.0,
+       kBig,
+       true,
+       "boundary layer of s/(|s| + eps) in (29); seed 001 section 4"},
+  };
+  if (finite_time) {
+    f.push_back({"k_vo3",
+                 {4.0, 4.0, 4.0},
+                 0.0,
+                 kBig,
+                 false,
+                 "finite-time gain of sig(s)^gamma in (29), [x, y, phi]; seed 001 section 4"});
+    f.push_back({"gamma_vo",
+                 {g.gamma_vo},
+                 0.0,
+                 1.0,
+                 true,
+                 "exponent of the finite-time term of (29), (0, 1]; seed 001 section 4: 0.5"});
+  }
+  return f;
+}
+
+std::vector<ParamField> inner_smc_fields(bool finite_time) {
+  const PlatformInnerSmcGains g;
+  const PlatformVelocityLimits lim;
+  std::vector<ParamField> f = {
+      {"k_vi1",
+       {1.0, 1.0},
+       0.0,
+       kBig,
+       true,
+       "linear gain of (39), [v, omega] (N s/m, N m s/rad); seed 001 section 4"},
+      {"k_vi2",
+       {2.5, 2.5},
+       0.0,
+       kBig,
+       false,
+       "smoothed switching gain of (39), [v, omega] (N, N m); seed 001 section 4"},
+      {"lambda_vi",
+       {0.5, 0.5},
+       0.0,
+       kBig,
+       true,
+       "integral gain of (36), [v, omega] (1/s); seed 001 section 4"},
+      {"eps_vi",
+       {g.eps_vi},
+       0.0,
+       kBig,
+       true,
+       "boundary layer of s/(|s| + eps) in (39); seed 001 section 4"},
+      {"K_mv",
+       {8.16, 0.33},
+       0.0,
+       kBig,
+       false,
+       "assumed-model inertia feed-forward diag (kg, kg m^2), seed 001 section 4; signed K_mv r' "
+       "(derivations section 4)"},
+      {"K_cv",
+       {1.0, 0.0},
+       0.0,
+       kBig,
+       false,
+       "assumed-model velocity feed-forward diag (N s/m, N m s/rad); seed 001 section 4"},
+      {"K_dv",
+       {0.15, 0.01},
+       -kBig,
+       kBig,
+       false,
+       "assumed-model constant disturbance feed-forward (N, N m); seed 001 section 4"},
+      {"v_max_mps",
+       {lim.v_max_mps},
+       0.0,
+       kBig,
+       true,
+       "saturation of the virtual command v_vc (m/s); not in seed 001 (derivations section 4: "
+       "saturate)"},
+      {"omega_max_radps",
+       {lim.omega_max_radps},
+       0.0,
+       kBig,
+       true,
+       "saturation of the virtual command omega_vc (rad/s); not in seed 001"},
+      {"min_speed_mps",
+       {1e-3},
+       0.0,
+       kBig,
+       true,
+       "below this reference speed the reference heading is held (m/s)"},
+      {"rate_filter_s",
+       {g.rate_filter_s},
+       0.0,
+       kBig,
+       false,
+       "time constant of a first-order low-pass on the backward difference v_vc' (s); 0: plain "
+       "backward difference (derivations section 4 allows either)"},
+  };
+  if (finite_time) {
+    f.push_back({"k_vi3",
+                 {2.0, 2.0},
+                 0.0,
+                 kBig,
+                 false,
+                 "finite-time gain of sig(s)^gamma in (39), [v, omega]; seed 001 section 4"});
+    f.push_back({"gamma_vi",
+                 {g.gamma_vi},
+                 0.0,
+                 1.0,
+                 true,
+                 "exponent of the finite-time term of (39), (0, 1]; seed 001 section 4: 0.5"});
+  }
+  return f;
+}
+
+std::vector<ParamField> kanayama_fields() {
+  const KanayamaGains g;
+  return {
+      {"k_v1",
+       {g.k_v1},
+       0.0,
+       kBig,
+       true,
+       "longitudinal gain of (22) (1/s); not in seed 001 (chosen: 2)"},
+      {"k_v2",
+       {g.k_v2},
+       0.0,
+       kBig,
+       true,
+       "lateral gain of (22) (1/m^2); not in seed 001 (chosen: 25, critical damping at 0.1 m/s)"},
+      {"k_v3",
+       {g.k_v3},
+       0.0,
+       kBig,
+       true,
+       "heading gain of (22) (1/m); not in seed 001 (chosen: 10)"},
+  };
+}
+
+std::vector<ParamField> concat(std::vector<ParamField> a, const std::vector<ParamField>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+PlatformOuterSmcGains outer_gains_of(const ParamValues& v, bool finite_time) {
+  PlatformOuterSmcGains g;
+  g.k_voe = vec3_of(v, "k_voe");
+  g.k_vo1 = vec3_of(v, "k_vo1");
+  g.k_vo2 = vec3_of(v, "k_vo2");
+  g.eps_vo = v.get("eps_vo");
+  if (finite_time) {
+    g.k_vo3 = vec3_of(v, "k_vo3");
+    g.gamma_vo = v.get("gamma_vo");
+  } else {
+    g.k_vo3 = Vec3::Zero();  // seed 001 Remark 3: the plain SMC drops the finite-time term
+  }
+  return g;
+}
+
+PlatformInnerSmcGains inner_gains_of(const ParamValues& v, bool finite_time) {
+  PlatformInnerSmcGains g;
+  g.k_vi1 = vec2_of(v, "k_vi1");
+  g.k_vi2 = vec2_of(v, "k_vi2");
+  g.lambda_vi = vec2_of(v, "lambda_vi");
+  g.eps_vi = v.get("eps_vi");
+  g.K_mv = vec2_of(v, "K_mv");
+  g.K_cv = vec2_of(v, "K_cv");
+  g.K_dv = vec2_of(v, "K_dv");
+  g.rate_filter_s = v.get("rate_filter_s");
+  if (finite_time) {
+    g.k_vi3 = vec2_of(v, "k_vi3");
+    g.gamma_vi = v.get("gamma_vi");
+  } else {
+    g.k_vi3 = Vec2::Zero();
+  }
+  return g;
+}
+
+PlatformVelocityLimits limits_of(const ParamValues& v) {
+  return PlatformVelocityLimits{v.get("v_max_mps"), v.get("omega_max_radps")};
+}
+
+KanayamaGains kanayama_gains_of(const ParamValues& v) {
+  return KanayamaGains{v.get("k_v1"), v.get("k_v2"), v.get("k_v3")};
+}
+
+std::vector<ParamField> line_arc_fields() {
+  const LineArcParams d;
+  return {
+      {"start_m", {0.0, 0.0}, -kBig, kBig, false, "start point (m)"},
+      {"heading_rad", {d.heading_rad}, -kBig, kBig, false, "direction of the first line (rad)"},
+      {"speed_mps", {d.speed_mps}, 0.0, kBig, false, "cruise speed (m/s)"},
+      {"ramp_s",
+       {d.ramp_s},
+       0.0,
+       kBig,
+       false,
+       "smooth start from rest over this time (s); 0: none"},
+      {"line_m", {d.line_m}, 0.0, kBig, false, "length of the first straight segment (m)"},
+      {"radius_m", {d.radius_m}, 0.0, kBig, true, "radius of the arc (m)"},
+      {"turn_rad",
+       {d.turn_rad},
+       -kBig,
+       kBig,
+       false,
+       "turn angle of the arc (rad, > 0 left); then straight on"},
+  };
+}
+
+}  // namespace
+
+void add_seed001_kinds(Catalog& catalog) {
+  catalog.plants.push_back(
+      PlantKind{"platform",
+                "seed 001 eq. (30)-(32): mobile platform of the mobile manipulator, point C, "
+                "payload and F'_dv",
+                platform_fields(), [](const ParamValues& v) -> std::unique_ptr<Plant> {
+                  return std::make_unique<PlatformPlant>(platform_params_of(v));
+                }});
+
+  // Tracker factories read only the nominal r_m, d_m of the plant (B'_v^-1 of eq. (39)); the
+  // assumed model K_mv, K_cv, K_dv is the tracker's own.
+  catalog.trackers.push_back(
+      TrackerKind{"pfsmc",
+                  "seed 001 eq. (25)-(29) + (35)-(39): dual closed-loop finite-time SMC (outer "
+                  "kinematic, inner dynamic)",
+                  {"platform"},
+                  concat(outer_smc_fields(true), inner_smc_fields(true)),
+                  [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
+                    return std::make_unique<PlatformDualLoopTracker>(
+                        "pfsmc", PlatformOuterLaw::kSlidingMode, outer_gains_of(ctx.params, true),
+                        KanayamaGains{}, inner_gains_of(ctx.params, true), limits_of(ctx.params),
+                        ctx.plant_params.get("r_m"), ctx.plant_params.get("d_m"),
+                        ctx.params.get("min_speed_mps"));
+                  }});
+  catalog.trackers.push_back(TrackerKind{
+      "smc",
+      "seed 001 eq. (29) + (39) without the finite-time terms (Remark 3): dual closed-loop SMC",
+      {"platform"},
+      concat(outer_smc_fields(false), inner_smc_fields(false)),
+      [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
+        return std::make_unique<PlatformDualLoopTracker>(
+            "smc", PlatformOuterLaw::kSlidingMode, outer_gains_of(ctx.params, false),
+            KanayamaGains{}, inner_gains_of(ctx.params, false), limits_of(ctx.params),
+            ctx.plant_params.get("r_m"), ctx.plant_params.get("d_m"),
+            ctx.params.get("min_speed_mps"));
+      }});
+  catalog.trackers.push_back(TrackerKind{
+      "kanayama_smc",
+      "seed 001 eq. (22) Kanayama backstepping (outer) + (35)-(39) finite-time SMC (inner)",
+      {"platform"},
+      concat(kanayama_fields(), inner_smc_fields(true)),
+      [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
+        return std::make_unique<PlatformDualLoopTracker>(
+            "kanayama_smc", PlatformOuterLaw::kKanayama, PlatformOuterSmcGains{},
+            kanayama_gains_of(ctx.params), inner_gains_of(ctx.params, true), limits_of(ctx.params),
+            ctx.plant_params.get("r_m"), ctx.plant_params.get("d_m"),
+            ctx.params.get("min_speed_mps"));
+      }});
+
+  catalog.trajectories.push_back(TrajectoryKind{
+      "line_arc",
+      "seed 001 Fig. 5: linear then rotary command (line, arc, line) with a smooth start",
+      line_arc_fields(), [](const ParamValues& v) -> std::unique_ptr<Trajectory> {
+        LineArcParams p;
+        p.start_m = vec2_of(v, "start_m");
+        p.heading_rad = v.get("heading_rad");
+        p.speed_mps = v.get("speed_mps");
+        p.ramp_s = v.get("ramp_s");
+        p.line_m = v.get("line_m");
+        p.radius_m = v.get("radius_m");
+        p.turn_rad = v.get("turn_rad");
+        return std::make_unique<LineArcTrajectory>(p);
+      }});
+}
+
+}  // namespace formation
