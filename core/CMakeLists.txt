@@ -16,10 +16,11 @@ add_library(formation_core STATIC
   params.cpp
   catalog.cpp
   # The seeds' controllers and robot models, one module per seed.
+  seeds/seed000_adp.cpp
   seeds/seed001_platform.cpp
   seeds/seed002_dc_motor.cpp
-  seeds/seed004_pioneer.cpp
   seeds/seed003_two_wheel.cpp
+  seeds/seed004_pioneer.cpp
 )
 target_include_directories(formation_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(formation_core PUBLIC Eigen3::Eigen)

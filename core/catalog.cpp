@@ -6,10 +6,11 @@ namespace {
 const Catalog& catalog() {
   static const Catalog c = [] {
     Catalog k;
+    add_seed000_kinds(k);
     add_seed001_kinds(k);
     add_seed002_kinds(k);
-    add_seed004_kinds(k);
     add_seed003_kinds(k);
+    add_seed004_kinds(k);
     return k;
   }();
   return c;

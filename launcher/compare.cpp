@@ -125,6 +125,7 @@ int run_compare(const CompareOptions& o) {
     r.trackers = distinct(sc, true);
     r.plants = distinct(sc, false);
     try {
+      fs::create_directories(out / "runs" / stem);
       r.summary = simulate_to_dir(sc, out / "runs" / stem, o.command_line, true);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "formation compare: %s: %s\n", stem.c_str(), e.what());

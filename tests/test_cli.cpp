@@ -199,6 +199,27 @@ TEST_F(FormationCli, ValidateEveryConfig) {
   }
 }
 
+// configs/README.md documents every catalogue key: its section is `formation catalog`'s output
+// (tools/update_catalog_doc.py rewrites it).
+TEST_F(FormationCli, CatalogIsDocumented) {
+  const Result r = run({"catalog"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* kind : {"plant `platform`", "tracker `adp_dob`", "tracker `pfsmc`", "tracker `mrac`",
+                           "tracker `lqi`", "tracker `computed_torque`", "tracker `fl_smc_nn`",
+                           "trajectory `programmed_motion`"}) {
+    expect_contains(r.out, kind);
+  }
+  std::ifstream in(kSourceDir / "configs" / "README.md");
+  const std::string readme((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string begin = "<!-- formation catalog: begin (tools/update_catalog_doc.py) -->\n";
+  const std::size_t b = readme.find(begin);
+  const std::size_t e = readme.find("<!-- formation catalog: end -->");
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(e, std::string::npos);
+  EXPECT_EQ(readme.substr(b + begin.size(), e - b - begin.size()), r.out)
+      << "run tools/update_catalog_doc.py build/bin/formation";
+}
+
 // A misspelled key must be reported by its own (misspelled) name.
 TEST_F(FormationCli, MisspelledKeyIsRejectedBeforeAnyOutput) {
   const fs::path bad = broken_config("duration_s: 20", "duraton_s: 20");
