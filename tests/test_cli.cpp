@@ -6,12 +6,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <iterator>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -218,6 +220,33 @@ TEST_F(FormationCli, CatalogIsDocumented) {
   ASSERT_NE(e, std::string::npos);
   EXPECT_EQ(readme.substr(b + begin.size(), e - b - begin.size()), r.out)
       << "run tools/update_catalog_doc.py build/bin/formation";
+}
+
+// `formation compare`: one table row per scenario, the same numbers as `formation sim` gives
+// each of them, compare.csv beside it, and a clear exit 2 for a directory without scenarios.
+TEST_F(FormationCli, CompareRunsEveryScenarioOfADirectory) {
+  const fs::path dir = tmp_ / "cmp";
+  fs::create_directories(dir);
+  fs::copy_file(kSourceDir / "configs" / "compare" / "05_mrac.yaml", dir / "a_mrac.yaml");
+  fs::copy_file(kSourceDir / "configs" / "compare" / "06_lqi.yaml", dir / "b_lqi.yaml");
+  const Result r = run({"compare", dir.string(), "--set", "time.duration_s=2", "--out",
+                        (tmp_ / "out").string(), "--no-plot", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_contains(r.out, "| a_mrac | mrac | dc_motor_wmr |");
+  expect_contains(r.out, "| b_lqi | lqi | dc_motor_wmr |");
+  const std::string csv = read_text(tmp_ / "out" / "compare.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
+  // The row's RMS formation error is the run's summary value.
+  const nlohmann::json s = read_json(tmp_ / "out" / "runs" / "a_mrac" / "summary.json");
+  char cell[32];
+  std::snprintf(cell, sizeof cell, "%.4g", s["rms_formation_error"].get<double>());
+  expect_contains(r.out, std::string("| a_mrac | mrac | dc_motor_wmr | ") + cell + " |");
+  EXPECT_GT(s["rms_formation_error"].get<double>(), 0.01);
+
+  fs::create_directories(tmp_ / "empty");
+  const Result bad = run({"compare", (tmp_ / "empty").string()});
+  EXPECT_EQ(bad.exit_code, 2);
+  expect_contains(bad.err, "no *.yaml scenario files");
 }
 
 // A misspelled key must be reported by its own (misspelled) name.

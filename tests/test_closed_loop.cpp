@@ -5,7 +5,9 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstdio>
 #include <string>
+#include <vector>
 
 #include "core/graph.hpp"
 #include "core/sim/simulator.hpp"
@@ -154,6 +156,78 @@ consensus: {order: double, kp: 1.0, kv: 2.0}
   EXPECT_GT(slipping.final_tracking_error, 10.0 * clean.final_tracking_error);
   EXPECT_LT(slipping.max_tracking_error, clean.max_tracking_error + 1.0);  // bounded
   EXPECT_GT(slipping.rms_tracking_error, clean.rms_tracking_error);
+}
+
+
+// --- the seeds' controllers in formations (scenario layer, per-robot trackers) -----------------
+
+/// RMS over [from_s, end] of the formation and tracking errors (m), stepping the simulator.
+struct WindowRms {
+  double formation_m = 0.0;
+  double tracking_m = 0.0;
+  Summary summary;
+};
+WindowRms window_rms(const scenario::Scenario& sc, double from_s) {
+  Simulator sim(scenario::make_sim_setup(sc));
+  double f2 = 0.0, t2 = 0.0;
+  long n = 0;
+  while (!sim.done()) {
+    const StepRecord& r = sim.step();
+    if (r.t_s < from_s) continue;
+    f2 += r.metrics.formation_rms_m * r.metrics.formation_rms_m;
+    t2 += r.metrics.tracking_rms_m * r.metrics.tracking_rms_m;
+    ++n;
+  }
+  WindowRms w;
+  w.formation_m = std::sqrt(f2 / static_cast<double>(n));
+  w.tracking_m = std::sqrt(t2 / static_cast<double>(n));
+  return w;
+}
+
+const std::vector<std::string> kNoSlip = {
+    "robots.plant.slip.gamma_rate_right_mps=0", "robots.plant.slip.gamma_rate_left_mps=0",
+    "robots.plant.slip.eta_rate_mps=0", "robots.plant.slip.torque_right_Nm=0",
+    "robots.plant.slip.torque_left_Nm=0"};
+
+// Seed 000 section 5B's comparison: square formation on the curve, slip WMRs under wheel slip
+// and external disturbance. ADP + DOB (eq. 41-61) against the "traditional" dynamic FL
+// (eq. 37) on the nominal model. Measured over 15-30 s: formation 1.00 mm vs 5.26 mm, tracking
+// 1.70 mm vs 42.2 mm.
+TEST(SeedFormation, AdpDobBeatsDynamicFlUnderSlipOnTheCurve) {
+  const WindowRms adp = window_rms(scenario::load_scenario(config("seeds/seed000_adp_slip")), 15.0);
+  const WindowRms fl = window_rms(scenario::load_scenario(config("seeds/seed000_fl_slip")), 15.0);
+  std::printf("15-30 s: formation rms adp %.4g m, fl %.4g m; tracking rms adp %.4g m, fl %.4g m\n",
+              adp.formation_m, fl.formation_m, adp.tracking_m, fl.tracking_m);
+  EXPECT_LT(adp.formation_m, 0.5 * fl.formation_m) << adp.formation_m << " vs " << fl.formation_m;
+  EXPECT_LT(adp.tracking_m, 0.1 * fl.tracking_m) << adp.tracking_m << " vs " << fl.tracking_m;
+  EXPECT_LT(adp.tracking_m, 5e-3);
+  EXPECT_GT(fl.tracking_m, 0.02);  // slip really hurts the uncompensated FL
+}
+
+// Without slip or disturbance both converge. FL is then exact (error at rounding level); the
+// ADP tracker keeps a floor of about 1.7 mm: eq. (46) leaves known terms (S' v, lambda e',
+// E v_r) inside d, and the first-order observer lags them by about 1/l.
+TEST(SeedFormation, WithoutSlipBothConverge) {
+  const WindowRms adp = window_rms(scenario::load_scenario(config("seeds/seed000_adp_slip"), kNoSlip), 15.0);
+  const WindowRms fl = window_rms(scenario::load_scenario(config("seeds/seed000_fl_slip"), kNoSlip), 15.0);
+  std::printf("no slip, 15-30 s: formation rms adp %.4g m, fl %.4g m; tracking rms adp %.4g m, fl %.4g m\n",
+              adp.formation_m, fl.formation_m, adp.tracking_m, fl.tracking_m);
+  EXPECT_LT(fl.tracking_m, 1e-3);
+  EXPECT_LT(adp.tracking_m, 5e-3);
+  EXPECT_LT(fl.formation_m, 1e-3);
+  EXPECT_LT(adp.formation_m, 5e-3);
+}
+
+// Every tracker of the catalogue drives its robots to their formation slots in the mixed
+// formations of configs/compare, except the outer SMC of seed 001, which by construction cannot
+// correct a lateral error (J_v J_v^+ != I, derivations section 4): its robots keep the lateral
+// offset they start with. Numbers (final tracking error, m) are in docs/controllers.md.
+TEST(SeedFormation, MixedFormationOfFourSeedsConverges) {
+  const scenario::Scenario sc = scenario::load_scenario(config("compare/10_mixed"));
+  const Summary s = run(sc);
+  EXPECT_GT(s.max_formation_error, 0.5);
+  EXPECT_LT(s.final_formation_error, 0.01);
+  EXPECT_LT(s.final_tracking_error, 0.01);
 }
 
 }  // namespace

@@ -116,6 +116,17 @@ TEST(FormationRun, LockstepEqualsSimDefaultScenario) {
   expect_same_as_sim("default.yaml", 150, "shm");
 }
 
+// The seeds' controllers in distributed lockstep: the two mixed formations of configs/compare
+// hold every catalogue tracker (ADP + DOB, Kanayama + SMC, MRAC, FLNN; computed torque, PFSMC,
+// SMC, LQI, FL + SMC, dynamic FL), each robot its own plant process and agent process.
+TEST(FormationRun, LockstepEqualsSimMixedTrackersOfFourSeeds) {
+  expect_same_as_sim("compare/10_mixed.yaml", 164, "shm", "--set time.duration_s=1.5");
+}
+
+TEST(FormationRun, LockstepEqualsSimMixedTrackersSixRobots) {
+  expect_same_as_sim("compare/11_mixed_six.yaml", 165, "shm", "--set time.duration_s=1.5");
+}
+
 // A live `formation fault` during a realtime run: the link 1 -> 0 loses about half of its
 // messages from then on (links.csv), every other link none, and the command is logged.
 TEST(FormationRun, LiveFaultChangesLinksCsv) {
