@@ -29,8 +29,12 @@ const T* find_by_name(const std::vector<T>& kinds, const std::string& name) {
 const std::vector<PlantKind>& plant_kinds() { return catalog().plants; }
 const std::vector<TrackerKind>& tracker_kinds() { return catalog().trackers; }
 const std::vector<TrajectoryKind>& trajectory_kinds() { return catalog().trajectories; }
-const PlantKind* find_plant_kind(const std::string& name) { return find_by_name(plant_kinds(), name); }
-const TrackerKind* find_tracker_kind(const std::string& name) { return find_by_name(tracker_kinds(), name); }
+const PlantKind* find_plant_kind(const std::string& name) {
+  return find_by_name(plant_kinds(), name);
+}
+const TrackerKind* find_tracker_kind(const std::string& name) {
+  return find_by_name(tracker_kinds(), name);
+}
 const TrajectoryKind* find_trajectory_kind(const std::string& name) {
   return find_by_name(trajectory_kinds(), name);
 }

@@ -10,12 +10,12 @@
 namespace formation {
 
 struct ParamField {
-  std::string key;                // YAML key, unit-suffixed: "m_p_kg", "gain_theta"
-  std::vector<double> fallback;   // size 1: a scalar; size n: a fixed-length list
-  double min = -1e300;            // accepted range of every entry
+  std::string key;               // YAML key, unit-suffixed: "m_p_kg", "gain_theta"
+  std::vector<double> fallback;  // size 1: a scalar; size n: a fixed-length list
+  double min = -1e300;           // accepted range of every entry
   double max = 1e300;
-  bool min_open = false;          // (min, max] instead of [min, max]
-  std::string help;               // one line: meaning, unit, where it comes from
+  bool min_open = false;  // (min, max] instead of [min, max]
+  std::string help;       // one line: meaning, unit, where it comes from
 };
 
 /// Values for a table of fields, in the table's order.

@@ -41,15 +41,27 @@ std::string g(double v) {
   return buf;
 }
 
-const char* kHeader[] = {"scenario", "tracker", "plant", "rms_formation_m", "max_formation_m",
-                         "final_formation_m", "rms_tracking_m", "final_tracking_m", "iae_ms",
-                         "ise_m2s", "itae_ms2", "control_effort", "chattering"};
+const char* kHeader[] = {"scenario",        "tracker",          "plant",
+                         "rms_formation_m", "max_formation_m",  "final_formation_m",
+                         "rms_tracking_m",  "final_tracking_m", "iae_ms",
+                         "ise_m2s",         "itae_ms2",         "control_effort",
+                         "chattering"};
 
 std::vector<std::string> cells(const Row& r) {
   const Summary& s = r.summary;
-  return {r.scenario, r.trackers, r.plants, g(s.rms_formation_error), g(s.max_formation_error),
-          g(s.final_formation_error), g(s.rms_tracking_error), g(s.final_tracking_error), g(s.iae),
-          g(s.ise), g(s.itae), g(s.control_effort), g(s.chattering)};
+  return {r.scenario,
+          r.trackers,
+          r.plants,
+          g(s.rms_formation_error),
+          g(s.max_formation_error),
+          g(s.final_formation_error),
+          g(s.rms_tracking_error),
+          g(s.final_tracking_error),
+          g(s.iae),
+          g(s.ise),
+          g(s.itae),
+          g(s.control_effort),
+          g(s.chattering)};
 }
 
 std::string markdown(const std::vector<Row>& rows) {
@@ -97,8 +109,10 @@ int run_compare(const CompareOptions& o) {
       return kExitBadInput;
     }
     if (scenarios.back().has_process_faults()) {
-      std::fprintf(stderr, "formation compare: %s: kill / restart faults need `formation run --mode realtime`\n",
-                   f.c_str());
+      std::fprintf(
+          stderr,
+          "formation compare: %s: kill / restart faults need `formation run --mode realtime`\n",
+          f.c_str());
       return kExitBadInput;
     }
     stems.insert(f.stem().string());

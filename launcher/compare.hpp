@@ -11,8 +11,8 @@ namespace formation::cli {
 struct CompareOptions {
   std::string dir;                     // directory of *.yaml scenarios (sorted by name)
   std::vector<std::string> overrides;  // --set, applied to every scenario
-  std::string out;                     // where runs and compare.{csv,md} go ("" = <output.dir>/compare-<utc>)
-  bool plot = true;                    // plots/compare.png (formation and tracking error over time)
+  std::string out;   // where runs and compare.{csv,md} go ("" = <output.dir>/compare-<utc>)
+  bool plot = true;  // plots/compare.png (formation and tracking error over time)
   bool quiet = false;
   std::string command_line;
 };

@@ -13,8 +13,9 @@ AgentController::AgentController(ConsensusParams params, Vec2 offset_m, bool rot
                                 ", kv = " + std::to_string(params_.kv) + ")");
   }
   if (tracker_->follows_reference() && params_.order != ConsensusOrder::kDouble) {
-    throw std::invalid_argument(std::string("tracker ") + tracker_->type_name() +
-                                " follows a double-integrator reference: it needs consensus order double");
+    throw std::invalid_argument(
+        std::string("tracker ") + tracker_->type_name() +
+        " follows a double-integrator reference: it needs consensus order double");
   }
 }
 

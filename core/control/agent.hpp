@@ -36,7 +36,9 @@ class AgentController {
                   std::unique_ptr<Tracker> tracker);
 
   /// Desired state of this robot for a leader state, eq. (39).
-  DesiredState desired(const LeaderState& leader) const { return desired_state(leader, offset_, rotate_); }
+  DesiredState desired(const LeaderState& leader) const {
+    return desired_state(leader, offset_, rotate_);
+  }
 
   /// The consensus state to share at this step (see the class comment).
   AgentShared share(const LeaderState& leader, const PlantOutput& output);

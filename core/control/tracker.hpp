@@ -19,8 +19,8 @@ struct TrackingReference {
 
 /// Everything a tracker sees at one control step.
 struct TrackerInput {
-  double t_s = 0.0;   // time of the step
-  double dt_s = 0.01;  // control period: the input is held (ZOH) over [t, t + dt]
+  double t_s = 0.0;               // time of the step
+  double dt_s = 0.01;             // control period: the input is held (ZOH) over [t, t + dt]
   const PlantState* x = nullptr;  // measured plant state (never null when compute is called)
   PlantOutput output;             // the plant's output for that state
   Vec2 command = Vec2::Zero();    // consensus command u_i
