@@ -5,12 +5,6 @@
 namespace formation {
 namespace {
 
-PlantInput make_input(double u0, double u1) {
-  PlantInput in(2);
-  in << u0, u1;
-  return in;
-}
-
 }  // namespace
 
 double wrap_angle(double rad) {
@@ -37,7 +31,7 @@ ReferencePose reference_pose(const TrackingReference& ref, double fallback_rad,
 
 PlantInput DirectTracker::compute(const TrackerInput& in) {
   const Vec2& command = in.command;
-  return make_input(command(0), command(1));
+  return make_plant_input(command(0), command(1));
 }
 
 PlantInput KinematicFlTracker::compute(const TrackerInput& in) {
@@ -47,7 +41,7 @@ PlantInput KinematicFlTracker::compute(const TrackerInput& in) {
   const double c = std::cos(x(2));
   const double s = std::sin(x(2));
   const double a = model_.a_m;
-  return make_input(c * command(0) + s * command(1), (-s * command(0) + c * command(1)) / a);
+  return make_plant_input(c * command(0) + s * command(1), (-s * command(0) + c * command(1)) / a);
 }
 
 PlantInput DynamicFlTracker::compute(const TrackerInput& in) {
@@ -68,7 +62,7 @@ PlantInput DynamicFlTracker::compute(const TrackerInput& in) {
   const double u_n = -s * command(0) + c * command(1);
   const double tau_sum = r * m * u_t;
   const double tau_diff = (r / b) * (inertia_m * u_n - model_.I_G_kgm2 * theta_v * omega) / a;
-  return make_input(0.5 * (tau_sum + tau_diff), 0.5 * (tau_sum - tau_diff));
+  return make_plant_input(0.5 * (tau_sum + tau_diff), 0.5 * (tau_sum - tau_diff));
 }
 
 PlantInput SlipWmrFlTracker::compute(const TrackerInput& in) {
@@ -92,7 +86,7 @@ PlantInput SlipWmrFlTracker::compute(const TrackerInput& in) {
   const Vec2 wheel_acc = p1_inv * (body_command - omega * (quarter_turn() * (p1 * v)));
   const SlipWmrMatrices m = slip_wmr_matrices(model_, omega);
   const Vec2 tau = m.M * wheel_acc + m.B * v;
-  return make_input(tau(0), tau(1));
+  return make_plant_input(tau(0), tau(1));
 }
 
 }  // namespace formation

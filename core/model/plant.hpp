@@ -24,6 +24,14 @@ struct PlantOutput {
   double heading_rad = 0.0;      // body heading (0 for point plants)
 };
 
+/// A 2-entry plant input (every plant here has two inputs).
+inline PlantInput make_plant_input(double u0, double u1) {
+  PlantInput in(2);
+  in << u0, u1;
+  return in;
+}
+inline PlantInput make_plant_input(const Vec2& u) { return make_plant_input(u(0), u(1)); }
+
 class Plant {
  public:
   virtual ~Plant() = default;

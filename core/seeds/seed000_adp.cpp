@@ -36,12 +36,6 @@ Vec2 policy_from_gradient(const AdpDobParams& params, const AdpBasisGradient& gr
   return -0.5 * value_gradient.tail<2>().cwiseQuotient(params.r_weights);
 }
 
-PlantInput make_input(const Vec2& tau) {
-  PlantInput u(2);
-  u << tau(0), tau(1);
-  return u;
-}
-
 }  // namespace
 
 AdpWeights adp_are_weights_lambda1() {
@@ -197,7 +191,7 @@ PlantInput AdpDobTracker::compute(const TrackerInput& in) {
   prev_dt_s_ = dt;
   weights_ += dt * adp_weight_rate(params_, weights_, x, f);
   last_x_ = x;
-  return make_input(tau);
+  return make_plant_input(tau);
 }
 
 // ---------------------------------------------------------------------------------------------

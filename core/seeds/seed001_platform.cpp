@@ -11,12 +11,6 @@
 namespace formation {
 namespace {
 
-PlantInput make_input(const Vec2& tau) {
-  PlantInput in(2);
-  in << tau(0), tau(1);
-  return in;
-}
-
 Vec2 smooth_sign(const Vec2& s, double eps) {
   return Vec2(s(0) / (std::abs(s(0)) + eps), s(1) / (std::abs(s(1)) + eps));
 }
@@ -241,7 +235,7 @@ PlantInput PlatformDualLoopTracker::compute(const TrackerInput& in) {
   // Derivations section 4: with the paper's k_vo2 the unsaturated command reaches 8.9 m/s.
   v_vc_ = Vec2(std::clamp(command(0), -limits_.v_max_mps, limits_.v_max_mps),
                std::clamp(command(1), -limits_.omega_max_radps, limits_.omega_max_radps));
-  return make_input(inner_.step(v, v_vc_, in.dt_s));
+  return make_plant_input(inner_.step(v, v_vc_, in.dt_s));
 }
 
 // ---------------------------------------------------------------------------------------------

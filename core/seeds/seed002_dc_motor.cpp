@@ -10,12 +10,6 @@
 namespace formation::seed002 {
 namespace {
 
-PlantInput make_input(const Vec2& u) {
-  PlantInput in(2);
-  in << u(0), u(1);
-  return in;
-}
-
 Vec2 pair_of(const ParamValues& values, const std::string& key) {
   const std::vector<double>& v = values.list(key);
   return Vec2(v.at(0), v.at(1));
@@ -161,7 +155,7 @@ Mat2 input_matrix(const DcMotorWmrParams& p) {
 
 PlantInput motor_voltages(const DcMotorWmrParams& nominal, const Vec2& accel, const Vec2& v) {
   const Vec2 u_b = mass_matrix(nominal) * accel + damping_matrix(nominal, v(1)) * v;
-  return make_input(input_matrix(nominal).inverse() * u_b);
+  return make_plant_input(input_matrix(nominal).inverse() * u_b);
 }
 
 // ---------------------------------------------------------------------------------------------

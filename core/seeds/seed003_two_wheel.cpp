@@ -9,12 +9,6 @@
 namespace formation {
 namespace {
 
-PlantInput make_input(double u0, double u1) {
-  PlantInput in(2);
-  in << u0, u1;
-  return in;
-}
-
 void require(bool ok, const std::string& what, double value) {
   if (!ok) {
     throw std::invalid_argument("ProgrammedMotionTrajectory: " + what + " (got " +
@@ -202,7 +196,7 @@ PlantInput computed_torque(const ComputedTorqueParams& gains, const TwoWheelPara
   const double u3 = ref.w3p_rate + 2.0 * s1 * (ref.w3p - x(4)) + s1 * s1 * (ref.theta_p - x(2));
   const double u4 =
       ref.w4p_rate + 2.0 * s2 * (ref.w4p - x(5)) + s2 * s2 * wrap_angle(ref.phi_p - x(3));
-  return make_input(nominal_rolling_inertia(model) * u3, model.I_phi_kgm2 * u4);
+  return make_plant_input(nominal_rolling_inertia(model) * u3, model.I_phi_kgm2 * u4);
 }
 
 PlantInput ComputedTorqueTracker::compute(const TrackerInput& in) {

@@ -10,12 +10,6 @@
 namespace formation {
 namespace {
 
-PlantInput make_input(const Vec2& u) {
-  PlantInput in(2);
-  in << u(0), u(1);
-  return in;
-}
-
 double sign_of(double z) { return z > 0.0 ? 1.0 : (z < 0.0 ? -1.0 : 0.0); }  // Definition 1
 
 Vec2 sign_of(const Vec2& z) { return Vec2(sign_of(z(0)), sign_of(z(1))); }
@@ -134,7 +128,7 @@ Vec2 fl_smc_input(const PioneerModel& model, const SmcGains& gains, const PlantS
 PlantInput FlSmcTracker::compute(const TrackerInput& in) {
   const PlantState& x = *in.x;
   const SlidingError err = sliding_error(model_, gains_, x, in.reference);
-  return make_input(fl_smc_input(model_, gains_, x, in.reference, err, Vec2::Zero()));
+  return make_plant_input(fl_smc_input(model_, gains_, x, in.reference, err, Vec2::Zero()));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -212,7 +206,7 @@ PlantInput FlSmcNnTracker::compute(const TrackerInput& in) {
     nu_hat_ = flnn_output(weights_, xbar);
     weights_ = flnn_step(weights_, nn_, xbar, err.sigma, in.dt_s);
   }
-  return make_input(fl_smc_input(model_, gains_, x, in.reference, err, nu_hat_));
+  return make_plant_input(fl_smc_input(model_, gains_, x, in.reference, err, nu_hat_));
 }
 
 // ---------------------------------------------------------------------------------------------
