@@ -3,10 +3,6 @@
 #include <cmath>
 
 namespace formation {
-namespace {
-
-}  // namespace
-
 double wrap_angle(double rad) {
   double w = std::remainder(rad, 2.0 * kPi);  // [-pi, pi]
   if (w <= -kPi) w += 2.0 * kPi;
