@@ -3,6 +3,7 @@
 #include <cmath>
 
 namespace formation {
+
 double wrap_angle(double rad) {
   double w = std::remainder(rad, 2.0 * kPi);  // [-pi, pi]
   if (w <= -kPi) w += 2.0 * kPi;
