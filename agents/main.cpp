@@ -31,6 +31,7 @@ using namespace formation::dds;
 template <class Msg>
 struct Box {
   std::map<long long, Msg> by_step;  // lockstep
+  long long used_through = -1;       // lockstep: steps already used (re-sends of them are ignored)
   Msg latest;                        // realtime
   long long latest_step = -1;
   double latest_received_s = -1.0;
@@ -50,7 +51,7 @@ struct Box {
       if (!lockstep) return;  // which refuses non-finite data exactly as `formation sim` does
     }
     if (lockstep) {
-      by_step[m.step()] = m;
+      if (m.step() > used_through) by_step[m.step()] = m;
       return;
     }
     const double now = steady_now_s();
@@ -205,6 +206,8 @@ int run(const NodeOptions& options) {
   std::vector<msg::AgentState> last_neighbour(neighbours.size());
   std::vector<bool> have_neighbour(neighbours.size(), false);
   long deadline_misses = 0;
+  long resends = 0;
+  msg::Command last_command;  // lockstep: re-sent while this agent waits for the next step
   long halts = 0;
   if (!lockstep) {
     RateLoop start(node.start_time_s(), sc.dt_s, 0.0);
@@ -249,8 +252,13 @@ int run(const NodeOptions& options) {
     msg::PlantState pm;
     bool halt = false;
     if (lockstep) {
+      // Re-send the previous command while waiting (the plant may have lost it).
+      const auto resend_command = [&] {
+        if (++resends <= 5) spdlog::warn("step {}: leader or plant state late by 1 s: re-sending command {}", k, k - 1);
+        if (k > 0) command_writer.write(last_command);
+      };
       if (!node.wait_until([&] { return leader_box.by_step.count(k) && plant_box.by_step.count(k); },
-                           options.step_timeout_s)) {
+                           options.step_timeout_s, resend_command)) {
         if (node.stop_requested()) return kExitOk;
         spdlog::error("step {}: waiting for {}{}", k, leader_box.by_step.count(k) ? "" : "leader ",
                       plant_box.by_step.count(k) ? "" : "plant" + std::to_string(id));
@@ -261,6 +269,8 @@ int run(const NodeOptions& options) {
       pm = plant_box.by_step[k];
       leader_box.by_step.erase(k);
       plant_box.by_step.erase(k);
+      leader_box.used_through = k;
+      plant_box.used_through = k;
     } else {
       // Realtime: triggered by the plant's state of tick k (the controller runs as soon as
       // its sensor data is in); the robot halts if it does not come within the stale timeout.
@@ -299,6 +309,11 @@ int run(const NodeOptions& options) {
 
     terms.clear();
     if (lockstep) {
+      // Re-send this step's state while waiting (a neighbour may have lost it).
+      const auto resend_state = [&] {
+        if (++resends <= 5) spdlog::warn("step {}: neighbour states late by 1 s: re-sending state {}", k, k);
+        state_writer.write(sm);
+      };
       const bool all = node.wait_until(
           [&] {
             for (const auto& b : neighbour_box) {
@@ -306,7 +321,7 @@ int run(const NodeOptions& options) {
             }
             return true;
           },
-          options.step_timeout_s);
+          options.step_timeout_s, resend_state);
       if (!all) {
         if (node.stop_requested()) return kExitOk;
         spdlog::error("step {}: neighbour states missing after {:.0f} s", k, options.step_timeout_s);
@@ -316,6 +331,7 @@ int run(const NodeOptions& options) {
       for (std::size_t j = 0; j < neighbours.size(); ++j) {
         shares[j] = from_msg(neighbour_box[j].by_step[k]);
         neighbour_box[j].by_step.erase(k);
+        neighbour_box[j].used_through = k;
       }
     } else {
       std::lock_guard<std::mutex> lock(node.mutex());
@@ -372,6 +388,7 @@ int run(const NodeOptions& options) {
     cm.halted(halt);
     cm.send_time_s(steady_now_s());
     command_writer.write(cm);
+    last_command = cm;
     // Realtime deadline: the command must be out within one period of the state it uses.
     if (!lockstep && cm.send_time_s() - pm.sample_time_s() > sc.dt_s) {
       ++deadline_misses;
@@ -416,6 +433,7 @@ int run(const NodeOptions& options) {
     nlohmann::json j{{"name", name},
                      {"ticks", lockstep ? 0 : steps + 1},
                      {"deadline_misses", deadline_misses},
+                     {"lockstep_resends", resends},
                      {"halted_steps", halts},
                      {"live_faults", faults_applied},
                      {"stale_neighbour_steps", stale_neighbour_steps},

@@ -145,11 +145,27 @@ void Node::report(StatusState state, long long step, const std::string& text) {
 }
 
 bool Node::wait_until(const std::function<bool()>& pred, double timeout_s) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  return wait_until(pred, timeout_s, {}, timeout_s);
+}
+
+bool Node::wait_until(const std::function<bool()>& pred, double timeout_s,
+                      const std::function<void()>& resend, double resend_every_s) {
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+  const auto every = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(resend_every_s));
+  auto next_resend = Clock::now() + every;
   std::unique_lock<std::mutex> lock(mutex_);
   while (!pred()) {
     if (stop_ || signal_received()) return false;
-    if (std::chrono::steady_clock::now() >= deadline) return false;
+    const auto now = Clock::now();
+    if (now >= deadline) return false;
+    if (resend && now >= next_resend) {
+      next_resend = now + every;
+      lock.unlock();
+      resend();
+      lock.lock();
+      continue;
+    }
     cv_.wait_for(lock, std::chrono::milliseconds(20));
   }
   return true;

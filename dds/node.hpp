@@ -80,6 +80,12 @@ class Node {
   /// Blocks until pred() holds (checked under the node mutex whenever a sample arrives, and
   /// every 20 ms), a stop is requested, or timeout_s passes. Returns pred().
   bool wait_until(const std::function<bool()>& pred, double timeout_s);
+  /// The same; while pred() is false, calls resend() (without the mutex held) every
+  /// resend_every_s. Lockstep processes re-publish their last outputs this way: every process
+  /// is then waiting on some other, so a sample that the transport lost (a rare stall seen on
+  /// Fast DDS 2.9.1 shared memory) is sent again; receivers ignore steps they already used.
+  bool wait_until(const std::function<bool()>& pred, double timeout_s,
+                  const std::function<void()>& resend, double resend_every_s = 1.0);
   std::mutex& mutex() { return mutex_; }
   /// Call after storing a sample (with the mutex released).
   void notify() { cv_.notify_all(); }

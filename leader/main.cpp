@@ -2,8 +2,9 @@
 // lockstep: every step k, at most kWindow steps ahead of the monitor's reported progress;
 // realtime: at the control rate on the steady clock.
 
-#include <spdlog/spdlog.h>
+#include <deque>
 
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
 #include "core/formation.hpp"
@@ -22,6 +23,8 @@ using namespace formation::dds;
 // The leader's reference is a pure function of k, so it may run ahead of the robots; the
 // window bounds the queues of a slow monitor.
 constexpr long long kWindow = 64;
+// The monitor reports its progress every 32 steps: keep that many more for re-sending.
+constexpr long long kProgressSlack = 32;
 
 int run(const NodeOptions& options) {
   Node node(options, "leader", kLeaderId);
@@ -43,10 +46,20 @@ int run(const NodeOptions& options) {
   double heading = sc.leader.initial_heading_rad;
   RateLoop loop(node.start_time_s(), sc.dt_s, 0.0);
   long write_failures = 0;
+  long resends = 0;
+  std::deque<msg::LeaderState> recent;  // lockstep: the states written ahead of the monitor
   for (long k = 0; k <= steps; ++k) {
     if (lockstep) {
+      const auto resend = [&] {
+        // Re-send what the monitor has not yet reported (an agent or the monitor may have lost it).
+        const long long done = node.progress_of("monitor");
+        if (++resends <= 5) spdlog::warn("step {}: no progress from the monitor for 1 s (at {}): re-sending", k, done);
+        for (msg::LeaderState& m : recent) {
+          if (static_cast<long long>(m.step()) > done) writer.write(m);
+        }
+      };
       if (!node.wait_until([&] { return node.progress_of("monitor") >= k - kWindow; },
-                           options.step_timeout_s)) {
+                           options.step_timeout_s, resend)) {
         if (node.stop_requested()) return kExitOk;
         spdlog::error("step {}: the monitor reported no progress for {:.0f} s", k, options.step_timeout_s);
         return kExitTimeout;
@@ -62,6 +75,10 @@ int run(const NodeOptions& options) {
     m.sample_time_s(steady_now_s());
     m.send_time_s(m.sample_time_s());
     if (!writer.write(m)) ++write_failures;
+    if (lockstep) {
+      recent.push_back(m);
+      while (recent.size() > static_cast<std::size_t>(kWindow + kProgressSlack)) recent.pop_front();
+    }
     if (!lockstep) loop.finished_tick(k);
   }
   spdlog::info("published {} leader states ({} write failures, {} deadline misses)", steps + 1,
@@ -69,7 +86,8 @@ int run(const NodeOptions& options) {
   if (!options.run_dir.empty()) {
     nlohmann::json j{{"name", "leader"}, {"ticks", loop.ticks()},
                      {"deadline_misses", lockstep ? 0 : loop.deadline_misses()},
-                     {"write_failures", write_failures}};
+                     {"write_failures", write_failures},
+                     {"lockstep_resends", resends}};
     write_stats(options.run_dir + "/logs/leader.stats.json", j.dump());
   }
   node.finish(steps);

@@ -31,6 +31,7 @@ constexpr long kProgressEvery = 32;  // steps between progress reports to the le
 
 struct Inbox {
   std::map<long long, msg::LeaderState> leader;
+  long long used_through = -1;  // lockstep: steps already recorded (re-sends of them are ignored)
   std::vector<std::map<long long, msg::Command>> commands;
   std::vector<std::map<long long, msg::PlantState>> plants;
   msg::LeaderState leader_latest;
@@ -81,7 +82,7 @@ int run(const NodeOptions& options, bool quiet) {
           if (!is_valid(m)) {
             ++inbox.invalid;
           } else if (lockstep) {
-            inbox.leader[m.step()] = m;
+            if (m.step() > inbox.used_through) inbox.leader[m.step()] = m;
           } else if (m.step() > inbox.leader_latest_step) {
             inbox.leader_latest = m;
             inbox.leader_latest_step = m.step();
@@ -101,7 +102,7 @@ int run(const NodeOptions& options, bool quiet) {
             ++inbox.received;
             if (!is_valid(m, input_dim)) ++inbox.invalid;
             if (lockstep) {
-              inbox.commands[i][m.step()] = m;
+              if (m.step() > inbox.used_through) inbox.commands[i][m.step()] = m;
             } else if (is_valid(m, input_dim)) {
               inbox.command_latest[i] = m;
             }
@@ -117,7 +118,8 @@ int run(const NodeOptions& options, bool quiet) {
               ++inbox.received;
               if (!is_valid(m, state_dim)) ++inbox.invalid;
               if (lockstep) {
-                inbox.plants[i][m.step()] = m;  // recorded as is, like `formation sim` does
+                // recorded as is, like `formation sim` does
+                if (m.step() > inbox.used_through) inbox.plants[i][m.step()] = m;
               } else if (is_valid(m, state_dim) && m.step() > inbox.plant_latest_step[i]) {
                 inbox.plant_latest[i] = m;
                 inbox.plant_latest_step[i] = m.step();
@@ -160,6 +162,8 @@ int run(const NodeOptions& options, bool quiet) {
   RateLoop loop(node.start_time_s(), sc.dt_s, 0.6 * sc.dt_s);
   const double wall0 = steady_now_s();
   double next_progress = wall0 + 1.0;
+  long resends = 0;
+  long long last_report = 0;
   long received_at_last_line = 0;
   long deadline_misses = 0;
 
@@ -224,7 +228,11 @@ int run(const NodeOptions& options, bool quiet) {
             }
             return true;
           },
-          options.step_timeout_s);
+          options.step_timeout_s, [&] {
+            // Re-send the last progress report (the leader may have lost it).
+            if (++resends <= 5) spdlog::warn("step {}: inputs late by 1 s: re-sending progress {}", k, last_report);
+            node.report(StatusState::kProgress, last_report);
+          });
       if (!ok) {
         if (node.stop_requested()) return kExitOk;
         spdlog::error("step {}: commands missing after {:.0f} s", k, options.step_timeout_s);
@@ -233,6 +241,7 @@ int run(const NodeOptions& options, bool quiet) {
       std::lock_guard<std::mutex> lock(node.mutex());
       rec.leader = from_msg(inbox.leader[k]);
       inbox.leader.erase(k);
+      inbox.used_through = k;
       for (int i = 0; i < n; ++i) {
         const msg::Command c = inbox.commands[i][k];
         inbox.commands[i].erase(k);
@@ -278,7 +287,10 @@ int run(const NodeOptions& options, bool quiet) {
     }
     rec.metrics = compute_step_metrics(positions, desired, edges);
     recorder.record(rec, k % sc.output_every == 0 || k == steps, k < steps);
-    if (lockstep && (k % kProgressEvery == 0 || k == steps)) node.report(StatusState::kProgress, k);
+    if (lockstep && (k % kProgressEvery == 0 || k == steps)) {
+      node.report(StatusState::kProgress, k);
+      last_report = k;
+    }
     if (!lockstep) loop.finished_tick(k);
 
     const double now = steady_now_s();

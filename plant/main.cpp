@@ -31,6 +31,7 @@ struct Arrival {
 
 struct Inbox {
   std::map<long long, msg::Command> commands;  // lockstep: by step
+  long long used_through = -1;                 // lockstep: steps already applied (re-sends of them are ignored)
   std::vector<Arrival> arrivals;               // realtime: since the last tick, in order
   long long latest_step = -1;
   long invalid = 0;
@@ -54,6 +55,7 @@ int run(const NodeOptions& options) {
       [&](const msg::Command& c, const eprosima::fastdds::dds::SampleInfo&) {
         {
           std::lock_guard<std::mutex> lock(node.mutex());
+          if (lockstep && c.step() <= inbox.used_through) return;  // a re-send of a used step
           if (!is_valid(c, input_dim)) {
             ++inbox.invalid;  // never used; lockstep applies zero input for that step
             msg::Command zero = c;
@@ -83,12 +85,14 @@ int run(const NodeOptions& options) {
   }
 
   const long steps = sc.steps();
+  msg::PlantState last_state;
   auto publish = [&](long long k, double t) {
-    msg::PlantState m = to_msg(plant->output(t, x), x, id, k, t);
-    m.sample_time_s(steady_now_s());
-    m.send_time_s(m.sample_time_s());
-    writer.write(m);
+    last_state = to_msg(plant->output(t, x), x, id, k, t);
+    last_state.sample_time_s(steady_now_s());
+    last_state.send_time_s(last_state.sample_time_s());
+    writer.write(last_state);
   };
+  long resends = 0;
   PlantInput u = PlantInput::Zero(input_dim);
   PlantRuntime runtime(scenario::make_command_link(sc, id), id, scenario::make_network_options(sc), input_dim);
   const std::vector<LinkEvent> link_events = scenario::make_link_events(sc);
@@ -106,7 +110,11 @@ int run(const NodeOptions& options) {
       publish(k, t);
       if (k == steps) break;
       msg::Command c;
-      if (!node.wait_until([&] { return inbox.commands.count(k) != 0; }, options.step_timeout_s)) {
+      const auto resend = [&] {
+        if (++resends <= 5) spdlog::warn("step {}: no command from agent{} for 1 s: re-sending state {}", k, id, k);
+        writer.write(last_state);
+      };
+      if (!node.wait_until([&] { return inbox.commands.count(k) != 0; }, options.step_timeout_s, resend)) {
         if (node.stop_requested()) return kExitOk;
         spdlog::error("step {}: no command from agent{} within {:.0f} s", k, id, options.step_timeout_s);
         return kExitTimeout;
@@ -115,6 +123,7 @@ int run(const NodeOptions& options) {
         std::lock_guard<std::mutex> lock(node.mutex());
         c = inbox.commands[k];
         inbox.commands.erase(k);
+        inbox.used_through = k;
       }
       if (c.halted()) ++halts;
       CommandSample sample;
@@ -194,6 +203,7 @@ int run(const NodeOptions& options) {
                      {"deadline_misses", lockstep ? 0 : loop.deadline_misses()},
                      {"halted_steps", halts},
                      {"invalid_commands", inbox.invalid},
+                     {"lockstep_resends", resends},
                      {"latency_count", latency_s.size()},
                      {"latency_p50_s", latency_s.percentile(50)},
                      {"latency_p99_s", latency_s.percentile(99)},

@@ -32,10 +32,12 @@ def main(argv):
         print(f"plot_compare: no runs under {args.compare_dir / 'runs'}", file=sys.stderr)
         return 2
     fig, (ax_f, ax_t) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    for run in runs:
+    styles = ["-", "--", ":", "-."]  # the colour cycle has 10 colours: then the line style changes
+    for index, run in enumerate(runs):
         t, formation, tracking = read_metrics(run / "metrics.csv")
-        ax_f.semilogy(t, [max(v, 1e-12) for v in formation], label=run.name, linewidth=1.2)
-        ax_t.semilogy(t, [max(v, 1e-12) for v in tracking], label=run.name, linewidth=1.2)
+        style = dict(label=run.name, linewidth=1.2, linestyle=styles[(index // 10) % len(styles)])
+        ax_f.semilogy(t, [max(v, 1e-12) for v in formation], **style)
+        ax_t.semilogy(t, [max(v, 1e-12) for v in tracking], **style)
     ax_f.set_ylabel("formation error rms (m)")
     ax_t.set_ylabel("tracking error rms (m)")
     ax_t.set_xlabel("t (s)")
