@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <memory>
 #include <vector>
 
+#include "core/control/agent.hpp"
 #include "core/control/consensus.hpp"
 #include "core/graph.hpp"
 
@@ -27,7 +29,7 @@ TEST(Consensus, SingleIntegratorLawByHand) {
   params.kp = 2.0;
   // e_i = (1, -1); neighbours e_j = (0, 0) w 1 and (3, 1) w 0.5; feed-forward (0.5, 0.25).
   const ConsensusSelf self = make_self({2.0, 0.0}, {9.0, 9.0}, {1.0, 1.0}, {0.5, 0.25}, {7.0, 7.0});
-  const std::vector<NeighbourTerm> n = {{1.0, {0.0, 0.0}}, {0.5, {3.0, 1.0}}};
+  const std::vector<NeighbourTerm> n = {{1.0, {0.0, 0.0}, std::nullopt}, {0.5, {3.0, 1.0}, std::nullopt}};
   const Vec2 u = consensus_input(params, self, n);
   // u = vd - kp e_i + 1 (0 - e_i) + 0.5 (e_j - e_i) = (0.5 - 2 - 1 + 1, 0.25 + 2 + 1 + 1)
   EXPECT_DOUBLE_EQ(u.x(), -1.5);
@@ -41,7 +43,7 @@ TEST(Consensus, DoubleIntegratorLawByHandWithAndWithoutFeedForward) {
   params.kv = 3.0;
   params.acceleration_feedforward = false;
   const ConsensusSelf self = make_self({1.0, 2.0}, {0.5, 0.0}, {0.0, 2.0}, {0.0, 1.0}, {0.2, -0.4});
-  const std::vector<NeighbourTerm> n = {{2.0, {1.0, 1.0}}};
+  const std::vector<NeighbourTerm> n = {{2.0, {1.0, 1.0}, std::nullopt}};
   // e_i = (1, 0); coupling = 2 ((1,1) - (1,0)) = (0, 2); damping -3 ((0.5,0) - (0,1)) = (-1.5, 3)
   Vec2 u = consensus_input(params, self, n);
   EXPECT_DOUBLE_EQ(u.x(), -1.0 + 0.0 - 1.5);
@@ -83,7 +85,7 @@ TEST(Consensus, SingleIntegratorErrorsFollowTheStackedLinearSystem) {
     std::vector<Vec2> next(4);
     for (int i = 0; i < 4; ++i) {
       std::vector<NeighbourTerm> n;
-      for (int j : in_neighbours(a, i)) n.push_back({a(i, j), e[j]});
+      for (int j : in_neighbours(a, i)) n.push_back({a(i, j), e[j], std::nullopt});
       // Desired state at rest at the origin: p = e, so u = e'.
       const ConsensusSelf self = make_self(e[i], {}, {0.0, 0.0}, {0.0, 0.0}, {});
       next[i] = e[i] + dt * consensus_input(params, self, n);
@@ -101,6 +103,91 @@ TEST(Consensus, ParseOrder) {
   EXPECT_EQ(parse_consensus_order("single"), ConsensusOrder::kSingle);
   EXPECT_EQ(parse_consensus_order("double"), ConsensusOrder::kDouble);
   EXPECT_THROW(parse_consensus_order("triple"), std::invalid_argument);
+}
+
+// --- the agent's virtual reference (seed 000 eq. 30, 40) for reference trackers -------------
+
+/// A reference tracker that records what it was given and returns the reference acceleration.
+class RecordingTracker final : public Tracker {
+ public:
+  explicit RecordingTracker(std::vector<TrackingReference>* seen) : seen_(seen) {}
+  const char* type_name() const override { return "recording"; }
+  bool follows_reference() const override { return true; }
+  PlantInput compute(const TrackerInput& in) override {
+    seen_->push_back(in.reference);
+    return make_plant_input(in.reference.a);
+  }
+
+ private:
+  std::vector<TrackingReference>* seen_;
+};
+
+LeaderState moving_leader(double t) {
+  LeaderState l;
+  l.t_s = t;
+  l.p = Vec2(1.0 + 0.5 * t, -2.0);
+  l.v = Vec2(0.5, 0.0);
+  return l;
+}
+
+TEST(AgentReference, StartsAtTheRobotAndIntegratesExactlyOverEachStep) {
+  std::vector<TrackingReference> seen;
+  ConsensusParams params;
+  params.order = ConsensusOrder::kDouble;
+  AgentController agent(params, Vec2(0.0, 1.0), false, std::make_unique<RecordingTracker>(&seen));
+  PlantOutput out;
+  out.position = Vec2(3.0, 4.0);
+  out.velocity = Vec2(0.2, -0.1);
+  const PlantState x = PlantState::Zero(2);
+
+  AgentShared s = agent.share(moving_leader(0.0), out);
+  EXPECT_EQ(s.p, Vec2(3.0, 4.0));  // the robot's point, not the plant output of later steps
+  EXPECT_EQ(s.v, Vec2(0.2, -0.1));
+  EXPECT_EQ(s.desired.p, Vec2(1.0, -1.0));
+  const double dt = 0.1;
+  const Vec2 u(1.0, -2.0);
+  const PlantInput in = agent.plant_input(0.0, dt, x, out, u);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].p, Vec2(3.0, 4.0));
+  EXPECT_EQ(seen[0].a, u);
+  EXPECT_EQ(in(0), 1.0);
+
+  // The next share is the reference after one exact ZOH step, whatever the robot did.
+  out.position = Vec2(-7.0, 7.0);
+  s = agent.share(moving_leader(dt), out);
+  EXPECT_NEAR(s.p.x(), 3.0 + 0.2 * dt + 0.5 * 1.0 * dt * dt, 1e-15);
+  EXPECT_NEAR(s.p.y(), 4.0 - 0.1 * dt - 0.5 * 2.0 * dt * dt, 1e-15);
+  EXPECT_NEAR(s.v.x(), 0.2 + 1.0 * dt, 1e-15);
+  EXPECT_NEAR(s.v.y(), -0.1 - 2.0 * dt, 1e-15);
+}
+
+TEST(AgentReference, CanStartAtTheDesiredState) {
+  std::vector<TrackingReference> seen;
+  ConsensusParams params;
+  params.order = ConsensusOrder::kDouble;
+  params.reference_start = ReferenceStart::kDesired;
+  AgentController agent(params, Vec2(0.0, 1.0), false, std::make_unique<RecordingTracker>(&seen));
+  PlantOutput out;
+  out.position = Vec2(3.0, 4.0);
+  const AgentShared s = agent.share(moving_leader(2.0), out);
+  EXPECT_EQ(s.p, Vec2(2.0, -1.0));
+  EXPECT_EQ(s.v, Vec2(0.5, 0.0));
+  EXPECT_EQ(s.formation_error(), Vec2::Zero());
+}
+
+TEST(AgentReference, NeedsDoubleIntegratorConsensus) {
+  std::vector<TrackingReference> seen;
+  ConsensusParams params;
+  params.order = ConsensusOrder::kSingle;
+  EXPECT_THROW(AgentController(params, Vec2::Zero(), false, std::make_unique<RecordingTracker>(&seen)),
+               std::invalid_argument);
+}
+
+TEST(AgentReference, ParseReferenceStart) {
+  EXPECT_EQ(parse_reference_start("robot"), ReferenceStart::kRobot);
+  EXPECT_EQ(parse_reference_start("desired"), ReferenceStart::kDesired);
+  EXPECT_STREQ(reference_start_name(ReferenceStart::kDesired), "desired");
+  EXPECT_THROW(parse_reference_start("leader"), std::invalid_argument);
 }
 
 }  // namespace
