@@ -57,7 +57,7 @@ TEST(Consensus, DoubleIntegratorLawByHandWithAndWithoutFeedForward) {
 TEST(Consensus, OwnErrorOverrideOnlyEntersTheNeighbourSum) {
   ConsensusParams params;
   params.kp = 1.0;
-  const ConsensusSelf self = make_self({1.0, 0.0}, {}, {0.0, 0.0}, {0.0, 0.0}, {});
+  const ConsensusSelf self = make_self({1.0, 0.0}, Vec2::Zero(), {0.0, 0.0}, {0.0, 0.0}, Vec2::Zero());
   const Vec2 delayed(0.5, 0.0);
   const std::vector<NeighbourTerm> n = {{1.0, {0.0, 0.0}, delayed}};
   const Vec2 u = consensus_input(params, self, n);
@@ -87,7 +87,7 @@ TEST(Consensus, SingleIntegratorErrorsFollowTheStackedLinearSystem) {
       std::vector<NeighbourTerm> n;
       for (int j : in_neighbours(a, i)) n.push_back({a(i, j), e[j], std::nullopt});
       // Desired state at rest at the origin: p = e, so u = e'.
-      const ConsensusSelf self = make_self(e[i], {}, {0.0, 0.0}, {0.0, 0.0}, {});
+      const ConsensusSelf self = make_self(e[i], Vec2::Zero(), {0.0, 0.0}, {0.0, 0.0}, Vec2::Zero());
       next[i] = e[i] + dt * consensus_input(params, self, n);
     }
     e = next;
