@@ -258,8 +258,12 @@ std::string field_range(const ParamField& f) {
   const bool lo = f.min > -1e299;
   const bool hi = f.max < 1e299;
   if (!lo && !hi) return "any";
-  return std::string(f.min_open ? "(" : "[") + (lo ? number_text(f.min) : "-inf") + ", " +
-         (hi ? number_text(f.max) + "]" : "inf)");
+  std::string out = f.min_open ? "(" : "[";
+  out += lo ? number_text(f.min) : "-inf";
+  out += ", ";
+  out += hi ? number_text(f.max) : "inf";
+  out += hi ? "]" : ")";
+  return out;
 }
 
 void print_fields(const std::vector<ParamField>& fields) {
