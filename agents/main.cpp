@@ -6,6 +6,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <map>
 #include <memory>
@@ -207,7 +209,17 @@ int run(const NodeOptions& options) {
   std::vector<bool> have_neighbour(neighbours.size(), false);
   long deadline_misses = 0;
   long resends = 0;
-  msg::Command last_command;  // lockstep: re-sent while this agent waits for the next step
+  // Test hook: FORMATION_TEST_LOSE_STATE=<agent id>:<step> makes that agent skip writing its
+  // state of that step once, as if the transport had lost it (the lockstep re-send must
+  // recover it). Unset in normal use.
+  long long lose_state_step = -1;
+  if (const char* lose = std::getenv("FORMATION_TEST_LOSE_STATE")) {
+    int lose_id = -1;
+    long long step = -1;
+    if (std::sscanf(lose, "%d:%lld", &lose_id, &step) == 2 && lose_id == id) lose_state_step = step;
+  }
+  msg::Command last_command;        // lockstep: re-sent while this agent waits for the next step
+  msg::AgentState previous_state;  // lockstep: the state of the previous step, re-sent likewise
   long halts = 0;
   if (!lockstep) {
     RateLoop start(node.start_time_s(), sc.dt_s, 0.0);
@@ -305,13 +317,19 @@ int run(const NodeOptions& options) {
     msg::AgentState sm = to_msg(shared, id, k, t);
     sm.sample_time_s(pm.sample_time_s());
     sm.send_time_s(steady_now_s());
-    state_writer.write(sm);
+    if (k == lose_state_step) {
+      spdlog::warn("step {}: FORMATION_TEST_LOSE_STATE: state {} not written (a lost sample)", k, k);
+    } else {
+      state_writer.write(sm);
+    }
 
     terms.clear();
     if (lockstep) {
-      // Re-send this step's state while waiting (a neighbour may have lost it).
+      // Re-send this step's state and the previous one while waiting: a neighbour may have lost
+      // either (it can be one step behind, waiting for our state of that step).
       const auto resend_state = [&] {
-        if (++resends <= 5) spdlog::warn("step {}: neighbour states late by 1 s: re-sending state {}", k, k);
+        if (++resends <= 5) spdlog::warn("step {}: neighbour states late by 1 s: re-sending states {} and {}", k, k - 1, k);
+        if (k > 0) state_writer.write(previous_state);
         state_writer.write(sm);
       };
       const bool all = node.wait_until(
@@ -389,6 +407,7 @@ int run(const NodeOptions& options) {
     cm.send_time_s(steady_now_s());
     command_writer.write(cm);
     last_command = cm;
+    previous_state = sm;
     // Realtime deadline: the command must be out within one period of the state it uses.
     if (!lockstep && cm.send_time_s() - pm.sample_time_s() > sc.dt_s) {
       ++deadline_misses;

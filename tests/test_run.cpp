@@ -127,6 +127,31 @@ TEST(FormationRun, LockstepEqualsSimMixedTrackersSixRobots) {
   expect_same_as_sim("compare/11_mixed_six.yaml", 165, "shm", "--set time.duration_s=1.5");
 }
 
+// A reliable sample that the transport loses is re-sent: agent2 skips writing its state of
+// step 50 (test hook), its neighbours re-send theirs and agent2 re-sends its own after 1 s of
+// waiting, and the run still equals `formation sim` byte for byte.
+TEST(FormationRun, LockstepRecoversALostSampleByResending) {
+  const std::string dir = temp_dir();
+  std::string out;
+  const std::string sets = " --quiet --set time.duration_s=2 --out " + dir;
+  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/default.yaml" + sets + "/sim", out), 0) << out;
+  ASSERT_EQ(sh("FORMATION_TEST_LOSE_STATE=2:50 " + kBin + "/formation run " + kSrc + "/configs/default.yaml" + sets +
+                   "/run --domain 166",
+               out),
+            0)
+      << out;
+  EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/run/states.csv"));
+  EXPECT_EQ(read_file(dir + "/sim/metrics.csv"), read_file(dir + "/run/metrics.csv"));
+  EXPECT_NE(read_file(dir + "/run/logs/agent2.log").find("state 50 not written"), std::string::npos);
+  long resends = 0;
+  for (int i = 0; i < 4; ++i) {
+    const auto stats = nlohmann::json::parse(read_file(dir + "/run/logs/agent" + std::to_string(i) + ".stats.json"));
+    resends += stats["lockstep_resends"].get<long>();
+  }
+  EXPECT_GE(resends, 1);
+  fs::remove_all(dir);
+}
+
 // A live `formation fault` during a realtime run: the link 1 -> 0 loses about half of its
 // messages from then on (links.csv), every other link none, and the command is logged.
 TEST(FormationRun, LiveFaultChangesLinksCsv) {
