@@ -440,5 +440,39 @@ TEST(StepLink, LostMessagesHoldTheLastAndTheCommandLinkStartsEmpty) {
   EXPECT_EQ(command.newest_at(0), nullptr);
 }
 
+// A perfect link delivers at the send step (fast path); after a delayed period it keeps the
+// delayed messages' order: while they are pending, new ones take the general path.
+TEST(StepLink, PerfectLinkDeliversNowAndKeepsOrderAfterADelay) {
+  StepLink<int> link(LinkModel(), 0.01);
+  bool fresh = false;
+  for (long k = 0; k < 3; ++k) {
+    link.offer(k, static_cast<int>(k));
+    EXPECT_EQ(*link.newest_at(k, &fresh), k);
+    EXPECT_TRUE(fresh);
+  }
+  EXPECT_EQ(*link.newest_at(3, &fresh), 2);  // nothing offered at step 3: held, not fresh
+  EXPECT_FALSE(fresh);
+
+  LinkConfig delayed;
+  delayed.delay.kind = DelayModel::Kind::kConstant;
+  delayed.delay.delay_s = 0.03;
+  link.model().reconfigure(delayed);
+  for (long k = 3; k < 6; ++k) {
+    link.offer(k, static_cast<int>(k));
+    EXPECT_EQ(*link.newest_at(k), 2) << "step " << k;  // 3, 4, 5 due at 6, 7, 8
+  }
+  link.model().reconfigure(LinkConfig{});
+  // Each new message arrives at once and is newer than the delayed 3, 4, 5 still due at 6-8
+  // (the general path while they are pending, the fast path from step 9).
+  const int expected[] = {6, 7, 8, 9, 10};
+  for (long k = 6; k < 11; ++k) {
+    link.offer(k, static_cast<int>(k));
+    EXPECT_EQ(*link.newest_at(k), expected[k - 6]) << "step " << k;
+  }
+  EXPECT_EQ(link.counters().sent, 11u);
+  EXPECT_EQ(link.counters().delivered, 11u);
+  EXPECT_EQ(link.counters().delayed, 3u);
+}
+
 }  // namespace
 }  // namespace formation

@@ -61,6 +61,16 @@ class StepLink {
   bool offer(long k, const T& message) {
     ++counters_.sent;
     if (k == 0 && use_initial_) initial_ = Item{0, message};
+    if (pending_.empty() && model_.config().is_perfect()) {
+      // Fast path, same outcome as below: a perfect link delivers at the send step (nothing
+      // is pending, so no earlier message can arrive after it).
+      ++counters_.delivered;
+      if (!newest_ || k > newest_->step) {
+        newest_ = Item{k, message};
+        fresh_ = true;
+      }
+      return true;
+    }
     const LinkDecision d = model_.decide(static_cast<std::uint64_t>(k), static_cast<double>(k) * dt_);
     if (!d.delivered) {
       ++counters_.dropped;
@@ -74,7 +84,8 @@ class StepLink {
   /// Delivers what is due at step k; returns whether a message newer than the previous
   /// newest arrived, and the newest (or the step-0 message before any delivery).
   const T* newest_at(long k, bool* fresh = nullptr) {
-    bool got = false;
+    bool got = fresh_;
+    fresh_ = false;
     for (auto it = pending_.begin(); it != pending_.end();) {
       if (it->first <= k) {
         ++counters_.delivered;
@@ -137,6 +148,7 @@ class StepLink {
   std::deque<std::pair<long, Item>> pending_;  // (delivery step, message)
   std::optional<Item> newest_;
   std::optional<Item> initial_;
+  bool fresh_ = false;  // the fast path delivered a newer message since the last newest_at()
   static constexpr std::size_t kAgeBins = 4096;
   void record_age(long age) {
     last_age_steps_ = age;
