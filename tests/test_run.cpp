@@ -299,6 +299,25 @@ TEST(FormationRun, NonFiniteCommandsAreDroppedAndCounted) {
   fs::remove_all(dir);
 }
 
+// A catalogue tracker on the wall clock: ADP + DOB on slipping robots at 100 Hz (the compare
+// scenario at dt = 0.01 s), 15 s. `formation sim` ends at 1.6e-4 m formation, 6.4e-4 m tracking;
+// realtime sampling adds a little.
+TEST(FormationRun, RealtimeAdpDobFormationConverges) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/compare/00_adp_dob.yaml --mode realtime --quiet " +
+                   "--domain 167 --set time.dt_s=0.01 --set time.duration_s=15 --out " + dir + "/rt",
+               out),
+            0)
+      << out;
+  const auto s = summary(dir + "/rt");
+  EXPECT_EQ(s["mode"], "realtime");
+  EXPECT_GT(s["max_formation_error"].get<double>(), 0.3);
+  EXPECT_LT(s["final_formation_error"].get<double>(), 0.05);
+  EXPECT_LT(s["final_tracking_error"].get<double>(), 0.05);
+  fs::remove_all(dir);
+}
+
 TEST(FormationRun, RealtimeConvergesOnTheDefaultScenario) {
   const std::string dir = temp_dir();
   std::string out;
