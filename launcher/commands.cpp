@@ -148,8 +148,9 @@ int run_validate(const std::string& file, const std::vector<std::string>& overri
   if (print_resolved) {
     std::fputs(scenario::to_yaml(sc).c_str(), stdout);
   } else {
-    std::printf("%s: ok (%ld robots, %s plant, %s consensus, %s graph, %ld steps of %g s)\n",
+    std::printf("%s: ok (%ld robots, %s plant%s, %s consensus, %s graph, %ld steps of %g s)\n",
                 file.c_str(), sc.robot_count, sc.plant.model.c_str(),
+                sc.per_robot.empty() ? "" : " and per-robot plants/trackers",
                 consensus_order_name(sc.consensus.order), sc.topology.c_str(), sc.steps(), sc.dt_s);
   }
   return kExitOk;
