@@ -34,8 +34,7 @@ const std::vector<std::string> kTrajectories = {"line",    "circle",         "cu
 std::vector<std::string> trajectory_names() { return with_kinds(kTrajectories, trajectory_kinds()); }
 const std::vector<std::string> kSignalKinds = {"constant", "sinusoid", "random"};
 
-/// The seed-000 trackers: which plants each drives, and the consensus order it needs (the
-/// feedback-linearised robot is the integrator the consensus law drives).
+/// The plants each seed-000 tracker drives.
 bool seed000_tracker_drives(const std::string& tracker, const std::string& model) {
   if (tracker == "direct") return model == "single_integrator" || model == "double_integrator";
   if (tracker == "kinematic_fl") return model == "unicycle";
