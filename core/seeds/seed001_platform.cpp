@@ -663,31 +663,31 @@ void add_seed001_kinds(Catalog& catalog) {
 
   // Tracker factories read only the nominal r_m, d_m of the plant (B'_v^-1 of eq. (39)); the
   // assumed model K_mv, K_cv, K_dv is the tracker's own.
-  catalog.trackers.push_back(
-      TrackerKind{"pfsmc",
-                  "seed 001 eq. (25)-(29) + (35)-(39): dual closed-loop finite-time SMC (outer "
-                  "kinematic, inner dynamic)",
-                  {"platform"},
-                  concat(outer_smc_fields(true), inner_smc_fields(true)),
-                  [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
-                    return std::make_unique<PlatformDualLoopTracker>(
-                        "pfsmc", PlatformOuterLaw::kSlidingMode, outer_gains_of(ctx.params, true),
-                        KanayamaGains{}, inner_gains_of(ctx.params, true), limits_of(ctx.params),
-                        ctx.plant_params.get("r_m"), ctx.plant_params.get("d_m"),
-                        ctx.params.get("min_speed_mps"));
-                  }});
-  catalog.trackers.push_back(TrackerKind{
+  // The paper's comparison: the same dual loop with (pfsmc) and without (smc) the finite-time
+  // terms.
+  const auto sliding_mode_kind = [](const char* name, const char* summary, bool finite_time) {
+    return TrackerKind{name,
+                       summary,
+                       {"platform"},
+                       concat(outer_smc_fields(finite_time), inner_smc_fields(finite_time)),
+                       [name, finite_time](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
+                         return std::make_unique<PlatformDualLoopTracker>(
+                             name, PlatformOuterLaw::kSlidingMode,
+                             outer_gains_of(ctx.params, finite_time), KanayamaGains{},
+                             inner_gains_of(ctx.params, finite_time), limits_of(ctx.params),
+                             ctx.plant_params.get("r_m"), ctx.plant_params.get("d_m"),
+                             ctx.params.get("min_speed_mps"));
+                       }};
+  };
+  catalog.trackers.push_back(sliding_mode_kind(
+      "pfsmc",
+      "seed 001 eq. (25)-(29) + (35)-(39): dual closed-loop finite-time SMC (outer kinematic, "
+      "inner dynamic)",
+      true));
+  catalog.trackers.push_back(sliding_mode_kind(
       "smc",
       "seed 001 eq. (29) + (39) without the finite-time terms (Remark 3): dual closed-loop SMC",
-      {"platform"},
-      concat(outer_smc_fields(false), inner_smc_fields(false)),
-      [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
-        return std::make_unique<PlatformDualLoopTracker>(
-            "smc", PlatformOuterLaw::kSlidingMode, outer_gains_of(ctx.params, false),
-            KanayamaGains{}, inner_gains_of(ctx.params, false), limits_of(ctx.params),
-            ctx.plant_params.get("r_m"), ctx.plant_params.get("d_m"),
-            ctx.params.get("min_speed_mps"));
-      }});
+      false));
   catalog.trackers.push_back(TrackerKind{
       "kanayama_smc",
       "seed 001 eq. (22) Kanayama backstepping (outer) + (35)-(39) finite-time SMC (inner)",
