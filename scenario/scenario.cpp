@@ -154,21 +154,25 @@ PlantConfig read_plant(MapReader& p) {
   return pc;
 }
 
-/// `key: name` or `key: {type: name, <parameters>}`; absent: the plant's default tracker.
+/// `key: name` or `key: {type: name, <parameters>}`; absent: the plant's default tracker. A
+/// catalogue tracker given by name (or by default) gets its parameters' defaults.
 TrackerConfig read_tracker(MapReader& parent, const std::string& key, const PlantConfig& plant) {
   TrackerConfig t;
   const std::vector<std::string> fits = trackers_for(plant.model);
+  std::optional<MapReader> m;
   if (!parent.has(key)) {
     parent.node(key);
     t.type = fits.empty() ? "" : fits.front();
   } else if (parent.node(key).IsScalar()) {
     t.type = parent.choice(key, tracker_names());
   } else {
-    MapReader m = parent.map(key);
-    t.type = m.choice("type", tracker_names());
-    if (const TrackerKind* kind = find_tracker_kind(t.type)) t.params = read_params(m, kind->fields);
-    m.finish();
+    m.emplace(parent.map(key));
+    t.type = m->choice("type", tracker_names());
   }
+  if (const TrackerKind* kind = find_tracker_kind(t.type)) {
+    t.params = m ? read_params(*m, kind->fields) : ParamValues(kind->fields);
+  }
+  if (m) m->finish();
   if (!tracker_drives(t.type, plant.model)) {
     parent.fail(key, "tracker " + t.type + " cannot drive plant model " + plant.model +
                          "; trackers for it: " + join(fits));

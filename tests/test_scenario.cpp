@@ -431,6 +431,18 @@ TEST(ScenarioCatalog, PlantWithoutTrackerGetsItsFirstTracker) {
   const Scenario sc = parse_scenario(mixed("    - {robot: 1, plant: {model: pioneer}}\n"), kFile);
   EXPECT_EQ(sc.tracker_of(0).type, "computed_torque");
   EXPECT_EQ(sc.tracker_of(1).type, "fl_smc");
+  // Default and bare-name trackers get their parameters' defaults and build.
+  EXPECT_EQ(sc.tracker_of(0).params.get("sigma1_1ps"), 20.0);
+  EXPECT_EQ(sc.tracker_of(1).params.list("kappa_per_s"), (std::vector<double>{2.0, 2.0}));
+  SimSetup setup = make_sim_setup(sc);
+  EXPECT_STREQ(setup.robots[1].agent->tracker().type_name(), "fl_smc");
+  const Scenario named = parse_scenario(
+      mixed("    - {robot: 1, plant: {model: pioneer}, tracker: fl_smc_nn}\n", "  tracker: computed_torque\n"), kFile);
+  EXPECT_EQ(named.tracker_of(1).params.get("nn_on_s"), 75.0);
+  EXPECT_NO_THROW(make_sim_setup(named));
+  // The round trip keeps them.
+  const Scenario again = parse_scenario(to_yaml(named), kFile);
+  EXPECT_EQ(again.tracker_of(1).params.items(), named.tracker_of(1).params.items());
 }
 
 TEST(ScenarioCatalog, Errors) {
