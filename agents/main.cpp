@@ -47,13 +47,14 @@ struct Box {
 
   template <class Valid>
   void store(const Msg& m, bool lockstep, Valid valid) {
+    if (lockstep && m.step() <= used_through) return;  // a re-send of a step already used
     ++received;
     if (!valid(m)) {
       ++invalid;  // never used: realtime drops it here; lockstep passes it on to the runtime,
       if (!lockstep) return;  // which refuses non-finite data exactly as `formation sim` does
     }
     if (lockstep) {
-      if (m.step() > used_through) by_step[m.step()] = m;
+      by_step[m.step()] = m;
       return;
     }
     const double now = steady_now_s();
@@ -218,8 +219,20 @@ int run(const NodeOptions& options) {
     long long step = -1;
     if (std::sscanf(lose, "%d:%lld", &lose_id, &step) == 2 && lose_id == id) lose_state_step = step;
   }
-  msg::Command last_command;        // lockstep: re-sent while this agent waits for the next step
-  msg::AgentState previous_state;  // lockstep: the state of the previous step, re-sent likewise
+  // Lockstep: the recent outputs, re-sent while this agent waits (see Node::wait_until).
+  std::deque<msg::AgentState> recent_states;
+  std::deque<msg::Command> recent_commands;
+  long long waiting_step = 0;
+  AgentShared last_shared;  // what this agent shares (held while it has no inputs yet)
+  long previous_k = -1;     // realtime: the previous step computed
+  const auto resend = [&] {
+    if (++resends <= 5) {
+      spdlog::warn("step {}: inputs late by 1 s: re-sending the last {} states and {} commands",
+                   waiting_step, recent_states.size(), recent_commands.size());
+    }
+    for (msg::AgentState& m : recent_states) state_writer.write(m);
+    for (msg::Command& m : recent_commands) command_writer.write(m);
+  };
   long halts = 0;
   if (!lockstep) {
     RateLoop start(node.start_time_s(), sc.dt_s, 0.0);
@@ -264,13 +277,9 @@ int run(const NodeOptions& options) {
     msg::PlantState pm;
     bool halt = false;
     if (lockstep) {
-      // Re-send the previous command while waiting (the plant may have lost it).
-      const auto resend_command = [&] {
-        if (++resends <= 5) spdlog::warn("step {}: leader or plant state late by 1 s: re-sending command {}", k, k - 1);
-        if (k > 0) command_writer.write(last_command);
-      };
+      waiting_step = k;
       if (!node.wait_until([&] { return leader_box.by_step.count(k) && plant_box.by_step.count(k); },
-                           options.step_timeout_s, resend_command)) {
+                           options.step_timeout_s, resend)) {
         if (node.stop_requested()) return kExitOk;
         spdlog::error("step {}: waiting for {}{}", k, leader_box.by_step.count(k) ? "" : "leader ",
                       plant_box.by_step.count(k) ? "" : "plant" + std::to_string(id));
@@ -311,8 +320,13 @@ int run(const NodeOptions& options) {
     state_of(pm, x);
     const PlantOutput output = output_of(pm);
     // lockstep: the same runtime as `formation sim` decides what the links deliver.
-    const AgentShared shared =
-        lockstep ? runtime.share(k, leader, PlantSample{x, output}) : agent->share(leader, output);
+    // Realtime: before the first leader and plant states there is nothing to share (the virtual
+    // reference of a reference tracker must not start from empty messages).
+    const bool have_inputs = lockstep || (leader_box.latest_step >= 0 && plant_box.latest_step >= 0);
+    if (have_inputs) {
+      last_shared = lockstep ? runtime.share(k, leader, PlantSample{x, output}) : agent->share(leader, output);
+    }
+    const AgentShared& shared = last_shared;
 
     msg::AgentState sm = to_msg(shared, id, k, t);
     sm.sample_time_s(pm.sample_time_s());
@@ -322,16 +336,13 @@ int run(const NodeOptions& options) {
     } else {
       state_writer.write(sm);
     }
+    if (lockstep) {
+      recent_states.push_back(sm);  // the hook's "lost" state too: a re-send must recover it
+      if (recent_states.size() > kLockstepResendHistory) recent_states.pop_front();
+    }
 
     terms.clear();
     if (lockstep) {
-      // Re-send this step's state and the previous one while waiting: a neighbour may have lost
-      // either (it can be one step behind, waiting for our state of that step).
-      const auto resend_state = [&] {
-        if (++resends <= 5) spdlog::warn("step {}: neighbour states late by 1 s: re-sending states {} and {}", k, k - 1, k);
-        if (k > 0) state_writer.write(previous_state);
-        state_writer.write(sm);
-      };
       const bool all = node.wait_until(
           [&] {
             for (const auto& b : neighbour_box) {
@@ -339,7 +350,7 @@ int run(const NodeOptions& options) {
             }
             return true;
           },
-          options.step_timeout_s, resend_state);
+          options.step_timeout_s, resend);
       if (!all) {
         if (node.stop_requested()) return kExitOk;
         spdlog::error("step {}: neighbour states missing after {:.0f} s", k, options.step_timeout_s);
@@ -386,12 +397,16 @@ int run(const NodeOptions& options) {
       halt = c.halted;
     } else if (!halt) {
       command = agent->consensus_command(shared, terms);
-      input = agent->plant_input(t, sc.dt_s, x, output, command);
+      // Over the time since the previous step: a catch-up skips steps, and the tracker and the
+      // virtual reference must not fall behind the wall clock.
+      const double elapsed_s = static_cast<double>(previous_k >= 0 ? k - previous_k : 1) * sc.dt_s;
+      input = agent->plant_input(t, elapsed_s, x, output, command);
       if (!input.allFinite()) {
         input.setZero();  // never send a non-finite input
         halt = true;
       }
     }
+    previous_k = k;  // a halted step holds the reference, as in `formation sim`
     if (halt) ++halts;
     cm.input(std::vector<double>(input.data(), input.data() + input.size()));
     cm.ux(command.x());
@@ -406,8 +421,10 @@ int run(const NodeOptions& options) {
     cm.halted(halt);
     cm.send_time_s(steady_now_s());
     command_writer.write(cm);
-    last_command = cm;
-    previous_state = sm;
+    if (lockstep) {
+      recent_commands.push_back(cm);
+      if (recent_commands.size() > kLockstepResendHistory) recent_commands.pop_front();
+    }
     // Realtime deadline: the command must be out within one period of the state it uses.
     if (!lockstep && cm.send_time_s() - pm.sample_time_s() > sc.dt_s) {
       ++deadline_misses;
@@ -466,7 +483,8 @@ int run(const NodeOptions& options) {
                      {"neighbour_writers_matched", matched_neighbour_writers}};
     write_stats(options.run_dir + "/logs/" + name + ".stats.json", j.dump());
   }
-  node.finish(steps);
+  waiting_step = steps + 1;
+  node.finish(steps, lockstep ? std::function<void()>(resend) : std::function<void()>());
   return kExitOk;
 }
 

@@ -194,9 +194,9 @@ bool Node::await_start(const std::function<bool()>& matched,
   return true;
 }
 
-void Node::finish(long long step) {
+void Node::finish(long long step, const std::function<void()>& resend) {
   report(StatusState::kDone, step);
-  wait_until([] { return false; }, options_.match_timeout_s);
+  wait_until([] { return false; }, options_.match_timeout_s, resend);
 }
 
 int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix,

@@ -62,6 +62,10 @@ bool signal_received();
 /// Steady-clock seconds (CLOCK_MONOTONIC: comparable between processes of one host).
 double steady_now_s();
 
+/// Steps of outputs a lockstep process keeps for re-sending: more than any reader can lag behind
+/// it (the leader runs at most 64 steps ahead of the monitor, which reports every 32).
+inline constexpr std::size_t kLockstepResendHistory = 128;
+
 class Node {
  public:
   /// Throws scenario::ScenarioError for a bad scenario, std::exception for DDS failures.
@@ -81,9 +85,10 @@ class Node {
   /// every 20 ms), a stop is requested, or timeout_s passes. Returns pred().
   bool wait_until(const std::function<bool()>& pred, double timeout_s);
   /// The same; while pred() is false, calls resend() (without the mutex held) every
-  /// resend_every_s. Lockstep processes re-publish their last outputs this way: every process
-  /// is then waiting on some other, so a sample that the transport lost (a rare stall seen on
-  /// Fast DDS 2.9.1 shared memory) is sent again; receivers ignore steps they already used.
+  /// resend_every_s. Lockstep processes re-publish their recent outputs this way (the last
+  /// kLockstepResendHistory steps): when a sample is lost (a rare stall seen on Fast DDS 2.9.1
+  /// shared memory) everyone ends up waiting, and the loser's input is sent again; receivers
+  /// ignore steps they already used.
   bool wait_until(const std::function<bool()>& pred, double timeout_s,
                   const std::function<void()>& resend, double resend_every_s = 1.0);
   std::mutex& mutex() { return mutex_; }
@@ -112,7 +117,9 @@ class Node {
 
   /// End of a process's work: reports done, then waits (bounded by the match timeout) for the
   /// launcher's stop, so that its last samples stay available to late readers.
-  void finish(long long step);
+  /// Lockstep: resend (if given) re-publishes the last outputs every second meanwhile, as in
+  /// wait_until, for a reader still waiting on one of them.
+  void finish(long long step, const std::function<void()>& resend = {});
 
   /// Status reports of other processes (the leader paces itself on the monitor's progress).
   long long progress_of(const std::string& name) const;

@@ -48,16 +48,24 @@ int run(const NodeOptions& options) {
   long write_failures = 0;
   long resends = 0;
   std::deque<msg::LeaderState> recent;  // lockstep: the states written ahead of the monitor
+  long long waiting_step = 0;
+  // Re-send what the monitor has not reported yet (an agent or the monitor may have lost it).
+  const auto resend = [&] {
+    long long done = 0;
+    {
+      std::lock_guard<std::mutex> lock(node.mutex());  // progress_of reads the listener's map
+      done = node.progress_of("monitor");
+    }
+    if (++resends <= 5) {
+      spdlog::warn("step {}: no progress from the monitor for 1 s (at {}): re-sending", waiting_step, done);
+    }
+    for (msg::LeaderState& m : recent) {
+      if (static_cast<long long>(m.step()) > done) writer.write(m);
+    }
+  };
   for (long k = 0; k <= steps; ++k) {
     if (lockstep) {
-      const auto resend = [&] {
-        // Re-send what the monitor has not yet reported (an agent or the monitor may have lost it).
-        const long long done = node.progress_of("monitor");
-        if (++resends <= 5) spdlog::warn("step {}: no progress from the monitor for 1 s (at {}): re-sending", k, done);
-        for (msg::LeaderState& m : recent) {
-          if (static_cast<long long>(m.step()) > done) writer.write(m);
-        }
-      };
+      waiting_step = k;
       if (!node.wait_until([&] { return node.progress_of("monitor") >= k - kWindow; },
                            options.step_timeout_s, resend)) {
         if (node.stop_requested()) return kExitOk;
@@ -90,7 +98,8 @@ int run(const NodeOptions& options) {
                      {"lockstep_resends", resends}};
     write_stats(options.run_dir + "/logs/leader.stats.json", j.dump());
   }
-  node.finish(steps);
+  waiting_step = steps + 1;
+  node.finish(steps, lockstep ? std::function<void()>(resend) : std::function<void()>());
   return write_failures == 0 ? kExitOk : kExitFailure;
 }
 

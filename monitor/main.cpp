@@ -78,11 +78,12 @@ int run(const NodeOptions& options, bool quiet) {
       node.participant(), leader_topic(), qos, [&](const msg::LeaderState& m, const auto&) {
         {
           std::lock_guard<std::mutex> lock(node.mutex());
+          if (lockstep && m.step() <= inbox.used_through) return;  // a re-send of a recorded step
           ++inbox.received;
           if (!is_valid(m)) {
             ++inbox.invalid;
           } else if (lockstep) {
-            if (m.step() > inbox.used_through) inbox.leader[m.step()] = m;
+            inbox.leader[m.step()] = m;
           } else if (m.step() > inbox.leader_latest_step) {
             inbox.leader_latest = m;
             inbox.leader_latest_step = m.step();
@@ -99,10 +100,11 @@ int run(const NodeOptions& options, bool quiet) {
         node.participant(), command_topic(i), qos, [&, i, input_dim](const msg::Command& m, const auto&) {
           {
             std::lock_guard<std::mutex> lock(node.mutex());
+            if (lockstep && m.step() <= inbox.used_through) return;  // a re-send of a recorded step
             ++inbox.received;
             if (!is_valid(m, input_dim)) ++inbox.invalid;
             if (lockstep) {
-              if (m.step() > inbox.used_through) inbox.commands[i][m.step()] = m;
+              inbox.commands[i][m.step()] = m;
             } else if (is_valid(m, input_dim)) {
               inbox.command_latest[i] = m;
             }
@@ -115,11 +117,11 @@ int run(const NodeOptions& options, bool quiet) {
           [&, i, state_dim](const msg::PlantState& m, const auto&) {
             {
               std::lock_guard<std::mutex> lock(node.mutex());
+              if (lockstep && m.step() <= inbox.used_through) return;  // a re-send of a recorded step
               ++inbox.received;
               if (!is_valid(m, state_dim)) ++inbox.invalid;
               if (lockstep) {
-                // recorded as is, like `formation sim` does
-                if (m.step() > inbox.used_through) inbox.plants[i][m.step()] = m;
+                inbox.plants[i][m.step()] = m;  // recorded as is, like `formation sim` does
               } else if (is_valid(m, state_dim) && m.step() > inbox.plant_latest_step[i]) {
                 inbox.plant_latest[i] = m;
                 inbox.plant_latest_step[i] = m.step();
@@ -163,7 +165,7 @@ int run(const NodeOptions& options, bool quiet) {
   const double wall0 = steady_now_s();
   double next_progress = wall0 + 1.0;
   long resends = 0;
-  long long last_report = 0;
+  long long last_report = -1;  // none yet
   long received_at_last_line = 0;
   long deadline_misses = 0;
 
@@ -230,6 +232,7 @@ int run(const NodeOptions& options, bool quiet) {
           },
           options.step_timeout_s, [&] {
             // Re-send the last progress report (the leader may have lost it).
+            if (last_report < 0) return;
             if (++resends <= 5) spdlog::warn("step {}: inputs late by 1 s: re-sending progress {}", k, last_report);
             node.report(StatusState::kProgress, last_report);
           });

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <deque>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -85,14 +86,26 @@ int run(const NodeOptions& options) {
   }
 
   const long steps = sc.steps();
-  msg::PlantState last_state;
+  std::deque<msg::PlantState> recent;  // lockstep: re-sent while waiting (see Node::wait_until)
   auto publish = [&](long long k, double t) {
-    last_state = to_msg(plant->output(t, x), x, id, k, t);
-    last_state.sample_time_s(steady_now_s());
-    last_state.send_time_s(last_state.sample_time_s());
-    writer.write(last_state);
+    msg::PlantState m = to_msg(plant->output(t, x), x, id, k, t);
+    m.sample_time_s(steady_now_s());
+    m.send_time_s(m.sample_time_s());
+    writer.write(m);
+    if (lockstep) {
+      recent.push_back(m);
+      if (recent.size() > kLockstepResendHistory) recent.pop_front();
+    }
   };
   long resends = 0;
+  long long waiting_step = 0;
+  const auto resend = [&] {
+    if (++resends <= 5) {
+      spdlog::warn("step {}: no command from agent{} for 1 s: re-sending the last {} states", waiting_step, id,
+                   recent.size());
+    }
+    for (msg::PlantState& m : recent) writer.write(m);
+  };
   PlantInput u = PlantInput::Zero(input_dim);
   PlantRuntime runtime(scenario::make_command_link(sc, id), id, scenario::make_network_options(sc), input_dim);
   const std::vector<LinkEvent> link_events = scenario::make_link_events(sc);
@@ -110,10 +123,7 @@ int run(const NodeOptions& options) {
       publish(k, t);
       if (k == steps) break;
       msg::Command c;
-      const auto resend = [&] {
-        if (++resends <= 5) spdlog::warn("step {}: no command from agent{} for 1 s: re-sending state {}", k, id, k);
-        writer.write(last_state);
-      };
+      waiting_step = k;
       if (!node.wait_until([&] { return inbox.commands.count(k) != 0; }, options.step_timeout_s, resend)) {
         if (node.stop_requested()) return kExitOk;
         spdlog::error("step {}: no command from agent{} within {:.0f} s", k, id, options.step_timeout_s);
@@ -210,7 +220,8 @@ int run(const NodeOptions& options) {
                      {"latency_max_s", latency_s.max()}};
     write_stats(options.run_dir + "/logs/" + name + ".stats.json", j.dump());
   }
-  node.finish(steps);
+  waiting_step = steps + 1;
+  node.finish(steps, lockstep ? std::function<void()>(resend) : std::function<void()>());
   return kExitOk;
 }
 
