@@ -31,18 +31,6 @@ namespace {
 
 /// Loads and fully builds a scenario (so that core's own checks run too). Prints the error
 /// and returns false on bad input.
-bool load(const std::string& file, const std::vector<std::string>& overrides, Scenario& out) {
-  try {
-    out = scenario::load_scenario(file, overrides);
-    (void)scenario::make_sim_setup(out);  // core constructors validate what YAML cannot
-    return true;
-  } catch (const ScenarioError& e) {
-    std::fprintf(stderr, "formation: %s\n", e.what());
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "formation: %s: %s\n", file.c_str(), e.what());
-  }
-  return false;
-}
 
 void print_summary(const Summary& s, double wall_s, const fs::path& dir) {
   auto opt = [](const std::optional<double>& v) {
@@ -76,6 +64,19 @@ fs::path plot_script() {
 }
 
 }  // namespace
+
+bool load_checked(const std::string& file, const std::vector<std::string>& overrides, Scenario& out) {
+  try {
+    out = scenario::load_scenario(file, overrides);
+    (void)scenario::make_sim_setup(out);  // core constructors validate what YAML cannot
+    return true;
+  } catch (const ScenarioError& e) {
+    std::fprintf(stderr, "formation: %s\n", e.what());
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "formation: %s: %s\n", file.c_str(), e.what());
+  }
+  return false;
+}
 
 Summary simulate_to_dir(const Scenario& sc, const fs::path& dir, const std::string& command_line,
                         bool quiet) {
@@ -114,7 +115,7 @@ Summary simulate_to_dir(const Scenario& sc, const fs::path& dir, const std::stri
 
 int run_sim(const SimOptions& o) {
   Scenario sc;
-  if (!load(o.scenario, o.overrides, sc)) return kExitBadInput;
+  if (!load_checked(o.scenario, o.overrides, sc)) return kExitBadInput;
   if (sc.has_process_faults()) {
     std::fprintf(stderr, "formation: %s: faults: kill / restart events need processes: use "
                  "formation run --mode realtime\n", o.scenario.c_str());
@@ -144,7 +145,7 @@ int run_sim(const SimOptions& o) {
 int run_validate(const std::string& file, const std::vector<std::string>& overrides,
                  bool print_resolved) {
   Scenario sc;
-  if (!load(file, overrides, sc)) return kExitBadInput;
+  if (!load_checked(file, overrides, sc)) return kExitBadInput;
   if (print_resolved) {
     std::fputs(scenario::to_yaml(sc).c_str(), stdout);
   } else {
@@ -158,7 +159,7 @@ int run_validate(const std::string& file, const std::vector<std::string>& overri
 
 int run_graph(const std::string& file, const std::vector<std::string>& overrides) {
   Scenario sc;
-  if (!load(file, overrides, sc)) return kExitBadInput;
+  if (!load_checked(file, overrides, sc)) return kExitBadInput;
   const Eigen::MatrixXd& a = sc.adjacency;
   const Eigen::MatrixXd l = laplacian(a);
   const Eigen::VectorXd b = sc.pinning();

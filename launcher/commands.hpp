@@ -39,6 +39,11 @@ int run_catalog();
 /// tools/plot_compare.py on a `formation compare` directory.
 int run_compare_plot(const std::string& compare_dir);
 
+/// Loads a scenario and builds its simulator once (core constructors check what YAML cannot);
+/// prints the error and returns false for bad input.
+bool load_checked(const std::string& file, const std::vector<std::string>& overrides,
+                  scenario::Scenario& out);
+
 /// One in-process run of a validated scenario into a run directory (scenario.yaml,
 /// manifest.json, states.csv, metrics.csv, summary.json, links.csv), with a progress line
 /// on stderr unless quiet. Throws on I/O errors.

@@ -98,16 +98,17 @@ int run_compare(const CompareOptions& o) {
   }
   std::sort(files.begin(), files.end());
 
-  // Validate every scenario before running any.
+  // Validate (and build) every scenario before running any.
   std::vector<scenario::Scenario> scenarios;
   std::set<std::string> stems;
   for (const fs::path& f : files) {
-    try {
-      scenarios.push_back(scenario::load_scenario(f.string(), o.overrides));
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "formation compare: %s\n", e.what());
+    if (!stems.insert(f.stem().string()).second) {
+      std::fprintf(stderr, "formation compare: %s: two scenarios named %s (their runs would share runs/%s)\n",
+                   o.dir.c_str(), f.stem().c_str(), f.stem().c_str());
       return kExitBadInput;
     }
+    scenarios.emplace_back();
+    if (!load_checked(f.string(), o.overrides, scenarios.back())) return kExitBadInput;
     if (scenarios.back().has_process_faults()) {
       std::fprintf(
           stderr,
@@ -115,7 +116,6 @@ int run_compare(const CompareOptions& o) {
           f.c_str());
       return kExitBadInput;
     }
-    stems.insert(f.stem().string());
   }
 
   fs::path out;

@@ -247,6 +247,17 @@ TEST_F(FormationCli, CompareRunsEveryScenarioOfADirectory) {
   const Result bad = run({"compare", (tmp_ / "empty").string()});
   EXPECT_EQ(bad.exit_code, 2);
   expect_contains(bad.err, "no *.yaml scenario files");
+
+  // Every scenario is built before any runs: a factory's check fails the whole compare (exit 2).
+  const Result unstable = run({"compare", dir.string(), "--set", "robots.tracker.k_ref_1ps=[3000, 3000]",
+                               "--out", (tmp_ / "out2").string(), "--quiet"});
+  EXPECT_EQ(unstable.exit_code, 2);
+  expect_contains(unstable.err, "k_ref_1ps * dt_s = 3");
+  EXPECT_FALSE(fs::exists(tmp_ / "out2"));
+  fs::copy_file(dir / "a_mrac.yaml", dir / "a_mrac.yml");
+  const Result twice = run({"compare", dir.string(), "--quiet"});
+  EXPECT_EQ(twice.exit_code, 2);
+  expect_contains(twice.err, "two scenarios named a_mrac");
 }
 
 // A misspelled key must be reported by its own (misspelled) name.
