@@ -24,7 +24,8 @@ struct PlantKind {
 
 /// What a tracker factory gets: its own parameters, the plant's parameters as configured (a
 /// tracker uses the nominal ones and never the plant's perturbation/payload fields: the
-/// controller does not know them), the plant object, and the control period.
+/// controller does not know them), the plant object, and the control period. The references
+/// are valid only during make(): a factory copies what it keeps.
 struct TrackerContext {
   const ParamValues& params;
   const ParamValues& plant_params;  // empty for the seed-000 plants

@@ -32,8 +32,10 @@ struct TrackerInput {
 /// the consensus law drives: for single-integrator consensus the command is its desired
 /// velocity (m/s), for double-integrator consensus its desired acceleration (m/s^2).
 /// Reference trackers (the seeds' other controllers) follow TrackingReference instead.
-/// compute() is called once per control step, in step order; a tracker with internal state
-/// (observer, adaptation, integrators) advances it over that step. Each robot owns its tracker.
+/// compute() is called once per control step, in step order, except on steps where the robot
+/// halts (no valid input; the agent's virtual reference then holds too); a tracker with internal
+/// state (observer, adaptation, integrators) advances it over in.dt_s. Each robot owns its
+/// tracker.
 class Tracker {
  public:
   virtual ~Tracker() = default;
