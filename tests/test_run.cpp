@@ -299,43 +299,40 @@ TEST(FormationRun, NonFiniteCommandsAreDroppedAndCounted) {
   fs::remove_all(dir);
 }
 
+/// A realtime `formation run` of a config: it exits 0, the robots start more than
+/// min_max_formation_m off formation, and end within the bounds (realtime loops sample each
+/// other up to a period late; the loop still converges).
+void expect_realtime_converges(const std::string& config, int domain, const std::string& sets,
+                               double min_max_formation_m, double final_formation_m,
+                               double final_tracking_m) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/" + config + " --mode realtime --quiet --domain " +
+                   std::to_string(domain) + " " + sets + " --out " + dir + "/rt",
+               out),
+            0)
+      << out;
+  const auto s = summary(dir + "/rt");
+  EXPECT_EQ(s["mode"], "realtime");
+  EXPECT_GT(s["max_formation_error"].get<double>(), min_max_formation_m);
+  EXPECT_LT(s["final_formation_error"].get<double>(), final_formation_m);
+  EXPECT_LT(s["final_tracking_error"].get<double>(), final_tracking_m);
+  EXPECT_TRUE(s.contains("deadline_miss_ratio"));
+  EXPECT_GT(s["latency_p50_s"].get<double>(), 0.0);
+  fs::remove_all(dir);
+}
+
 // A catalogue tracker on the wall clock: ADP + DOB on slipping robots at 100 Hz (the compare
 // scenario at dt = 0.01 s), 15 s. `formation sim` ends at 1.6e-4 m formation, 6.4e-4 m tracking;
 // realtime sampling adds a little.
 TEST(FormationRun, RealtimeAdpDobFormationConverges) {
-  const std::string dir = temp_dir();
-  std::string out;
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/compare/00_adp_dob.yaml --mode realtime --quiet " +
-                   "--domain 167 --set time.dt_s=0.01 --set time.duration_s=15 --out " + dir + "/rt",
-               out),
-            0)
-      << out;
-  const auto s = summary(dir + "/rt");
-  EXPECT_EQ(s["mode"], "realtime");
-  EXPECT_GT(s["max_formation_error"].get<double>(), 0.3);
-  EXPECT_LT(s["final_formation_error"].get<double>(), 0.05);
-  EXPECT_LT(s["final_tracking_error"].get<double>(), 0.05);
-  fs::remove_all(dir);
+  expect_realtime_converges("compare/00_adp_dob.yaml", 167, "--set time.dt_s=0.01 --set time.duration_s=15",
+                            0.3, 0.05, 0.05);
 }
 
+// 20 s at 100 Hz in real time; the robots start 2.5 m off.
 TEST(FormationRun, RealtimeConvergesOnTheDefaultScenario) {
-  const std::string dir = temp_dir();
-  std::string out;
-  // 20 s at 100 Hz in real time; the robots start 2.5 m off.
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain 152 " +
-                   "--set time.duration_s=20 --out " + dir + "/rt",
-               out),
-            0)
-      << out;
-  const auto s = summary(dir + "/rt");
-  EXPECT_EQ(s["mode"], "realtime");
-  EXPECT_GT(s["max_formation_error"].get<double>(), 1.0);
-  // Realtime loops sample each other up to a period late; the loop still converges.
-  EXPECT_LT(s["final_formation_error"].get<double>(), 0.05);
-  EXPECT_LT(s["final_tracking_error"].get<double>(), 0.1);
-  EXPECT_TRUE(s.contains("deadline_miss_ratio"));
-  EXPECT_GT(s["latency_p50_s"].get<double>(), 0.0);
-  fs::remove_all(dir);
+  expect_realtime_converges("default.yaml", 152, "--set time.duration_s=20", 1.0, 0.05, 0.1);
 }
 
 TEST(FormationRun, TwentyAgentsFortyTwoProcessesConverge) {
