@@ -9,6 +9,7 @@ add_library(formation_core STATIC
   control/consensus.cpp
   control/tracker.cpp
   control/agent.cpp
+  control/realtime_policy.cpp
   metrics/metrics.cpp
   sim/simulator.cpp
   network/link_model.cpp

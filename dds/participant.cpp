@@ -1,6 +1,9 @@
 #include "dds/participant.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -33,6 +36,12 @@ const char* transport_name(Transport t) {
   }
   return "?";
 }
+
+std::string run_partition(const std::string& run_id) {
+  return run_id.empty() ? "formation" : "formation-" + run_id;
+}
+
+std::string run_user_data(const std::string& run_id) { return "formation-run=" + run_id; }
 
 int random_domain_id() {
   std::random_device rd;
@@ -69,15 +78,20 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
   qos.name(o.name);
   qos.transport().use_builtin_transports = false;
   auto& builtin = qos.wire_protocol().builtin;
-  builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(10, 0);
+  // Infinite lease: a remote participant's lease timer never fires, so the PDP.cpp:1140
+  // teardown race of Fast DDS 2.9.1 (timer callback vs. the peer's DATA(p[UD])) cannot happen.
+  // It is the remote's announced lease that arms the timer: every participant sets this.
+  builtin.discovery_config.leaseDuration = eprosima::fastrtps::c_TimeInfinite;
   builtin.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(1, 0);
+  const std::string user_data = run_user_data(o.run_id);
+  qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
 
   switch (o.transport) {
     case Transport::kShm: {
       auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
       // Room for the bursts of lockstep (the leader's window, the monitor's many readers): a
       // full segment or port queue drops datagrams that reliability must then repair.
-      shm->segment_size(16 * 1024 * 1024);
+      shm->segment_size(1024 * 1024);
       shm->port_queue_capacity(4096);
       qos.transport().user_transports.push_back(shm);
       break;
@@ -125,15 +139,45 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
   return qos;
 }
 
-Participant::Participant(const ParticipantOptions& options) : options_(options) {
+/// Records the run ids other participants announce in their user data.
+class Participant::DiscoveryListener : public fdds::DomainParticipantListener {
+ public:
+  explicit DiscoveryListener(std::string own) : own_(std::move(own)) {}
+  void on_participant_discovery(fdds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status != rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) return;
+    const auto& data = info.info.m_userData.data_vec();
+    const std::string text(data.begin(), data.end());
+    const std::string prefix = run_user_data("");
+    if (text.rfind(prefix, 0) != 0 || text == own_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    foreign_.insert(text.substr(prefix.size()));
+  }
+  std::set<std::string> foreign() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return foreign_;
+  }
+
+ private:
+  std::string own_;
+  mutable std::mutex mutex_;
+  std::set<std::string> foreign_;
+};
+
+Participant::Participant(const ParticipantOptions& options)
+    : options_(options), listener_(std::make_unique<DiscoveryListener>(run_user_data(options.run_id))) {
   if (options.domain_id < 0 || options.domain_id > 232) {
     throw std::invalid_argument("domain id must be in 0-232, got " + std::to_string(options.domain_id));
   }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  participant_ = factory->create_participant(options.domain_id, participant_qos(options));
+  participant_ = factory->create_participant(options.domain_id, participant_qos(options), listener_.get(),
+                                             fdds::StatusMask::none());
   if (participant_ == nullptr) throw std::runtime_error("cannot create the DDS participant");
-  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
+  pub_qos.partition().push_back(run_partition(options.run_id).c_str());
+  fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  sub_qos.partition().push_back(run_partition(options.run_id).c_str());
+  publisher_ = participant_->create_publisher(pub_qos);
+  subscriber_ = participant_->create_subscriber(sub_qos);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
     factory->delete_participant(participant_);
     throw std::runtime_error("cannot create the DDS publisher/subscriber");
@@ -145,6 +189,8 @@ Participant::~Participant() {
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
+
+std::set<std::string> Participant::foreign_runs() const { return listener_->foreign(); }
 
 fdds::Topic* Participant::make_topic(const std::string& name, fdds::TypeSupport type) {
   const std::string type_name = type.get_type_name();

@@ -17,6 +17,9 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
+#include <mutex>
+#include <set>
 #include <string>
 
 namespace formation::dds {
@@ -39,7 +42,16 @@ struct ParticipantOptions {
   /// This participant is that server (udp: listening on 127.0.0.1:discovery_port).
   bool is_discovery_server = false;
   int discovery_port = 0;
+  /// The run's identity. Every publisher and subscriber is in the partition run_partition(run_id)
+  /// and the participant announces run_user_data(run_id), so two runs on one domain never match
+  /// each other's endpoints (their participants still see each other: foreign_runs()).
+  std::string run_id;
 };
+
+/// "formation-<run_id>" ("formation" for an empty id): the partition of a run's endpoints.
+std::string run_partition(const std::string& run_id);
+/// "formation-run=<run_id>": the participant user data announcing a run.
+std::string run_user_data(const std::string& run_id);
 
 /// GUID prefix of the run's discovery server (Fast DDS's default for server id 0).
 inline constexpr const char* kDiscoveryServerPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
@@ -47,8 +59,15 @@ inline constexpr const char* kDiscoveryServerPrefix = "44.53.00.5f.45.50.52.4f.5
 /// Domain ids are 0-232 (Fast DDS port mapping); a random one unless the user gives one.
 int random_domain_id();
 
-/// Owns one DomainParticipant with one Publisher and one Subscriber; registers types and
-/// topics once. Torn down with delete_contained_entities() in the destructor.
+/// Owns one DomainParticipant with one Publisher and one Subscriber (both in the run's
+/// partition); registers types and topics once. Torn down with delete_contained_entities() in
+/// the destructor.
+///
+/// The participant lease is infinite (see participant_qos): Fast DDS 2.9.1 asserts in
+/// PDP.cpp:1140 when a remote participant's lease timer fires while that participant's
+/// "leaving" announcement is being processed, which happens at teardown with many
+/// participants. A crashed peer is then never dropped from discovery; the launcher supervises
+/// processes by PID, and writer liveliness (realtime) detects dead writers.
 class Participant {
  public:
   explicit Participant(const ParticipantOptions& options);
@@ -60,6 +79,10 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher() { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() { return subscriber_; }
   const ParticipantOptions& options() const { return options_; }
+
+  /// Run ids announced by the other participants seen on the domain that are not ours (another
+  /// `formation run` on the same domain id; isolated from this one by partition).
+  std::set<std::string> foreign_runs() const;
 
   /// The topic of that name, created on first use with type T's PubSubType.
   template <class PubSubType>
@@ -74,7 +97,9 @@ class Participant {
   eprosima::fastdds::dds::Topic* make_topic(const std::string& name,
                                             eprosima::fastdds::dds::TypeSupport type);
 
+  class DiscoveryListener;
   ParticipantOptions options_;
+  std::unique_ptr<DiscoveryListener> listener_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

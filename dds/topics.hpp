@@ -18,6 +18,5 @@ inline std::string robot_topic(int robot, const char* leaf) {
 inline std::string plant_state_topic(int robot) { return robot_topic(robot, "plant_state"); }
 inline std::string command_topic(int robot) { return robot_topic(robot, "command"); }
 inline std::string agent_state_topic(int robot) { return robot_topic(robot, "agent_state"); }
-inline std::string link_stats_topic(int robot) { return robot_topic(robot, "link_stats"); }
 
 }  // namespace formation::dds

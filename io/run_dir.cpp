@@ -58,14 +58,35 @@ std::FILE* open_or_throw(const fs::path& p) {
 
 /// Written to a temporary file and renamed over the target: a reader (another process of the
 /// run loading scenario.yaml) sees the old or the new file, never a half-written one.
-void write_text(const fs::path& p, const std::string& text) {
+template <class Write>
+void write_file(const fs::path& p, Write write) {
   const fs::path tmp = p.string() + ".tmp" + std::to_string(getpid());
   {
     std::ofstream out(tmp);
-    out << text;
+    write(out);
     if (!out) throw std::runtime_error("cannot write " + tmp.string());
   }
   fs::rename(tmp, p);
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  write_file(p, [&](std::ostream& out) { out << text; });
+}
+
+/// The manifest's "edges" value as nlohmann::json::dump(2) writes it under a top-level key,
+/// streamed: a complete graph of 1000 robots has a million edges, whose json tree would take
+/// over 100 MB.
+void write_edges(std::ostream& out, const std::vector<std::pair<int, int>>& edges) {
+  if (edges.empty()) {
+    out << "[]";
+    return;
+  }
+  out << '[';
+  for (std::size_t k = 0; k < edges.size(); ++k) {
+    out << (k ? ",\n" : "\n") << "    [\n      " << edges[k].first << ",\n      " << edges[k].second
+        << "\n    ]";
+  }
+  out << "\n  ]";
 }
 
 std::string host_name() {
@@ -108,10 +129,19 @@ RunRecorder::RunRecorder(fs::path dir, const scenario::Scenario& sc, const RunIn
                       {"state_names", info.state_names.at(i)}});
   }
   m["robots"] = robots;
-  nlohmann::json edges = nlohmann::json::array();
-  for (const auto& [i, j] : graph_edges(sc.adjacency)) edges.push_back({i, j});
-  m["edges"] = edges;
-  write_text(dir_ / "manifest.json", m.dump(2) + "\n");
+  m["edges"] = nlohmann::json::array();  // a placeholder: the edges are streamed into it
+  const std::string text = m.dump(2) + "\n";
+  // dump() escapes newlines inside strings, so this is the top-level key.
+  const std::string edges_key = "\n  \"edges\": ";
+  const std::size_t at = text.find(edges_key + "[]");
+  if (at == std::string::npos) throw std::logic_error("manifest.json: no edges key");
+  const std::size_t value_at = at + edges_key.size();
+  const auto edges = graph_edges(sc.adjacency);
+  write_file(dir_ / "manifest.json", [&](std::ostream& out) {
+    out.write(text.data(), static_cast<std::streamsize>(value_at));
+    write_edges(out, edges);
+    out << text.substr(value_at + 2);
+  });
 
   states_ = open_or_throw(dir_ / "states.csv");
   metrics_ = open_or_throw(dir_ / "metrics.csv");
@@ -167,26 +197,72 @@ void RunRecorder::record(const StepRecord& step, bool write_rows, bool applied) 
   std::fwrite(line_.data(), 1, line_.size(), metrics_);
 }
 
-LinkTotals write_links_csv(const fs::path& dir, const std::vector<LinkRow>& rows) {
-  std::ofstream out(dir / "links.csv");
-  out << "from,to,sent,delivered,dropped,delayed,delivery_ratio,age_mean_s,age_p50_s,age_p99_s\n";
-  LinkTotals t;
-  std::uint64_t sent = 0;
-  std::uint64_t delivered = 0;
-  double age_sum = 0.0;
-  for (const LinkRow& r : rows) {
-    const double ratio = r.sent ? static_cast<double>(r.delivered) / static_cast<double>(r.sent) : 1.0;
-    out << r.from << ',' << r.to << ',' << r.sent << ',' << r.delivered << ',' << r.dropped << ','
-        << r.delayed << ',' << format_double(ratio) << ',' << format_double(r.age_mean_s) << ','
-        << format_double(r.age_p50_s) << ',' << format_double(r.age_p99_s) << '\n';
-    sent += r.sent;
-    delivered += r.delivered;
-    age_sum += r.age_mean_s;
-    t.age_p99_s = std::max(t.age_p99_s, r.age_p99_s);
+namespace {
+
+/// links.csv, one row at a time, and the totals for summary.json.
+class LinksCsvWriter {
+ public:
+  explicit LinksCsvWriter(const fs::path& dir) : out_(dir / "links.csv") {
+    out_
+        << "from,to,sent,delivered,dropped,delayed,delivery_ratio,age_mean_s,age_p50_s,age_p99_s\n";
   }
-  if (sent) t.delivery_ratio = static_cast<double>(delivered) / static_cast<double>(sent);
-  if (!rows.empty()) t.age_mean_s = age_sum / static_cast<double>(rows.size());
-  return t;
+  void add(const LinkRow& r) {
+    const double ratio = r.sent ? static_cast<double>(r.delivered) / static_cast<double>(r.sent) : 1.0;
+    out_ << r.from << ',' << r.to << ',' << r.sent << ',' << r.delivered << ',' << r.dropped << ','
+         << r.delayed << ',' << format_double(ratio) << ',' << format_double(r.age_mean_s) << ','
+         << format_double(r.age_p50_s) << ',' << format_double(r.age_p99_s) << '\n';
+    sent_ += r.sent;
+    delivered_ += r.delivered;
+    age_sum_ += r.age_mean_s;
+    totals_.age_p99_s = std::max(totals_.age_p99_s, r.age_p99_s);
+    ++rows_;
+  }
+  LinkTotals totals() const {
+    LinkTotals t = totals_;
+    if (sent_) t.delivery_ratio = static_cast<double>(delivered_) / static_cast<double>(sent_);
+    if (rows_) t.age_mean_s = age_sum_ / static_cast<double>(rows_);
+    return t;
+  }
+
+ private:
+  std::ofstream out_;
+  LinkTotals totals_;
+  std::uint64_t sent_ = 0;
+  std::uint64_t delivered_ = 0;
+  double age_sum_ = 0.0;
+  std::size_t rows_ = 0;
+};
+
+/// The row of agent i's k-th in-link.
+LinkRow link_row(const AgentRuntime& a, int i, std::size_t k, double dt_s) {
+  const auto& link = a.neighbour_link(k);
+  const auto& c = link.counters();
+  return {a.in_neighbours()[k],
+          i,
+          c.sent,
+          c.delivered,
+          c.dropped,
+          c.delayed,
+          link.age_mean_steps() * dt_s,
+          static_cast<double>(link.age_percentile_steps(50)) * dt_s,
+          static_cast<double>(link.age_percentile_steps(99)) * dt_s};
+}
+
+}  // namespace
+
+LinkTotals write_links_csv(const fs::path& dir, const std::vector<LinkRow>& rows) {
+  LinksCsvWriter writer(dir);
+  for (const LinkRow& r : rows) writer.add(r);
+  return writer.totals();
+}
+
+LinkTotals write_links_csv(const fs::path& dir, const Simulator& sim, double dt_s) {
+  LinksCsvWriter writer(dir);
+  for (int i = 0; i < sim.robot_count(); ++i) {
+    const AgentRuntime& a = sim.agent_runtime(i);
+    for (std::size_t k = 0; k < a.in_neighbours().size(); ++k) writer.add(link_row(a, i, k, dt_s));
+  }
+  return writer.totals();
 }
 
 void add_link_totals(const fs::path& dir, const LinkTotals& t) {
@@ -207,11 +283,7 @@ std::vector<LinkRow> link_rows(const Simulator& sim, double dt_s) {
   for (int i = 0; i < sim.robot_count(); ++i) {
     const AgentRuntime& a = sim.agent_runtime(i);
     for (std::size_t k = 0; k < a.in_neighbours().size(); ++k) {
-      const auto& link = a.neighbour_link(k);
-      const auto& c = link.counters();
-      rows.push_back({a.in_neighbours()[k], i, c.sent, c.delivered, c.dropped, c.delayed,
-                      link.age_mean_steps() * dt_s, static_cast<double>(link.age_percentile_steps(50)) * dt_s,
-                      static_cast<double>(link.age_percentile_steps(99)) * dt_s});
+      rows.push_back(link_row(a, i, k, dt_s));
     }
   }
   return rows;

@@ -81,6 +81,9 @@ struct LinkTotals {
   double age_p99_s = 0.0;
 };
 LinkTotals write_links_csv(const std::filesystem::path& dir, const std::vector<LinkRow>& rows);
+/// The same for every in-link of a finished simulation, row by row (no row is kept: a complete
+/// graph of 1000 robots has a million links).
+LinkTotals write_links_csv(const std::filesystem::path& dir, const Simulator& sim, double dt_s);
 /// Adds delivery_ratio, age_mean_s, age_p99_s to RUN_DIR/summary.json.
 void add_link_totals(const std::filesystem::path& dir, const LinkTotals& totals);
 /// Rows of every in-link of a finished simulation.

@@ -4,12 +4,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <complex>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <stdexcept>
 
 #include "core/catalog.hpp"
@@ -63,11 +66,95 @@ fs::path plot_script() {
   return fs::path(FORMATION_SOURCE_DIR) / "tools" / "plot_run.py";
 }
 
+/// Bytes the kernel says a new process can have without swapping (MemAvailable); nothing if
+/// /proc/meminfo does not say.
+std::optional<double> available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  for (std::string line; std::getline(in, line);) {
+    double kib = 0.0;
+    if (std::sscanf(line.c_str(), "MemAvailable: %lf kB", &kib) == 1) return kib * 1024.0;
+  }
+  return std::nullopt;
+}
+
+/// A faulty configuration's longest delay and longest outage, in steps (what
+/// estimate_memory_bytes needs); a link down for good is down to the end of the run.
+void widen(SimSize& size, double delay_s, const std::vector<TimeWindow>& outages, double dt_s,
+           long steps) {
+  const auto to_steps = [&](double s) {
+    return static_cast<long>(
+        std::min(std::ceil(std::max(0.0, s) / dt_s), static_cast<double>(steps)));
+  };
+  double outage_s = 0.0;
+  for (const TimeWindow& w : outages) outage_s = std::max(outage_s, w.end_s - w.start_s);
+  size.in_flight_steps = std::max(size.in_flight_steps, to_steps(delay_s));
+  size.max_age_steps = std::max(size.max_age_steps, to_steps(delay_s) + to_steps(outage_s));
+}
+
+/// The size of a scenario's simulation: which links can be faulty (a default that applies to
+/// the kind, an override, a partition or a fault event of the kind makes every link of that
+/// kind count as faulty, an upper bound) and how long their delays and outages get.
+SimSize sim_size(const Scenario& sc) {
+  SimSize size;
+  size.robots = sc.robot_count;
+  size.steps = sc.steps();
+  const Eigen::MatrixXd& a = sc.adjacency;
+  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+    for (Eigen::Index j = 0; j < a.cols(); ++j) {
+      if (i != j && a(i, j) != 0.0) ++size.neighbour_links;
+    }
+  }
+  const scenario::NetworkConfig& net = sc.network;
+  const double dt = sc.dt_s;
+  const long steps = size.steps;
+  const bool defaults_faulty = !net.defaults.to_link_config().is_perfect();
+  if (defaults_faulty) {
+    widen(size, net.defaults.delay_s + net.defaults.jitter_s, net.defaults.outages, dt, steps);
+  }
+  for (const scenario::LinkOverride& o : net.links) {
+    widen(size, o.fault.delay_s + o.fault.jitter_s, o.fault.outages, dt, steps);
+  }
+  for (const scenario::Partition& p : net.partitions) {
+    widen(size, 0.0, {{p.start_s, p.end_s}}, dt, steps);
+  }
+  for (const scenario::FaultEvent& f : sc.faults) {
+    if (!f.link) continue;
+    const double down_s = f.link->down.value_or(false) ? sc.duration_s : 0.0;
+    const double delay_s = f.link->delay_s.value_or(0.0) + f.link->jitter_s.value_or(0.0);
+    widen(size, delay_s, {{0.0, down_s}}, dt, steps);
+  }
+  for (const std::string kind : {"neighbour", "leader", "plant", "command"}) {
+    bool faulty =
+        (defaults_faulty && net.applies(kind)) || (kind == "neighbour" && !net.partitions.empty());
+    for (const scenario::LinkOverride& o : net.links) faulty = faulty || o.kind == kind;
+    for (const scenario::FaultEvent& f : sc.faults) {
+      faulty = faulty || (f.link && (f.link->kind == kind || f.link->kind == "all"));
+    }
+    if (faulty) size.faulty_links += kind == "neighbour" ? size.neighbour_links : size.robots;
+  }
+  return size;
+}
+
 }  // namespace
+
+bool memory_fits(const Scenario& sc) {
+  const std::optional<double> available = available_memory_bytes();
+  if (!available) return true;
+  const SimSize size = sim_size(sc);
+  const double needed = estimate_memory_bytes(size);
+  if (needed <= *available) return true;
+  std::fprintf(
+      stderr,
+      "formation: %s: estimated memory %.1f GB for %ld robots and %ld links exceeds the %.1f GB "
+      "available (MemAvailable in /proc/meminfo)\n",
+      sc.file.c_str(), needed / 1e9, size.robots, size.neighbour_links, *available / 1e9);
+  return false;
+}
 
 bool load_checked(const std::string& file, const std::vector<std::string>& overrides, Scenario& out) {
   try {
     out = scenario::load_scenario(file, overrides);
+    if (!memory_fits(out)) return false;  // before building it
     (void)scenario::make_sim_setup(out);  // core constructors validate what YAML cannot
     return true;
   } catch (const ScenarioError& e) {
@@ -108,7 +195,7 @@ Summary simulate_to_dir(const Scenario& sc, const fs::path& dir, const std::stri
   recorder.record(sim.final_record(), true, false);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const Summary summary = recorder.finish(wall);
-  io::add_link_totals(dir, io::write_links_csv(dir, io::link_rows(sim, sc.dt_s)));
+  io::add_link_totals(dir, io::write_links_csv(dir, sim, sc.dt_s));
   if (!quiet) print_summary(summary, wall, dir);
   return summary;
 }

@@ -39,8 +39,14 @@ int run_catalog();
 /// tools/plot_compare.py on a `formation compare` directory.
 int run_compare_plot(const std::string& compare_dir);
 
-/// Loads a scenario and builds its simulator once (core constructors check what YAML cannot);
-/// prints the error and returns false for bad input.
+/// Refuses a scenario whose estimated memory (formation::estimate_memory_bytes) exceeds what
+/// the machine has available (MemAvailable in /proc/meminfo): prints the estimate and returns
+/// false. True when it fits or the machine does not say.
+bool memory_fits(const scenario::Scenario& scenario);
+
+/// Loads a scenario, refuses it if it does not fit in memory (memory_fits) and builds its
+/// simulator once (core constructors check what YAML cannot); prints the error and returns
+/// false for bad input.
 bool load_checked(const std::string& file, const std::vector<std::string>& overrides,
                   scenario::Scenario& out);
 

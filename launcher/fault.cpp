@@ -2,14 +2,15 @@
 
 #include <chrono>
 #include <cstdio>
+#include <set>
 #include <thread>
 
 #include "dds/endpoint.hpp"
-#include "dds/node.hpp"
 #include "dds/participant.hpp"
 #include "dds/topics.hpp"
 #include "formationPubSubTypes.h"
 #include "launcher/commands.hpp"
+#include "process/node.hpp"
 #include "scenario/fault.hpp"
 
 namespace formation::cli {
@@ -45,14 +46,40 @@ int run_fault(const FaultOptions& o) {
     return kExitBadInput;
   }
 
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
   dds::ParticipantOptions po;
   po.domain_id = o.domain;
   po.transport = dds::parse_transport(o.transport);
   po.name = "formation-fault";
+  po.run_id = o.run_id;
+  if (po.run_id.empty()) {
+    // Find the run: the participants of a run announce its id (runs are isolated by it).
+    po.run_id = "formation-fault-probe";
+    dds::Participant probe(po);
+    std::set<std::string> runs;
+    auto settle = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() < deadline) {
+      const auto seen = probe.foreign_runs();
+      if (seen.size() != runs.size()) {
+        runs = seen;
+        settle = std::chrono::steady_clock::now();
+      }
+      if (!runs.empty() && std::chrono::steady_clock::now() - settle > std::chrono::milliseconds(500)) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (runs.size() != 1) {
+      std::string list;
+      for (const auto& r : runs) list += " " + r;
+      std::fprintf(stderr, "formation fault: %s on domain %d (%s) within %.0f s; give --run-id%s\n",
+                   runs.empty() ? "no run found" : "several runs found", o.domain, o.transport.c_str(), o.timeout_s,
+                   runs.empty() ? "" : (":" + list).c_str());
+      return runs.empty() ? kExitFailure : kExitBadInput;
+    }
+    po.run_id = *runs.begin();
+  }
   dds::Participant participant(po);
   dds::Writer<msg::ControlPubSubType> writer(participant, dds::control_topic(), dds::control_qos(2048));
   // Every process of a run reads the control topic: wait for them to match (bounded).
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
   int matched = 0;
   auto settle = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() < deadline) {
@@ -65,21 +92,22 @@ int run_fault(const FaultOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (matched == 0) {
-    std::fprintf(stderr, "formation fault: no run found on domain %d (%s) within %.0f s\n", o.domain,
-                 o.transport.c_str(), o.timeout_s);
+    std::fprintf(stderr, "formation fault: no process of run %s on domain %d (%s) within %.0f s\n",
+                 po.run_id.c_str(), o.domain, o.transport.c_str(), o.timeout_s);
     return kExitFailure;
   }
   msg::Control c;
   c.robot_id(dds::kLeaderId);
-  c.kind(static_cast<std::uint32_t>(dds::ControlKind::kFault));
-  c.send_time_s(dds::steady_now_s());
+  c.kind(static_cast<std::uint32_t>(process::ControlKind::kFault));
+  c.send_time_s(process::steady_now_s());
   c.text(f.to_text());
   if (!writer.write(c)) {
     std::fprintf(stderr, "formation fault: the middleware refused the command\n");
     return kExitFailure;
   }
   writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
-  std::printf("formation fault: sent to %d processes on domain %d: %s\n", matched, o.domain, f.describe().c_str());
+  std::printf("formation fault: sent to %d processes of run %s on domain %d: %s\n", matched, po.run_id.c_str(),
+              o.domain, f.describe().c_str());
   return kExitOk;
 }
 

@@ -7,6 +7,7 @@ namespace formation::cli {
 
 struct FaultOptions {
   int domain = -1;
+  std::string run_id;  // empty: the only run found on the domain
   std::string transport = "shm";
   std::string link = "all";  // FROM-TO (neighbour link FROM -> TO) | all
   std::string kind = "neighbour";

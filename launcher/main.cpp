@@ -51,6 +51,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   run_cmd->add_option("--step-timeout", run.step_timeout_s, "Lockstep: seconds a process waits for one step's inputs")
       ->check(CLI::PositiveNumber);
+  run_cmd->add_option("--test-lose-state", run.test_lose_state,
+                      "Test only (lockstep): AGENT:STEP, that agent does not write its agent_state of that step "
+                      "once, as if the transport had lost it (exercises the re-send)");
 
   cli::SweepOptions sweep;
   bool sweep_no_plot = false;
@@ -78,6 +81,9 @@ int main(int argc, char** argv) {
   auto* fault_cmd = app.add_subcommand(
       "fault", "Inject a link fault into a running `formation run` (applied from the agents' next step)");
   fault_cmd->add_option("--domain", fault.domain, "DDS domain id of the run")->required()->check(CLI::Range(0, 232));
+  fault_cmd->add_option("--run-id", fault.run_id,
+                        "The run's id (printed by `formation run`, in its summary.json); default: the one run "
+                        "found on the domain");
   fault_cmd->add_option("--transport", fault.transport, "Transport of the run: shm | udp")
       ->check(CLI::IsMember({"shm", "udp"}));
   fault_cmd->add_option("--link", fault.link, "FROM-TO: the neighbour link FROM -> TO (robot indices), or all");

@@ -22,6 +22,7 @@ struct RunOptions {
   double match_timeout_s = 60.0;
   double step_timeout_s = 30.0;
   std::string command_line;
+  std::string test_lose_state;  // "I:K": agent I skips writing its state of step K once
 };
 
 int run_distributed(const RunOptions& options);

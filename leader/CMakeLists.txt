@@ -1,2 +1,2 @@
-add_executable(formation-leader main.cpp)
-target_link_libraries(formation-leader PRIVATE formation_dds formation_scenario formation_core)
+add_executable(formation-leader leader.cpp)
+target_link_libraries(formation-leader PRIVATE formation_process formation_dds formation_scenario formation_core)

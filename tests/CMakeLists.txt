@@ -17,6 +17,7 @@ formation_add_test(test_trackers test_trackers.cpp)
 formation_add_test(test_consensus test_consensus.cpp)
 formation_add_test(test_metrics test_metrics.cpp)
 formation_add_test(test_network test_network.cpp)
+formation_add_test(test_link_memory test_link_memory.cpp)
 # The seeds' controllers and their papers' claims (one file per seed).
 formation_add_test(test_seed000 test_seed000.cpp)
 formation_add_test(test_seed001 test_seed001.cpp)
@@ -35,6 +36,11 @@ add_dependencies(test_cli formation)
 add_test(NAME plot_script COMMAND /usr/bin/python3 -m unittest -v test_plot_run
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools)
 set_tests_properties(plot_script PROPERTIES TIMEOUT 300)
+
+# The process layer without DDS: realtime stale-input policy, mailbox, re-send history.
+formation_add_test(test_process test_process.cpp)
+target_include_directories(test_process PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(test_process PRIVATE nlohmann_json::nlohmann_json)
 
 # DDS: loopback-only proof of the transport profiles.
 formation_add_test(test_dds test_dds.cpp)

@@ -1,8 +1,10 @@
 // Smoke and behaviour tests of the `formation` executable: help, validate, scenario errors
 // (exit 2, file:line and key path, no run directory), the run directory written by `sim`,
-// determinism, --set, `graph` and `plot`.
+// determinism, --set, memory (a million links; refusing what cannot fit), `graph` and `plot`.
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -12,8 +14,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -144,6 +146,29 @@ class FormationCli : public ::testing::Test {
     EXPECT_FALSE(fs::exists(base));
     EXPECT_NE(r.err.find("formation: "), std::string::npos) << r.err;
     return r;
+  }
+
+  /// Runs formation with args from the source directory, output discarded; returns its exit
+  /// code and sets its peak resident set size (KiB, from wait4).
+  int run_measured(const std::vector<std::string>& args, long* max_rss_kib) {
+    std::vector<std::string> argv_text = {kFormation.string()};
+    argv_text.insert(argv_text.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argv_text) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      const int null = open("/dev/null", O_WRONLY);
+      dup2(null, 1);
+      dup2(null, 2);
+      if (chdir(kSourceDir.c_str()) == 0) execv(argv[0], argv.data());
+      _exit(127);
+    }
+    int status = 0;
+    rusage usage{};
+    if (pid < 0 || wait4(pid, &status, 0, &usage) != pid) return -1;
+    *max_rss_kib = usage.ru_maxrss;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
 
   fs::path tmp_;
@@ -394,6 +419,57 @@ TEST_F(FormationCli, OutOnAnExistingRunIsRefused) {
   expect_contains(r.err, dir.string());
   expect_contains(r.err, "already holds a run");
   EXPECT_EQ(read_text(dir / "states.csv"), states);
+}
+
+// --- memory: a million links, and a scenario that cannot fit -----------------------------------
+
+/// --set overrides that make configs/default.yaml a 1000-robot complete graph (999000 links)
+/// of single integrators on a circle, for `duration_s`; dt = 1 ms keeps dt (n + kp) < 2, the
+/// loop stable.
+std::vector<std::string> complete_graph_1000(const std::string& duration_s) {
+  const std::vector<std::string> overrides = {
+      "robots.count=1000",       "robots.plant={model: single_integrator}",
+      "robots.tracker=direct",   "consensus={order: single, kp: 1.0}",
+      "formation.shape=polygon", "robots.initial={layout: circle, radius_m: 20}",
+      "formation.radius_m=10",   "graph.topology=complete",
+      "time.dt_s=0.001",         "time.duration_s=" + duration_s};
+  std::vector<std::string> args;
+  for (const std::string& o : overrides) args.insert(args.end(), {"--set", o});
+  return args;
+}
+
+const fs::path kDefault = kSourceDir / "configs" / "default.yaml";
+
+TEST_F(FormationCli, SimOfA1000RobotCompleteGraphStaysUnderOneGibibyte) {
+  const fs::path dir = tmp_ / "complete1000";
+  std::vector<std::string> args = {"sim", kDefault.string(), "--out", dir.string(), "--quiet"};
+  for (const std::string& a : complete_graph_1000("0.005")) args.push_back(a);
+  long max_rss_kib = 0;
+  ASSERT_EQ(run_measured(args, &max_rss_kib), 0);
+  EXPECT_LT(max_rss_kib, 1024L * 1024) << "peak RSS " << max_rss_kib << " KiB";
+  const nlohmann::json summary = read_json(dir / "summary.json");
+  EXPECT_EQ(summary["steps"], 5);
+  EXPECT_LT(summary["final_formation_error"].get<double>(),
+            summary["max_formation_error"].get<double>());
+  const std::string links = read_text(dir / "links.csv");
+  EXPECT_EQ(std::count(links.begin(), links.end(), '\n'), 1 + 1000 * 999);  // header + every link
+  EXPECT_EQ(read_json(dir / "manifest.json")["edges"].size(), 1000u * 999);
+}
+
+TEST_F(FormationCli, ScenarioThatDoesNotFitInMemoryIsRefusedBeforeAnyOutput) {
+  // 100 s of delay at dt = 1 ms: 100000 messages in flight on each of 999000 links, terabytes.
+  std::vector<std::string> huge = complete_graph_1000("200");
+  huge.insert(huge.end(), {"--set", "network.delay_s=100"});
+  const Result r = expect_rejected(kDefault, huge);
+  expect_contains(r.err, "estimated memory");
+  expect_contains(r.err, "for 1000 robots and 999000 links exceeds the");
+  expect_contains(r.err, "GB available");
+
+  std::vector<std::string> validate = {"validate", kDefault.string()};
+  validate.insert(validate.end(), huge.begin(), huge.end());
+  const Result v = run(validate);
+  EXPECT_EQ(v.exit_code, 2);
+  expect_contains(v.err, "estimated memory");
 }
 
 // --- graph and plot ---------------------------------------------------------------------------

@@ -54,6 +54,9 @@ int sh(const std::string& cmd, std::string& output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+/// "r0", "r1", ... (a name per concurrent run).
+std::string run_name(std::size_t r) { return std::string(1, 'r') + std::to_string(r); }
+
 /// Starts `sh -c cmd` in the background (a `formation run` the test acts on while it runs).
 pid_t start_shell(const std::string& cmd) {
   const pid_t pid = fork();
@@ -127,28 +130,29 @@ TEST(FormationRun, LockstepEqualsSimMixedTrackersSixRobots) {
   expect_same_as_sim("compare/11_mixed_six.yaml", 165, "shm", "--set time.duration_s=1.5");
 }
 
-// A reliable sample that the transport loses is re-sent: agent2 skips writing its state of
-// step 50 (test hook), its neighbours re-send theirs and agent2 re-sends its own after 1 s of
-// waiting, and the run still equals `formation sim` byte for byte.
+// A reliable sample that the transport loses is recovered: agent2 skips writing its state of
+// step 50 (--test-lose-state), its neighbours ask for it, and the run still equals
+// `formation sim` byte for byte.
 TEST(FormationRun, LockstepRecoversALostSampleByResending) {
   const std::string dir = temp_dir();
   std::string out;
   const std::string sets = " --quiet --set time.duration_s=2 --out " + dir;
   ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/default.yaml" + sets + "/sim", out), 0) << out;
-  ASSERT_EQ(sh("FORMATION_TEST_LOSE_STATE=2:50 " + kBin + "/formation run " + kSrc + "/configs/default.yaml" + sets +
-                   "/run --domain 166",
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/default.yaml" + sets +
+                   "/run --domain 166 --test-lose-state 2:50",
                out),
             0)
       << out;
   EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/run/states.csv"));
   EXPECT_EQ(read_file(dir + "/sim/metrics.csv"), read_file(dir + "/run/metrics.csv"));
   EXPECT_NE(read_file(dir + "/run/logs/agent2.log").find("state 50 not written"), std::string::npos);
-  long resends = 0;
-  for (int i = 0; i < 4; ++i) {
-    const auto stats = nlohmann::json::parse(read_file(dir + "/run/logs/agent" + std::to_string(i) + ".stats.json"));
-    resends += stats["lockstep_resends"].get<long>();
-  }
-  EXPECT_GE(resends, 1);
+  // Recovered by a resend request (its neighbours asked agent2 for exactly that state within
+  // 50 ms), well before the 1 s fallback of re-sending everything; summary.json counts it.
+  const auto s = summary(dir + "/run");
+  EXPECT_GE(s["lockstep_resent_on_request"].get<long>(), 1);
+  EXPECT_GE(s["process_counters"]["agent2"]["resent_on_request"].get<long>(), 1);
+  EXPECT_GE(s["lockstep_resend_requests"].get<long>(), 1);
+  EXPECT_LT(s["max_step_wall_s"].get<double>(), 0.9);
   fs::remove_all(dir);
 }
 
@@ -270,6 +274,17 @@ TEST(FormationRun, NonFiniteCommandsAreDroppedAndCounted) {
     formation::dds::ParticipantOptions po;
     po.domain_id = domain;
     po.name = "rogue";
+    po.run_id = "rogue-probe";
+    {
+      // The run's id, as its participants announce it (a writer outside the run matches nobody).
+      formation::dds::Participant probe(po);
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+      while (probe.foreign_runs().empty() && std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      ASSERT_EQ(probe.foreign_runs().size(), 1u);
+      po.run_id = *probe.foreign_runs().begin();
+    }
     formation::dds::Participant rogue(po);
     formation::dds::Writer<formation::msg::CommandPubSubType> w(
         rogue, formation::dds::command_topic(0), formation::dds::realtime_qos(0.03, 0.5));
@@ -434,6 +449,100 @@ TEST(FormationRun, SweepWithTheRunEngineEqualsTheSimEngine) {
   // Resuming a finished sweep runs nothing and writes the same table.
   ASSERT_EQ(sh(kBin + "/formation sweep " + args + "--out " + dir + "/sim", out), 0) << out;
   EXPECT_EQ(a, read_file(dir + "/sim/sweep.csv"));
+  fs::remove_all(dir);
+}
+
+// Two different runs on one domain at once (two users on one lab server): each is isolated by
+// its run id, equals its own `formation sim`, and says it saw the other.
+TEST(FormationRun, TwoRunsOnOneDomainAreIsolated) {
+  const std::string dir = temp_dir();
+  const std::string domain = "168";
+  const std::vector<std::string> configs = {"default.yaml", "seed000_triangle_line.yaml"};
+  std::vector<pid_t> launchers;
+  for (std::size_t r = 0; r < configs.size(); ++r) {
+    const std::string name = run_name(r);
+    launchers.push_back(start_shell(kBin + "/formation run " + kSrc + "/configs/" + configs[r] +
+                                    " --quiet --set time.duration_s=10 --domain " + domain + " --out " + dir + "/" +
+                                    name + " > " + dir + "/" + name + ".txt 2>&1"));
+  }
+  for (std::size_t r = 0; r < configs.size(); ++r) {
+    int status = 0;
+    ASSERT_EQ(waitpid(launchers[r], &status, 0), launchers[r]);
+    const std::string name = run_name(r);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read_file(dir + "/" + name + ".txt");
+  }
+  for (std::size_t r = 0; r < configs.size(); ++r) {
+    const std::string name = run_name(r);
+    std::string out;
+    ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + configs[r] + " --quiet --set time.duration_s=10 --out " +
+                     dir + "/sim" + name,
+                 out),
+              0)
+        << out;
+    EXPECT_EQ(read_file(dir + "/sim" + name + "/states.csv"), read_file(dir + "/" + name + "/states.csv")) << name;
+    EXPECT_EQ(read_file(dir + "/sim" + name + "/metrics.csv"), read_file(dir + "/" + name + "/metrics.csv")) << name;
+    EXPECT_EQ(read_file(dir + "/sim" + name + "/links.csv"), read_file(dir + "/" + name + "/links.csv")) << name;
+    const auto s = summary(dir + "/" + name);
+    const auto other = summary(dir + "/" + run_name(1 - r));
+    ASSERT_TRUE(s.contains("foreign_runs_seen")) << name << ": " << read_file(dir + "/" + name + ".txt");
+    EXPECT_EQ(s["foreign_runs_seen"], nlohmann::json::array({other["run_id"]})) << name;
+    EXPECT_NE(read_file(dir + "/" + name + ".txt").find("another run (" + other["run_id"].get<std::string>()),
+              std::string::npos);
+  }
+  fs::remove_all(dir);
+}
+
+// One truth for counters: an agent SIGKILLed in a realtime run; the run's final counter line
+// (the sum of what every process reported, the dead agent's last report included) equals
+// summary.json, and no progress line ever showed more.
+TEST(FormationRun, PrintedCountersAgreeWithTheSummaryAfterAProcessDied) {
+  const std::string dir = temp_dir();
+  const std::string domain = "169";
+  const pid_t launcher = start_shell(kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime " +
+                                     "--set time.duration_s=8 --domain " + domain + " --out " + dir +
+                                     "/c > " + dir + "/out.txt 2>&1");
+  ASSERT_GE(launcher, 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::vector<pid_t> agent;
+  while (std::chrono::steady_clock::now() < deadline) {
+    agent = processes_with({"formation-agent", "--domain " + domain, "--id 2"});
+    std::error_code ec;
+    if (!agent.empty() && fs::exists(dir + "/c/metrics.csv") && fs::file_size(dir + "/c/metrics.csv", ec) > 20000) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(agent.size(), 1u);
+  ASSERT_EQ(kill(agent[0], SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
+  const std::string out = read_file(dir + "/out.txt");
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  const auto s = summary(dir + "/c");
+  ASSERT_TRUE(s["process_counters"].contains("agent2")) << s.dump(1);  // its last report
+  long misses = -1, halted = -1, drops = -1, resends = -1;
+  long max_misses = 0, max_halted = 0;
+  std::stringstream lines(out);
+  std::string line;
+  while (std::getline(lines, line)) {
+    long a = 0, b = 0, c = 0, d = 0;
+    if (std::sscanf(line.c_str(), "final: deadline misses %ld halted steps %ld link drops %ld re-sends %ld", &a, &b,
+                    &c, &d) == 4) {
+      misses = a, halted = b, drops = c, resends = d;
+    }
+    const auto at = line.find("deadline misses ");
+    if (line.rfind("t ", 0) == 0 && at != std::string::npos &&
+        std::sscanf(line.c_str() + at, "deadline misses %ld halted steps %ld", &a, &b) == 2) {
+      max_misses = std::max(max_misses, a);
+      max_halted = std::max(max_halted, b);
+    }
+  }
+  ASSERT_GE(misses, 0) << out;
+  EXPECT_EQ(misses, s["deadline_misses"].get<long>());
+  EXPECT_EQ(halted, s["halted_steps"].get<long>());
+  EXPECT_EQ(drops, s["link_dropped"].get<long>());
+  EXPECT_EQ(resends, s["lockstep_resends"].get<long>());
+  EXPECT_LE(max_misses, misses);
+  EXPECT_LE(max_halted, halted);
+  EXPECT_GT(halted, 0);  // plant2 halted once its agent was gone
   fs::remove_all(dir);
 }
 

@@ -7,22 +7,28 @@
 namespace formation {
 
 AgentRuntime::AgentRuntime(int id, std::unique_ptr<AgentController> agent,
-                           std::vector<int> in_neighbours, std::vector<double> weights,
-                           const Links& links, const NetworkOptions& options, int input_dim)
+                           std::vector<int> in_neighbours, std::vector<double> weights, Links links,
+                           const NetworkOptions& options, int input_dim)
     : id_(id),
       agent_(std::move(agent)),
       neighbours_(std::move(in_neighbours)),
       weights_(std::move(weights)),
       options_(options),
-      leader_link_(LinkModel(links.leader, options.seed, link_id(LinkKind::kLeader, -1, id)), options.dt_s),
-      plant_link_(LinkModel(links.plant, options.seed, link_id(LinkKind::kPlantToAgent, id, id)), options.dt_s) {
+      leader_link_(
+          LinkModel(std::move(links.leader), options.seed, link_id(LinkKind::kLeader, -1, id)),
+          options.dt_s),
+      plant_link_(
+          LinkModel(std::move(links.plant), options.seed, link_id(LinkKind::kPlantToAgent, id, id)),
+          options.dt_s) {
   if (neighbours_.size() != weights_.size() || neighbours_.size() != links.neighbours.size()) {
     throw std::invalid_argument("AgentRuntime: in-neighbours, weights and links differ in size");
   }
+  neighbour_links_.reserve(neighbours_.size());
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     const int from = options.symmetric_links ? std::min(neighbours_[k], id) : neighbours_[k];
     const int to = options.symmetric_links ? std::max(neighbours_[k], id) : id;
-    neighbour_links_.emplace_back(LinkModel(links.neighbours[k], options.seed, link_id(LinkKind::kNeighbour, from, to)),
+    neighbour_links_.emplace_back(LinkModel(std::move(links.neighbours[k]), options.seed,
+                                            link_id(LinkKind::kNeighbour, from, to)),
                                   options.dt_s);
   }
   terms_.reserve(neighbours_.size());
@@ -116,6 +122,15 @@ int AgentRuntime::reconfigure(const LinkChange& change) {
   apply(plant_link_, "plant", id_);
   for (std::size_t k = 0; k < neighbour_links_.size(); ++k) apply(neighbour_links_[k], "neighbour", neighbours_[k]);
   return changed;
+}
+
+std::size_t AgentRuntime::link_memory_bytes() const {
+  std::size_t bytes = leader_link_.memory_bytes() + plant_link_.memory_bytes();
+  for (const auto& link : neighbour_links_) bytes += link.memory_bytes();
+  bytes += (neighbour_links_.capacity() - neighbour_links_.size()) * sizeof(StepLink<AgentShared>);
+  bytes += neighbours_.capacity() * sizeof(int) + weights_.capacity() * sizeof(double) +
+           terms_.capacity() * sizeof(NeighbourTerm);
+  return bytes;
 }
 
 int PlantRuntime::reconfigure(const LinkChange& change) {

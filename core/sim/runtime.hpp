@@ -48,7 +48,54 @@ struct NetworkOptions {
   bool symmetric_links = false;
 };
 
-/// One directed link's receive side in steps.
+/// Age of information in steps, as a histogram capped at kBins - 1 steps (the last bin holds
+/// every older age). The bins grow to the largest age recorded, never past kBins: a perfect
+/// link, whose every age is 0, holds no bins at all.
+class AgeHistogram {
+ public:
+  static constexpr std::size_t kBins = 4096;
+
+  void record(long age) {
+    const auto bin = static_cast<std::size_t>(std::clamp<long>(age, 0, kBins - 1));
+    if (bin >= bins_.size() && bin > 0) {
+      const bool all_zero = bins_.empty();
+      // Doubling, but never past kBins: the bins stay bounded at kBins counts.
+      if (bin >= bins_.capacity()) {
+        bins_.reserve(std::min(kBins, std::max(bin + 1, 2 * bins_.capacity())));
+      }
+      bins_.resize(bin + 1, 0);
+      if (all_zero) bins_[0] = static_cast<std::uint64_t>(count_);
+    }
+    if (!bins_.empty()) ++bins_[bin];
+    sum_ += age;
+    ++count_;
+  }
+  /// Nearest rank over the recorded ages, p in [0, 100]; 0 before any.
+  long percentile(double p) const {
+    const auto total = static_cast<std::uint64_t>(count_);
+    if (total == 0) return 0;
+    const auto rank = static_cast<std::uint64_t>(std::ceil(p / 100.0 * static_cast<double>(total)));
+    const std::uint64_t wanted = std::max<std::uint64_t>(rank, 1);
+    if (bins_.empty()) return wanted <= total ? 0 : static_cast<long>(kBins - 1);
+    std::uint64_t seen = 0;
+    for (std::size_t a = 0; a < bins_.size(); ++a) {
+      seen += bins_[a];
+      if (seen >= wanted) return static_cast<long>(a);
+    }
+    return static_cast<long>(kBins - 1);
+  }
+  double mean() const { return count_ ? static_cast<double>(sum_) / count_ : 0.0; }
+  /// Heap bytes of the bins (at most kBins * 8).
+  std::size_t heap_bytes() const { return bins_.capacity() * sizeof(std::uint64_t); }
+
+ private:
+  std::vector<std::uint64_t> bins_;  // bins_[a]: how many ages a; empty while every age was 0
+  long long sum_ = 0;
+  long long count_ = 0;
+};
+
+/// One directed link's receive side in steps. A perfect link owns no heap memory: nothing is
+/// ever pending and its age histogram stays empty (memory_bytes()).
 template <class T>
 class StepLink {
  public:
@@ -60,15 +107,12 @@ class StepLink {
   /// Offers the message of step k. Returns false if the link loses it.
   bool offer(long k, const T& message) {
     ++counters_.sent;
-    if (k == 0 && use_initial_) initial_ = Item{0, message};
+    if (k == 0 && use_initial_ && !delivered_any_) newest_ = Item{0, message};
     if (pending_.empty() && model_.config().is_perfect()) {
       // Fast path, same outcome as below: a perfect link delivers at the send step (nothing
       // is pending, so no earlier message can arrive after it).
       ++counters_.delivered;
-      if (!newest_ || k > newest_->step) {
-        newest_ = Item{k, message};
-        fresh_ = true;
-      }
+      if (take_if_newer(Item{k, message})) fresh_ = true;
       return true;
     }
     const LinkDecision d = model_.decide(static_cast<std::uint64_t>(k), static_cast<double>(k) * dt_);
@@ -86,29 +130,24 @@ class StepLink {
   const T* newest_at(long k, bool* fresh = nullptr) {
     bool got = fresh_;
     fresh_ = false;
-    for (auto it = pending_.begin(); it != pending_.end();) {
-      if (it->first <= k) {
+    // Delivers in offer order and keeps the rest in order, in one pass.
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < pending_.size(); ++i) {
+      auto& [due, item] = pending_[i];
+      if (due <= k) {
         ++counters_.delivered;
-        if (it->first > it->second.step) ++counters_.delayed;
-        if (!newest_ || it->second.step > newest_->step) {
-          newest_ = it->second;
-          got = true;
-        }
-        it = pending_.erase(it);
+        if (due > item.step) ++counters_.delayed;
+        if (take_if_newer(item)) got = true;
       } else {
-        ++it;
+        if (kept != i) pending_[kept] = std::move(pending_[i]);
+        ++kept;
       }
     }
+    pending_.erase(pending_.begin() + static_cast<std::ptrdiff_t>(kept), pending_.end());
     if (fresh != nullptr) *fresh = got;
-    if (newest_) {
-      record_age(k - newest_->step);
-      return &newest_->message;
-    }
-    if (initial_) {
-      record_age(k);
-      return &initial_->message;
-    }
-    return nullptr;
+    if (!newest_) return nullptr;
+    record_age(k - newest_->step);  // the step-0 message before any delivery: age k
+    return &newest_->message;
   }
   long newest_step() const { return newest_ ? newest_->step : 0; }
   long last_age_steps() const { return last_age_steps_; }
@@ -122,45 +161,48 @@ class StepLink {
   };
   const Counters& counters() const { return counters_; }
   /// Age of information of the message used at each step, in steps: percentile p in [0, 100]
-  /// (nearest rank over a histogram capped at kAgeBins - 1 steps) and mean.
-  long age_percentile_steps(double p) const {
-    std::uint64_t total = 0;
-    for (auto c : age_histogram_) total += c;
-    if (total == 0) return 0;
-    const auto rank = static_cast<std::uint64_t>(std::ceil(p / 100.0 * static_cast<double>(total)));
-    std::uint64_t seen = 0;
-    for (std::size_t a = 0; a < age_histogram_.size(); ++a) {
-      seen += age_histogram_[a];
-      if (seen >= std::max<std::uint64_t>(rank, 1)) return static_cast<long>(a);
-    }
-    return static_cast<long>(age_histogram_.size() - 1);
+  /// (nearest rank over a histogram capped at AgeHistogram::kBins - 1 steps) and mean.
+  long age_percentile_steps(double p) const { return ages_.percentile(p); }
+  double age_mean_steps() const { return ages_.mean(); }
+  /// Bytes this link owns: the object, the messages in flight (capacity), the age bins and
+  /// the outage windows of its configuration.
+  std::size_t memory_bytes() const {
+    return sizeof(*this) + pending_.capacity() * sizeof(Pending) + ages_.heap_bytes() +
+           model_.config().outages.capacity() * sizeof(TimeWindow);
   }
-  double age_mean_steps() const { return age_count_ ? static_cast<double>(age_sum_) / age_count_ : 0.0; }
+  /// Bytes of one message in flight (held until its delivery step).
+  static constexpr std::size_t in_flight_bytes() { return sizeof(Pending); }
 
  private:
   struct Item {
     long step;
     T message;
   };
-  LinkModel model_;
-  double dt_ = 0.01;
-  bool use_initial_ = true;
-  std::deque<std::pair<long, Item>> pending_;  // (delivery step, message)
-  std::optional<Item> newest_;
-  std::optional<Item> initial_;
-  bool fresh_ = false;  // the fast path delivered a newer message since the last newest_at()
-  static constexpr std::size_t kAgeBins = 4096;
+  using Pending = std::pair<long, Item>;  // (delivery step, message)
+  /// Makes item the newest if it is newer than the newest delivered (or nothing was
+  /// delivered yet); returns whether it did.
+  bool take_if_newer(const Item& item) {
+    if (delivered_any_ && item.step <= newest_->step) return false;
+    newest_ = item;
+    delivered_any_ = true;
+    return true;
+  }
   void record_age(long age) {
     last_age_steps_ = age;
-    age_histogram_[static_cast<std::size_t>(std::clamp<long>(age, 0, kAgeBins - 1))] += 1;
-    age_sum_ += age;
-    ++age_count_;
+    ages_.record(age);
   }
+
+  LinkModel model_;
+  double dt_ = 0.01;
+  std::vector<Pending> pending_;  // in offer order
+  /// The newest delivered message, or before any delivery the step-0 message (use_initial).
+  std::optional<Item> newest_;
   long last_age_steps_ = 0;
-  std::vector<std::uint64_t> age_histogram_ = std::vector<std::uint64_t>(kAgeBins, 0);
-  long long age_sum_ = 0;
-  long long age_count_ = 0;
+  AgeHistogram ages_;
   Counters counters_;
+  bool use_initial_ = true;
+  bool delivered_any_ = false;
+  bool fresh_ = false;  // the fast path delivered a newer message since the last newest_at()
 };
 
 struct PlantSample {
@@ -183,9 +225,10 @@ class AgentRuntime {
     std::vector<LinkConfig> neighbours;  // agent j -> agent i, per in-neighbour
   };
 
-  /// input_dim: the plant's input size (for the zero command of a halted step).
+  /// input_dim: the plant's input size (for the zero command of a halted step). The link
+  /// configurations move into the links (pass an rvalue to keep one copy per link).
   AgentRuntime(int id, std::unique_ptr<AgentController> agent, std::vector<int> in_neighbours,
-               std::vector<double> weights, const Links& links, const NetworkOptions& options,
+               std::vector<double> weights, Links links, const NetworkOptions& options,
                int input_dim);
 
   /// Step k, part 1: offers the leader and plant messages of step k to their links and
@@ -208,6 +251,9 @@ class AgentRuntime {
   void reconfigure_neighbour(std::size_t k, const LinkConfig& c) { neighbour_links_[k].model().reconfigure(c); }
   /// Applies a change to every link into this agent; returns how many links changed.
   int reconfigure(const LinkChange& change);
+  /// Bytes this runtime owns for its links (StepLink::memory_bytes of each, the neighbour
+  /// lists and the per-step scratch); the controller is not counted.
+  std::size_t link_memory_bytes() const;
 
  private:
   int id_;

@@ -1,7 +1,10 @@
 #include "core/sim/simulator.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "core/graph.hpp"
 
@@ -20,7 +23,6 @@ Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
     throw std::invalid_argument("Simulator needs dt > 0, substeps >= 1 and steps >= 0");
   }
 
-  in_neighbours_.resize(n);
   states_.reserve(n);
   agents_.reserve(n);
   plants_.reserve(n);
@@ -28,19 +30,22 @@ Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
   for (int i = 0; i < n; ++i) {
     RobotSetup& r = setup_.robots[i];
     if (!r.plant || !r.agent) throw std::invalid_argument("robot " + std::to_string(i) + " is incomplete");
+    std::vector<int> neighbours;
     std::vector<double> weights;
     for (int j : in_neighbours(setup_.adjacency, i)) {
       if (j == i) continue;
-      in_neighbours_[i].push_back(j);
+      neighbours.push_back(j);
       weights.push_back(setup_.adjacency(i, j));
     }
-    if (r.links.neighbours.empty()) r.links.neighbours.resize(in_neighbours_[i].size());
-    max_degree = std::max(max_degree, in_neighbours_[i].size());
+    if (r.links.neighbours.empty()) r.links.neighbours.resize(neighbours.size());
+    max_degree = std::max(max_degree, neighbours.size());
     states_.push_back(r.plant->initial_state(r.initial_pose));
-    // The runtime owns the controller from here on (robots[i].agent is then empty).
-    agents_.emplace_back(i, std::move(r.agent), in_neighbours_[i], weights,
-                         r.links, setup_.network, r.plant->input_dim());
-    plants_.emplace_back(r.command_link, i, setup_.network, r.plant->input_dim());
+    // The runtimes own the controller and the link configurations from here on
+    // (robots[i].agent and robots[i].links are then empty): one copy per link.
+    agents_.emplace_back(i, std::move(r.agent), std::move(neighbours), std::move(weights),
+                         std::move(r.links), setup_.network, r.plant->input_dim());
+    r.links = {};
+    plants_.emplace_back(std::move(r.command_link), i, setup_.network, r.plant->input_dim());
   }
   edges_ = graph_edges(setup_.adjacency);
   scratch_shares_.resize(max_degree);
@@ -76,8 +81,11 @@ void Simulator::evaluate() {
   }
   for (int i = 0; i < n; ++i) {
     RobotRecord& rr = record_.robots[i];
-    const std::size_t degree = in_neighbours_[i].size();
-    for (std::size_t k = 0; k < degree; ++k) scratch_shares_[k] = record_.robots[in_neighbours_[i][k]].shared;
+    const std::vector<int>& neighbours = agents_[i].in_neighbours();
+    const std::size_t degree = neighbours.size();
+    for (std::size_t k = 0; k < degree; ++k) {
+      scratch_shares_[k] = record_.robots[neighbours[k]].shared;
+    }
     const CommandSample c =
         agents_[i].compute(k_, std::span<const AgentShared>(scratch_shares_.data(), degree));
     rr.command = c.command;
@@ -115,6 +123,47 @@ Summary run_to_end(Simulator& sim) {
   const StepRecord& f = sim.final_record();
   acc.add(f.t_s, f.metrics, {});
   return acc.summary();
+}
+
+namespace {
+
+/// Capacity of a std::vector grown one element at a time to `count` elements (doubling).
+double grown_capacity(double count) {
+  return std::exp2(std::ceil(std::log2(std::max(1.0, count))));
+}
+
+}  // namespace
+
+double estimate_memory_bytes(const SimSize& size) {
+  // The process itself (code, libraries, allocator) before any scenario.
+  constexpr double kProcessBytes = 24e6;
+  // Per robot: plant, controller, agent and plant runtimes with their leader, plant and command
+  // links, records, scenario entries (measured on the seeds' plants and trackers, with margin).
+  constexpr double kRobotBytes = 16e3;
+  // Per neighbour link: its StepLink, consensus-term scratch, in-neighbour entry, weight, edge
+  // (metrics) and configuration (the set-up's, while the simulator is built).
+  constexpr double kLinkBytes = sizeof(StepLink<AgentShared>) + sizeof(NeighbourTerm) +
+                                sizeof(int) + sizeof(double) + sizeof(std::pair<int, int>) +
+                                sizeof(LinkConfig);
+  // Dense n x n adjacency matrices alive at once: the scenario's, the simulator's and one
+  // being copied.
+  constexpr double kAdjacencyCopies = 3.0;
+
+  const double n = static_cast<double>(std::max(0L, size.robots));
+  const double links = static_cast<double>(std::max(0L, size.neighbour_links));
+  const double faulty = static_cast<double>(std::max(0L, size.faulty_links));
+  const double horizon = static_cast<double>(std::max(0L, size.steps)) + 1.0;
+  const double in_flight = std::clamp(static_cast<double>(size.in_flight_steps), 0.0, horizon);
+  const double max_age = std::clamp(static_cast<double>(size.max_age_steps), 0.0, horizon);
+  const double faulty_link_bytes =
+      grown_capacity(in_flight + 1.0) *
+          static_cast<double>(StepLink<AgentShared>::in_flight_bytes()) +
+      std::min(static_cast<double>(AgeHistogram::kBins), grown_capacity(max_age + 1.0)) *
+          sizeof(std::uint64_t);
+  // MetricsAccumulator: four doubles per step, in vectors grown by doubling.
+  const double metrics_bytes = 4.0 * sizeof(double) * grown_capacity(horizon);
+  return kProcessBytes + n * kRobotBytes + links * kLinkBytes + faulty * faulty_link_bytes +
+         kAdjacencyCopies * n * n * sizeof(double) + metrics_bytes;
 }
 
 }  // namespace formation

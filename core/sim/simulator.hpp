@@ -21,6 +21,7 @@ struct RobotSetup {
   std::unique_ptr<Plant> plant;
   std::unique_ptr<AgentController> agent;
   Pose2 initial_pose;
+  // Both move into the Simulator's runtimes when it is built.
   AgentRuntime::Links links;   // into agent i (neighbour links in in-neighbour order)
   LinkConfig command_link;     // agent i -> plant i
 };
@@ -85,7 +86,6 @@ class Simulator {
   void evaluate();  // fills record_ for step k_ without integrating
 
   SimSetup setup_;
-  std::vector<std::vector<int>> in_neighbours_;
   std::vector<AgentRuntime> agents_;
   std::vector<PlantRuntime> plants_;
   std::vector<std::pair<int, int>> edges_;
@@ -102,5 +102,24 @@ class Simulator {
 /// Runs the simulator to its end and returns the metrics of every step and of the final state
 /// (as the run directory's summary.json computes them).
 Summary run_to_end(Simulator& sim);
+
+/// What the memory of a simulation depends on (estimate_memory_bytes()).
+struct SimSize {
+  long robots = 0;
+  long neighbour_links = 0;  // directed agent -> agent links
+  /// Links of any kind (neighbour, leader, plant, command) that delay, lose or cut messages at
+  /// some time of the run; the others take the perfect-link fast path and own no heap memory.
+  long faulty_links = 0;
+  long in_flight_steps = 0;  // the most messages a faulty link holds at once: its longest delay
+  long max_age_steps = 0;    // the oldest message a faulty link's receiver uses (delay + outage)
+  long steps = 0;
+};
+
+/// Estimated peak memory of `formation sim` for a simulation of this size, in bytes (a double:
+/// a refused scenario may need more than 2^64): every link's StepLink and bookkeeping (a faulty
+/// one with its messages in flight and its age bins), every robot's plant, controller, runtimes
+/// and records, the dense n x n adjacency matrices and the per-step metrics. Output rows are
+/// streamed to disk and cost nothing here.
+double estimate_memory_bytes(const SimSize& size);
 
 }  // namespace formation

@@ -1,17 +1,20 @@
-#include "dds/node.hpp"
+#include "process/node.hpp"
 
+#include <malloc.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include <malloc.h>
-
+#include <chrono>
 #include <csignal>
 #include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <limits>
 #include <thread>
 
 #include "dds/topics.hpp"
 
-namespace formation::dds {
+namespace formation::process {
 
 namespace {
 volatile std::sig_atomic_t g_signal = 0;
@@ -44,6 +47,8 @@ void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
   app.add_option("--scenario", o.scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
   if (with_id) app.add_option("--id", o.id, "Robot index (0-based)")->required()->check(CLI::NonNegativeNumber);
   app.add_option("--domain", o.domain, "DDS domain id (0-232)")->required()->check(CLI::Range(0, 232));
+  app.add_option("--run-id", o.run_id,
+                 "The run's identity: processes of other runs on the domain are never matched (default: none)");
   app.add_option("--mode", o.mode, "Time mode")->check(CLI::IsMember({"lockstep", "realtime"}));
   app.add_option("--transport", o.transport, "shm (default) | udp (loopback) | lan (needs --interface)")
       ->check(CLI::IsMember({"shm", "udp", "lan"}));
@@ -70,32 +75,44 @@ void setup_logging(const std::string& name) {
   spdlog::set_default_logger(logger);
 }
 
-Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id)
+void write_stats(const std::string& run_dir, const std::string& name, const nlohmann::json& stats) {
+  if (run_dir.empty()) return;
+  const std::filesystem::path path = std::filesystem::path(run_dir) / "logs" / (name + ".stats.json");
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << stats.dump() << "\n";
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+}
+
+Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id, StatusReader status)
     : options_(options), name_(std::move(name)), robot_id_(robot_id) {
   scenario_ = scenario::load_scenario(options.scenario, options.overrides);
   mode_ = parse_time_mode(options.mode);
-  if (options.id < 0 || (robot_id != kLeaderId && options.id >= scenario_.robot_count)) {
+  if (options.id < 0 || (robot_id != dds::kLeaderId && options.id >= scenario_.robot_count)) {
     throw std::invalid_argument("--id " + std::to_string(options.id) + " is out of range: the scenario has " +
                                 std::to_string(scenario_.robot_count) + " robots");
   }
-  ParticipantOptions po;
+  dds::ParticipantOptions po;
   po.domain_id = options.domain;
-  po.transport = parse_transport(options.transport);
+  po.transport = dds::parse_transport(options.transport);
   po.name = name_;
-  po.max_participants = options.max_participants > 0
-                            ? options.max_participants
-                            : static_cast<int>(2 * scenario_.robot_count + 4);
+  po.max_participants =
+      options.max_participants > 0 ? options.max_participants : static_cast<int>(2 * scenario_.robot_count + 4);
   po.lan_interface = options.interface;
   po.discovery_server = options.discovery_server;
-  participant_ = std::make_unique<Participant>(po);
+  po.run_id = options.run_id;
+  participant_ = std::make_unique<dds::Participant>(po);
 
   const int processes = static_cast<int>(2 * scenario_.robot_count + 8);
-  status_writer_ = std::make_unique<Writer<msg::StatusPubSubType>>(*participant_, status_topic(),
-                                                                    control_qos(processes));
-  control_reader_ = std::make_unique<Reader<msg::ControlPubSubType>>(
-      *participant_, control_topic(), control_qos(processes),
+  status_writer_ = std::make_unique<dds::Writer<msg::StatusPubSubType>>(*participant_, dds::status_topic(),
+                                                                         dds::control_qos(processes));
+  control_reader_ = std::make_unique<dds::Reader<msg::ControlPubSubType>>(
+      *participant_, dds::control_topic(), dds::control_qos(processes),
       [this](const msg::Control& c, const eprosima::fastdds::dds::SampleInfo&) {
-        if (c.robot_id() != kLeaderId && c.robot_id() != robot_id_) return;
+        if (c.robot_id() != dds::kLeaderId && c.robot_id() != robot_id_) return;
         {
           std::lock_guard<std::mutex> lock(mutex_);
           switch (static_cast<ControlKind>(c.kind())) {
@@ -110,25 +127,32 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id)
             case ControlKind::kFault:
               faults_.push_back(c.text());
               break;
+            case ControlKind::kResendRequest:
+              break;  // on the resend topics (process/resend.hpp), never here
           }
         }
         cv_.notify_all();
       });
-  status_reader_ = std::make_unique<Reader<msg::StatusPubSubType>>(
-      *participant_, status_topic(), control_qos(processes),
-      [this](const msg::Status& s, const eprosima::fastdds::dds::SampleInfo&) {
-        if (s.state() != static_cast<std::uint32_t>(StatusState::kProgress) &&
-            s.state() != static_cast<std::uint32_t>(StatusState::kDone)) {
-          return;
-        }
-        {
-          std::lock_guard<std::mutex> lock(mutex_);
-          progress_[s.name()] = s.state() == static_cast<std::uint32_t>(StatusState::kDone)
-                                    ? std::numeric_limits<long long>::max()
-                                    : s.step();
-        }
-        cv_.notify_all();
-      });
+  if (status == StatusReader::kAll) {
+    status_reader_ = std::make_unique<dds::Reader<msg::StatusPubSubType>>(
+        *participant_, dds::status_topic(), dds::control_qos(processes),
+        [this](const msg::Status& s, const eprosima::fastdds::dds::SampleInfo&) {
+          const auto state = static_cast<StatusState>(s.state());
+          if (state != StatusState::kProgress && state != StatusState::kDone) return;
+          {
+            std::lock_guard<std::mutex> lock(mutex_);
+            progress_[s.name()] = state == StatusState::kDone ? std::numeric_limits<long long>::max() : s.step();
+            if (!s.text().empty()) {
+              const nlohmann::json j = nlohmann::json::parse(s.text(), nullptr, false);
+              if (!j.is_discarded()) {
+                Report& r = reports_[s.name()];
+                if (!r.done) r = Report{Counters::from_json(j), state == StatusState::kDone, steady_now_s()};
+              }
+            }
+          }
+          cv_.notify_all();
+        });
+  }
 }
 
 Node::~Node() = default;
@@ -144,12 +168,19 @@ void Node::report(StatusState state, long long step, const std::string& text) {
   status_writer_->write(s);
 }
 
+void Node::report_counters_every_second(long long step, const Counters& counters) {
+  const double now = steady_now_s();
+  if (now - last_counters_s_ < 1.0) return;
+  last_counters_s_ = now;
+  report(StatusState::kProgress, step, counters.to_json().dump());
+}
+
 bool Node::wait_until(const std::function<bool()>& pred, double timeout_s) {
   return wait_until(pred, timeout_s, {}, timeout_s);
 }
 
-bool Node::wait_until(const std::function<bool()>& pred, double timeout_s,
-                      const std::function<void()>& resend, double resend_every_s) {
+bool Node::wait_until(const std::function<bool()>& pred, double timeout_s, const std::function<void()>& resend,
+                      double resend_every_s) {
   using Clock = std::chrono::steady_clock;
   const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
   const auto every = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(resend_every_s));
@@ -171,15 +202,13 @@ bool Node::wait_until(const std::function<bool()>& pred, double timeout_s,
   return true;
 }
 
-bool Node::await_start(const std::function<bool()>& matched,
-                       const std::function<std::string()>& describe_missing) {
+bool Node::await_start(const std::function<bool()>& matched, const std::function<std::string()>& describe_missing) {
   const double t0 = steady_now_s();
   // Matches are counted by the listeners outside the node mutex: poll them.
   while (!matched()) {
     if (stop_requested()) return false;
     if (steady_now_s() - t0 > options_.match_timeout_s) {
-      spdlog::error("timed out after {:.1f} s waiting for peers: {}", options_.match_timeout_s,
-                    describe_missing());
+      spdlog::error("timed out after {:.1f} s waiting for peers: {}", options_.match_timeout_s, describe_missing());
       return false;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -191,17 +220,17 @@ bool Node::await_start(const std::function<bool()>& matched,
     if (!stop_requested()) spdlog::error("timed out waiting for the start command");
     return false;
   }
+  last_counters_s_ = steady_now_s();
   return true;
 }
 
-void Node::finish(long long step, const std::function<void()>& resend) {
-  report(StatusState::kDone, step);
-  wait_until([] { return false; }, options_.match_timeout_s, resend);
+void Node::finish(long long step, const Counters& counters, const std::function<void()>& on_wait, double every_s) {
+  report(StatusState::kDone, step, counters.to_json().dump());
+  wait_until([] { return false; }, options_.match_timeout_s, on_wait, every_s);
 }
 
-int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix,
-              bool with_id, const std::function<int(const NodeOptions&)>& run,
-              const std::function<void(CLI::App&)>& extra) {
+int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix, bool with_id,
+              const std::function<int(const NodeOptions&)>& run, const std::function<void(CLI::App&)>& extra) {
   CLI::App app{description};
   NodeOptions options;
   add_node_options(app, options, with_id);
@@ -230,9 +259,8 @@ std::vector<std::string> Node::take_fault_commands() {
 }
 
 long long Node::progress_of(const std::string& name) const {
-  // Called with mutex_ held (from inside wait_until predicates).
   auto it = progress_.find(name);
   return it == progress_.end() ? -1 : it->second;
 }
 
-}  // namespace formation::dds
+}  // namespace formation::process

@@ -1,13 +1,7 @@
 #pragma once
-/// Fixed-rate loop on the steady clock (absolute schedule, no drift) with deadline accounting,
-/// and a small percentile helper for latency and age statistics.
+/// Fixed-rate loop on the steady clock (absolute schedule, no drift) with deadline accounting.
 
-#include <algorithm>
-#include <cmath>
-#include <string>
-#include <vector>
-
-namespace formation::dds {
+namespace formation::process {
 
 class RateLoop {
  public:
@@ -31,20 +25,4 @@ class RateLoop {
   bool missed_this_tick_ = false;
 };
 
-/// Keeps samples (s) and reports percentiles (nearest rank).
-class Samples {
- public:
-  void add(double v) { values_.push_back(v); }
-  std::size_t size() const { return values_.size(); }
-  double percentile(double p) const;
-  double mean() const;
-  double max() const;
-
- private:
-  mutable std::vector<double> values_;
-};
-
-/// Writes {"name": ..., fields...} to path (a process's stats file in RUN_DIR/logs).
-void write_stats(const std::string& path, const std::string& json_text);
-
-}  // namespace formation::dds
+}  // namespace formation::process

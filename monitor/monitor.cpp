@@ -1,0 +1,454 @@
+// formation-monitor: hears the leader and every robot, computes the same metrics as
+// `formation sim` (shared code) and writes the run directory. Prints one progress line per
+// second unless --quiet, with the counters every process reports (the same numbers
+// summary.json sums at the end). lockstep: records every step once its commands (and plant
+// states) are in; realtime: samples the newest plant states, commands and leader state at the
+// control rate.
+
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include "core/control/agent.hpp"
+#include "core/metrics/metrics.hpp"
+#include "core/sim/simulator.hpp"
+#include "dds/convert.hpp"
+#include "dds/mailbox.hpp"
+#include "dds/topics.hpp"
+#include "io/run_dir.hpp"
+#include "process/lockstep.hpp"
+#include "process/node.hpp"
+#include "process/rate_loop.hpp"
+#include "process/resend.hpp"
+#include "scenario/build.hpp"
+
+namespace formation::monitor {
+
+namespace lockstep = process::lockstep;
+using process::kExitOk;
+using process::kExitTimeout;
+using process::steady_now_s;
+
+namespace {
+
+class Monitor {
+ public:
+  Monitor(process::Node& node, bool quiet)
+      : node_(node), sc_(node.scenario()), n_(static_cast<int>(sc_.robot_count)), quiet_(quiet),
+        // lockstep with perfect leader and plant links: each command carries the true plant
+        // output it was computed from, so the plant states need not be read.
+        from_commands_(node.lockstep() && scenario::agents_see_truth(sc_)),
+        commands_(n_), plants_(n_) {
+    if (node.options().run_dir.empty()) throw std::invalid_argument("the monitor needs --run-dir");
+    info_.mode = node.lockstep() ? "lockstep" : "realtime";
+    info_.command = "formation run";
+    for (int i = 0; i < n_; ++i) {
+      plant_models_.push_back(scenario::make_plant(sc_, i));
+      agents_.push_back(scenario::make_agent(sc_, i));
+      info_.plant_models.push_back(plant_models_.back()->model_name());
+      info_.input_names.push_back(plant_models_.back()->input_names());
+      info_.state_names.push_back(plant_models_.back()->state_names());
+    }
+    const dds::EndpointQos qos = node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5);
+    leader_reader_ = std::make_unique<dds::Reader<msg::LeaderStatePubSubType>>(
+        node.participant(), dds::leader_topic(), qos,
+        [this](const msg::LeaderState& m, const auto&) { store(leader_, m, dds::is_valid(m)); });
+    for (int i = 0; i < n_; ++i) {
+      const int input_dim = plant_models_[i]->input_dim();
+      const int state_dim = plant_models_[i]->state_dim();
+      command_readers_.push_back(std::make_unique<dds::Reader<msg::CommandPubSubType>>(
+          node.participant(), dds::command_topic(i), qos, [this, i, input_dim](const msg::Command& m, const auto&) {
+            store(commands_[i], m, dds::is_valid(m, input_dim));
+          }));
+      if (!from_commands_) {
+        plant_readers_.push_back(std::make_unique<dds::Reader<msg::PlantStatePubSubType>>(
+            node.participant(), dds::plant_state_topic(i), qos,
+            [this, i, state_dim](const msg::PlantState& m, const auto&) {
+              store(plants_[i], m, dds::is_valid(m, state_dim));
+            }));
+      }
+    }
+    if (node.lockstep()) {
+      std::vector<std::string> owners = {"leader"};
+      for (int i = 0; i < n_; ++i) {
+        owners.push_back("agent" + std::to_string(i));
+        if (!from_commands_) owners.push_back("plant" + std::to_string(i));
+      }
+      channel_ = std::make_unique<process::ResendChannel>(node, owners);
+    }
+  }
+
+  int run();
+
+ private:
+  /// Lockstep: every sample of a step is recorded as is (like `formation sim`); realtime: the
+  /// newest valid one.
+  template <class Msg>
+  void store(dds::Mailbox<Msg>& box, const Msg& m, bool valid) {
+    {
+      std::lock_guard<std::mutex> lock(node_.mutex());
+      if (node_.lockstep()) {
+        if (box.put(m) && !valid) ++invalid_;
+      } else if (!valid) {
+        ++invalid_;
+      } else {
+        box.arrive(m, 0.0);
+        box.release_due(0.0);
+      }
+    }
+    if (node_.lockstep()) {
+      node_.notify_step(m.step());
+    } else {
+      node_.notify();
+    }
+  }
+
+  bool await_start() {
+    auto matched = [&] {
+      if (leader_reader_->matched() < 1) return false;
+      for (const auto& r : command_readers_) {
+        if (r->matched() < 1) return false;
+      }
+      for (const auto& r : plant_readers_) {
+        if (r->matched() < 1) return false;
+      }
+      return true;
+    };
+    auto missing = [&] {
+      std::string s = "missing writers:";
+      if (leader_reader_->matched() < 1) s += " formation/leader";
+      for (int i = 0; i < n_; ++i) {
+        if (command_readers_[i]->matched() < 1) s += " " + dds::command_topic(i);
+        if (!from_commands_ && plant_readers_[i]->matched() < 1) s += " " + dds::plant_state_topic(i);
+      }
+      return s;
+    };
+    return node_.await_start(matched, missing);
+  }
+
+  /// Lockstep: fills rec_ with step k once every input of it is in. False: timed out/stopped.
+  bool gather_lockstep(long k) {
+    const bool ok = node_.wait_until(
+        [&] {
+          if (!leader_.has(k)) return false;
+          for (const auto& c : commands_) {
+            if (!c.has(k)) return false;
+          }
+          for (std::size_t i = 0; i < plant_readers_.size(); ++i) {
+            if (!plants_[i].has(k)) return false;
+          }
+          return true;
+        },
+        node_.options().step_timeout_s, [&] { on_wait(k); }, lockstep::kRequestAfterS);
+    if (!ok) return false;
+    std::lock_guard<std::mutex> lock(node_.mutex());
+    rec_.leader = dds::from_msg(leader_.take(k));
+    progress_resent_ = false;
+    for (int i = 0; i < n_; ++i) {
+      const msg::Command c = commands_[i].take(k);
+      RobotRecord& r = rec_.robots[i];
+      // The truth: the plant's own state and the desired state from the leader's.
+      if (from_commands_) {
+        r.output.position = Vec2(c.x_m(), c.y_m());
+        r.output.velocity = Vec2(c.vx_mps(), c.vy_mps());
+        r.output.heading_rad = c.theta_rad();
+      } else {
+        r.output = dds::output_of(plants_[i].take(k));
+      }
+      set_command(r, c, static_cast<int>(c.input().size()));
+    }
+    return true;
+  }
+
+  /// Every kRequestAfterS of waiting for step k: answer the leader's requests for progress, ask
+  /// for the missing inputs of step k, and every kResendAfterS re-send the last progress.
+  void on_wait(long long k) {
+    (void)channel_->take();  // nobody asks the monitor for anything
+    if (!progress_resent_ && last_report_ >= 0) {
+      // Late inputs can mean a leader waiting on a lost progress report: one cheap re-report.
+      node_.report(process::StatusState::kProgress, last_report_);
+      progress_resent_ = true;
+      ++counters_.served;
+    }
+    std::vector<std::pair<std::string, std::string>> missing;  // (owner, topic)
+    {
+      std::lock_guard<std::mutex> lock(node_.mutex());
+      if (!leader_.has(k)) missing.emplace_back("leader", dds::leader_topic());
+      for (int i = 0; i < n_; ++i) {
+        if (!commands_[i].has(k)) missing.emplace_back("agent" + std::to_string(i), dds::command_topic(i));
+        if (!from_commands_ && !plants_[i].has(k)) {
+          missing.emplace_back("plant" + std::to_string(i), dds::plant_state_topic(i));
+        }
+      }
+    }
+    for (const auto& [owner, topic] : missing) channel_->request(owner, topic, k);
+    counters_.requests = channel_->asked();
+    if (ticker_.tick(k, static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS)) && last_report_ >= 0) {
+      // Re-send the last progress report (the leader may have lost it).
+      if (++counters_.resends <= 5) spdlog::warn("step {}: inputs late: re-sending progress {}", k, last_report_);
+      node_.report(process::StatusState::kProgress, last_report_);
+    }
+  }
+
+  /// Realtime: the newest of everything. False: nothing to measure yet.
+  bool gather_realtime() {
+    std::lock_guard<std::mutex> lock(node_.mutex());
+    if (!leader_.has_latest()) return false;
+    rec_.leader = dds::from_msg(leader_.latest());
+    for (int i = 0; i < n_; ++i) {
+      RobotRecord& r = rec_.robots[i];
+      if (plants_[i].has_latest()) r.output = dds::output_of(plants_[i].latest());
+      set_command(r, commands_[i].latest(), plant_models_[i]->input_dim());
+    }
+    return true;
+  }
+
+  void set_command(RobotRecord& r, const msg::Command& c, int input_dim) {
+    r.command = Vec2(c.ux(), c.uy());
+    r.input = PlantInput::Zero(input_dim);
+    for (std::size_t j = 0; j < c.input().size() && j < static_cast<std::size_t>(input_dim); ++j) {
+      r.input(static_cast<Eigen::Index>(j)) = c.input()[j];
+    }
+  }
+
+  /// The counters of every process as last reported, with the monitor's own (mutex held).
+  process::Counters total_counters() const {
+    process::Counters total = counters_;
+    for (const auto& [name, report] : node_.reports()) {
+      if (name != "monitor") total += report.counters;
+    }
+    return total;
+  }
+
+  void progress_line(double t_s) {
+    process::Counters total;
+    long received = 0;
+    {
+      std::lock_guard<std::mutex> lock(node_.mutex());
+      total = total_counters();
+      received = received_samples();
+    }
+    if (!quiet_) {
+      std::printf("t %7.2f / %.2f s  formation rms %.4g m  tracking rms %.4g m  %ld msg/s  deadline misses %ld  "
+                  "halted steps %ld  link drops %ld  re-sends %ld\n",
+                  t_s, sc_.duration_s, rec_.metrics.formation_rms_m, rec_.metrics.tracking_rms_m,
+                  received - received_at_last_line_, total.deadline_misses, total.halted_steps, total.link_dropped,
+                  total.resends);
+      std::fflush(stdout);
+    }
+    received_at_last_line_ = received;
+  }
+
+  long received_samples() const {
+    long r = leader_.received();
+    for (const auto& c : commands_) r += c.received();
+    for (const auto& p : plants_) r += p.received();
+    return r;
+  }
+
+  /// Waits (bounded) until every process has sent its final report, or has been silent for
+  /// 2 s (it died): the final line and summary.json then count the same reports.
+  void await_final_reports() {
+    const std::size_t expected = static_cast<std::size_t>(2 * n_ + 1);
+    node_.wait_until(
+        [&] {
+          std::size_t settled = 0;
+          const double now = steady_now_s();
+          for (const auto& [name, r] : node_.reports()) {
+            if (name != "monitor" && (r.done || now - r.received_s > 2.0)) ++settled;
+          }
+          return settled >= expected;
+        },
+        5.0);
+  }
+
+  void watch_liveliness(double t_s);
+  void log_fault_commands(double t_s);
+  void finish(double wall_s);
+
+  process::Node& node_;
+  const scenario::Scenario& sc_;
+  const int n_;
+  const bool quiet_;
+  const bool from_commands_;
+  io::RunInfo info_;
+  std::vector<std::unique_ptr<Plant>> plant_models_;
+  std::vector<std::unique_ptr<AgentController>> agents_;
+  dds::Mailbox<msg::LeaderState> leader_;
+  std::vector<dds::Mailbox<msg::Command>> commands_;
+  std::vector<dds::Mailbox<msg::PlantState>> plants_;
+  std::unique_ptr<dds::Reader<msg::LeaderStatePubSubType>> leader_reader_;
+  std::vector<std::unique_ptr<dds::Reader<msg::CommandPubSubType>>> command_readers_;
+  std::vector<std::unique_ptr<dds::Reader<msg::PlantStatePubSubType>>> plant_readers_;
+  StepRecord rec_;
+  process::Counters counters_;
+  long invalid_ = 0;
+  long long last_report_ = -1;
+  bool progress_resent_ = false;  // this step's wait re-reported the progress
+  std::unique_ptr<process::ResendChannel> channel_;  // lockstep
+  process::WaitTicker ticker_;
+  long received_at_last_line_ = 0;
+  double max_step_wall_s_ = 0.0;
+  long steps_over_100ms_ = 0;
+  std::FILE* faults_log_ = nullptr;
+  nlohmann::json events_ = nlohmann::json::array();
+  std::vector<int> alive_[2], seen_[2];  // per robot: command writer (0), plant writer (1)
+};
+
+int Monitor::run() {
+  // The run directory is written before the start so that a failed start leaves a trace.
+  io::RunRecorder recorder(node_.options().run_dir, sc_, info_);
+  if (!await_start()) return node_.stop_requested() ? kExitOk : kExitTimeout;
+  faults_log_ = std::fopen((node_.options().run_dir + "/faults.csv").c_str(), "w");
+  if (faults_log_ != nullptr) std::fputs("t_s,steady_s,command\n", faults_log_);
+  for (auto* v : {&alive_[0], &alive_[1], &seen_[0], &seen_[1]}) v->assign(n_, 0);
+
+  const long steps = sc_.steps();
+  rec_.robots.resize(n_);
+  const auto edges = graph_edges(sc_.adjacency);
+  std::vector<Vec2> positions(n_), desired(n_);
+  process::RateLoop loop(node_.start_time_s(), sc_.dt_s, 0.6 * sc_.dt_s);
+  const double wall0 = steady_now_s();
+  double next_line = wall0 + 1.0;
+  double last_step_s = wall0;
+  for (long k = 0; k <= steps; ++k) {
+    node_.set_working_step(k);
+    rec_.k = k;
+    rec_.t_s = step_time(k, sc_.dt_s);
+    log_fault_commands(rec_.t_s);
+    if (node_.lockstep()) {
+      if (!gather_lockstep(k)) {
+        if (node_.stop_requested()) return kExitOk;
+        spdlog::error("step {}: commands missing after {:.0f} s", k, node_.options().step_timeout_s);
+        return kExitTimeout;
+      }
+      const double now = steady_now_s();
+      max_step_wall_s_ = std::max(max_step_wall_s_, now - last_step_s);
+      if (now - last_step_s > 0.1) ++steps_over_100ms_;
+      last_step_s = now;
+    } else {
+      watch_liveliness(rec_.t_s);
+      loop.wait_for_tick(k);
+      if (node_.stop_requested()) break;
+      if (!gather_realtime()) {
+        loop.finished_tick(k);
+        continue;  // nothing to measure yet
+      }
+    }
+    for (int i = 0; i < n_; ++i) {
+      rec_.robots[i].desired = agents_[i]->desired(rec_.leader);
+      positions[i] = rec_.robots[i].output.position;
+      desired[i] = rec_.robots[i].desired.p;
+    }
+    rec_.metrics = compute_step_metrics(positions, desired, edges);
+    recorder.record(rec_, k % sc_.output_every == 0 || k == steps, k < steps);
+    if (node_.lockstep() && (k % lockstep::kProgressEvery == 0 || k == steps)) {
+      node_.report(process::StatusState::kProgress, k);
+      last_report_ = k;
+    }
+    if (!node_.lockstep()) {
+      loop.finished_tick(k);
+      counters_.ticks = loop.ticks();
+      counters_.deadline_misses = loop.deadline_misses();
+    }
+    if (steady_now_s() >= next_line) {
+      next_line += 1.0;
+      progress_line(rec_.t_s);
+    }
+  }
+  const double wall = steady_now_s() - wall0;
+  recorder.finish(wall);
+  finish(wall);
+  return kExitOk;
+}
+
+void Monitor::finish(double wall) {
+  if (faults_log_ != nullptr) std::fclose(faults_log_);
+  await_final_reports();
+  nlohmann::json reported = nlohmann::json::object();
+  process::Counters total;
+  {
+    std::lock_guard<std::mutex> lock(node_.mutex());
+    counters_.invalid_samples = invalid_;
+    for (const auto& [name, r] : node_.reports()) {
+      if (name != "monitor") reported[name] = r.counters.to_json();
+    }
+    total = total_counters();
+  }
+  if (!quiet_) {
+    std::printf("final: deadline misses %ld  halted steps %ld  link drops %ld  re-sends %ld  resent on request %ld\n",
+                total.deadline_misses, total.halted_steps, total.link_dropped, total.resends, total.served);
+    std::fflush(stdout);
+  }
+  long requested_deadline_missed = leader_reader_->status().deadline_missed.load();
+  for (const auto& r : command_readers_) requested_deadline_missed += r->status().deadline_missed.load();
+  for (const auto& r : plant_readers_) requested_deadline_missed += r->status().deadline_missed.load();
+  nlohmann::json j = counters_.to_json();
+  j["name"] = "monitor";
+  j["liveliness_events"] = events_;
+  j["requested_deadline_missed"] = requested_deadline_missed;  // DDS's own count (of sample gaps)
+  j["received"] = received_samples();
+  j["wall_time_s"] = wall;
+  j["max_step_wall_s"] = max_step_wall_s_;
+  j["steps_over_100ms"] = steps_over_100ms_;
+  j["reported"] = reported;
+  process::write_stats(node_.options().run_dir, "monitor", j);
+  const long steps = sc_.steps();
+  spdlog::info("done: {} steps in {:.3f} s ({:.0f} steps/s), {} samples, {} invalid", steps, wall,
+               steps / std::max(wall, 1e-9), received_samples(), invalid_);
+  node_.finish(steps, counters_);
+}
+
+void Monitor::log_fault_commands(double t_s) {
+  for (const std::string& text : node_.take_fault_commands()) {
+    spdlog::info("t = {:.3f} s: fault command {}", t_s, text);
+    if (faults_log_ == nullptr) continue;
+    std::string quoted;  // CSV: a quote inside a quoted field is doubled
+    for (char ch : text) quoted += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    std::fprintf(faults_log_, "%.6g,%.6f,\"%s\"\n", t_s, steady_now_s(), quoted.c_str());
+    std::fflush(faults_log_);
+  }
+}
+
+/// Realtime: liveliness changes of the robots' writers, with their times (0 before a writer
+/// was first seen alive: its first appearance is no event).
+void Monitor::watch_liveliness(double t_s) {
+  for (int i = 0; i < n_; ++i) {
+    for (int which = 0; which < 2; ++which) {
+      const dds::ReaderStatus& st = which == 0 ? command_readers_[i]->status() : plant_readers_[i]->status();
+      int& before = alive_[which][i];
+      int& seen = seen_[which][i];
+      const int alive = st.alive_writers.load() > 0 ? 1 : 0;
+      if (alive && !seen) {
+        seen = 1;
+        before = 1;
+        continue;
+      }
+      if (!seen || alive == before) continue;
+      const std::string topic = which == 0 ? dds::command_topic(i) : dds::plant_state_topic(i);
+      spdlog::warn("t = {:.3f} s: {} on {}", t_s, alive ? "liveliness regained" : "liveliness lost", topic);
+      events_.push_back({{"t_s", t_s}, {"steady_s", steady_now_s()}, {"robot", i},
+                         {"process", (which == 0 ? "agent" : "plant") + std::to_string(i)},
+                         {"event", alive ? "alive" : "lost"}});
+      before = alive;
+    }
+  }
+}
+
+}  // namespace
+
+}  // namespace formation::monitor
+
+int main(int argc, char** argv) {
+  bool quiet = false;
+  return formation::process::node_main(
+      argc, argv, "formation-monitor: measures a Formation run and writes its run directory", "monitor", false,
+      [&](const formation::process::NodeOptions& options) {
+        formation::process::Node node(options, "monitor", formation::dds::kLeaderId,
+                                      formation::process::StatusReader::kAll);
+        return formation::monitor::Monitor(node, quiet).run();
+      },
+      [&](CLI::App& app) { app.add_flag("--quiet", quiet, "No progress lines"); });
+}

@@ -1,0 +1,69 @@
+#pragma once
+/// The lockstep protocol's constants, defined once (docs/lockstep-protocol.md), and the
+/// history a lockstep process keeps of its own outputs for re-sending.
+
+#include <cstddef>
+#include <deque>
+
+namespace formation::process::lockstep {
+
+/// The monitor reports its progress (the last step it recorded) every kProgressEvery steps.
+inline constexpr long long kProgressEvery = 32;
+/// The leader publishes step k only once the monitor has reported step k - kLeaderWindow: its
+/// reference is a pure function of k and may run ahead, but the window bounds every queue.
+inline constexpr long long kLeaderWindow = 64;
+/// No process is more than kLeaderWindow + kProgressEvery steps ahead of the slowest reader of
+/// its outputs (every agent needs the leader's step, and the leader waits for the monitor,
+/// which needs every command). A process keeps that many of its last outputs for re-sending.
+inline constexpr std::size_t kResendHistory = 128;
+static_assert(kResendHistory >= static_cast<std::size_t>(kLeaderWindow + kProgressEvery),
+              "the re-send history must cover the furthest a reader can lag behind a writer");
+static_assert(kProgressEvery <= kLeaderWindow, "the leader would stall between two progress reports");
+/// Recovery of a sample the middleware lost (docs/lockstep-protocol.md "Recovery"):
+///  - a process whose inputs for a step are kRequestAfterS late asks their writers for exactly
+///    those samples (a resend request on formation/control), and again every kRequestAfterS;
+///    a writer answers from its history;
+///  - every kResendAfterS of waiting it re-sends its whole history (the fallback, for a lost
+///    request or a sample nobody knows is missing).
+/// Fast DDS reliability repairs a dropped datagram within one heartbeat period; what the
+/// requests recover is a sample reliability considers delivered but the reader never saw.
+inline constexpr double kRequestAfterS = 0.05;
+inline constexpr double kResendAfterS = 1.0;
+inline constexpr double kHeartbeatPeriodS = 0.1;
+static_assert(kResendAfterS >= 10 * kRequestAfterS, "the blanket re-send is the fallback, not the rule");
+
+/// The last kResendHistory outputs of one topic, oldest first.
+template <class Msg>
+class History {
+ public:
+  void add(const Msg& m) {
+    items_.push_back(m);
+    if (items_.size() > kResendHistory) items_.pop_front();
+  }
+  /// Writes every kept sample for which keep(m) holds; returns how many were written.
+  template <class Writer, class Keep>
+  long resend(Writer& writer, Keep keep) {
+    long n = 0;
+    for (Msg& m : items_) {
+      if (keep(m) && writer.write(m)) ++n;
+    }
+    return n;
+  }
+  template <class Writer>
+  long resend(Writer& writer) {
+    return resend(writer, [](const Msg&) { return true; });
+  }
+  std::size_t size() const { return items_.size(); }
+  /// The kept sample of step k, or null.
+  Msg* find(long long k) {
+    for (Msg& m : items_) {
+      if (static_cast<long long>(m.step()) == k) return &m;
+    }
+    return nullptr;
+  }
+
+ private:
+  std::deque<Msg> items_;
+};
+
+}  // namespace formation::process::lockstep

@@ -1,0 +1,178 @@
+#pragma once
+/// What every Formation process shares (STYLE 7-8), above dds/ and scenario/: the common
+/// command line, the scenario, the participant with the run's identity, the start/stop
+/// protocol (status reports to the launcher, its start and stop commands), waiting on
+/// inputs, and the counters reported during the run. The process-specific loop lives in each
+/// executable, one class per process and time mode.
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "dds/endpoint.hpp"
+#include "dds/participant.hpp"
+#include "formationPubSubTypes.h"
+#include "process/counters.hpp"
+#include "scenario/scenario.hpp"
+
+namespace formation::process {
+
+enum class TimeMode { kLockstep, kRealtime };
+TimeMode parse_time_mode(const std::string& name);  // lockstep | realtime
+
+/// Status states on formation/status.
+enum class StatusState : std::uint32_t { kReady = 0, kDone = 1, kFailed = 2, kProgress = 3 };
+/// Control kinds on formation/control.
+enum class ControlKind : std::uint32_t { kStart = 0, kStop = 1, kFault = 2, kResendRequest = 3 };
+
+/// A lockstep resend request: the sample of `step` on `topic` (docs/lockstep-protocol.md).
+struct ResendRequest {
+  std::string topic;
+  long long step = 0;
+};
+
+/// Exit codes of the processes: 0 done, 1 runtime failure, 2 bad input, 3 timed out waiting.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitTimeout = 3;
+
+struct NodeOptions {
+  std::string scenario;
+  int id = 0;
+  int domain = -1;
+  std::string run_id;  // the run's identity (partition, user data); the launcher makes one
+  std::string mode = "lockstep";
+  std::string transport = "shm";
+  std::string interface;  // lan only
+  std::string discovery_server;
+  std::vector<std::string> overrides;
+  std::string run_dir;       // monitor: where to write; others: where to write their stats
+  int max_participants = 0;  // 0: 2 N + 4
+  double match_timeout_s = 60.0;
+  double step_timeout_s = 30.0;
+};
+
+/// Adds --scenario, --id, --domain, --run-id, --mode, --transport, ... to app.
+void add_node_options(CLI::App& app, NodeOptions& options, bool with_id);
+
+/// SIGINT/SIGTERM set the process-wide stop flag.
+void install_signal_handlers();
+bool signal_received();
+
+/// Steady-clock seconds (CLOCK_MONOTONIC: comparable between processes of one host).
+double steady_now_s();
+
+/// Which status reports a process listens to (only the leader and the monitor need any: the
+/// status topic would otherwise cost every process a sample per report of every other).
+enum class StatusReader { kNone, kAll };
+
+class Node {
+ public:
+  /// Throws scenario::ScenarioError for a bad scenario, std::exception for DDS failures.
+  Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
+       StatusReader status = StatusReader::kNone);
+  ~Node();
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  const std::string& name() const { return name_; }
+  const scenario::Scenario& scenario() const { return scenario_; }
+  const NodeOptions& options() const { return options_; }
+  TimeMode mode() const { return mode_; }
+  bool lockstep() const { return mode_ == TimeMode::kLockstep; }
+  dds::Participant& participant() { return *participant_; }
+
+  /// Publishes this process's status.
+  void report(StatusState state, long long step, const std::string& text = "");
+  /// Publishes the counters (a progress report) if a second has passed since the last one.
+  void report_counters_every_second(long long step, const Counters& counters);
+
+  /// Blocks until pred() holds (checked under the node mutex whenever a sample arrives, and
+  /// every 20 ms), a stop is requested, or timeout_s passes. Returns pred().
+  bool wait_until(const std::function<bool()>& pred, double timeout_s);
+  /// The same; while pred() is false, calls resend() (without the mutex held) every
+  /// resend_every_s (see lockstep::kResendAfterS).
+  bool wait_until(const std::function<bool()>& pred, double timeout_s, const std::function<void()>& resend,
+                  double resend_every_s);
+  std::mutex& mutex() { return mutex_; }
+  /// Call after storing a sample (with the mutex released).
+  void notify() { cv_.notify_all(); }
+  /// Lockstep: wakes the loop only for a sample it may be waiting for (step <= the step it
+  /// works on). Samples published ahead (the leader's window) cost no context switch.
+  void notify_step(long long step) {
+    if (step <= working_step_.load(std::memory_order_relaxed)) cv_.notify_all();
+  }
+  void set_working_step(long long step) { working_step_.store(step, std::memory_order_relaxed); }
+
+  /// Waits until matched() holds, then reports ready and waits for the start command. False
+  /// on timeout or stop (with a log line naming what is missing, from describe_missing()).
+  bool await_start(const std::function<bool()>& matched, const std::function<std::string()>& describe_missing);
+  /// Steady-clock time at which the run starts (realtime: the launcher's start time).
+  double start_time_s() const { return start_time_s_; }
+
+  bool stop_requested() const;
+  /// Fault commands received (text) since the last call.
+  std::vector<std::string> take_fault_commands();
+
+
+  /// End of a process's work: reports done with its final counters, then waits (bounded by
+  /// the match timeout) for the launcher's stop, so that its last samples stay available to
+  /// late readers. Lockstep: resend (if given) re-publishes the last outputs meanwhile.
+  void finish(long long step, const Counters& counters, const std::function<void()>& on_wait = {},
+              double every_s = 1.0);
+
+  /// The last step another process reported (-1: none; done: the largest long long). Call
+  /// with mutex() held. Needs StatusReader::kAll.
+  long long progress_of(const std::string& name) const;
+  /// The counters every other process reported last (the monitor sums them), and whether
+  /// that report was its final one. Call with mutex() held.
+  struct Report {
+    Counters counters;
+    bool done = false;
+    double received_s = 0.0;
+  };
+  const std::map<std::string, Report>& reports() const { return reports_; }
+
+ private:
+  NodeOptions options_;
+  std::string name_;
+  std::uint32_t robot_id_;
+  scenario::Scenario scenario_;
+  TimeMode mode_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<msg::StatusPubSubType>> status_writer_;
+  std::unique_ptr<dds::Reader<msg::ControlPubSubType>> control_reader_;
+  std::unique_ptr<dds::Reader<msg::StatusPubSubType>> status_reader_;
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::atomic<long long> working_step_{0};
+  bool started_ = false;
+  std::atomic<bool> stop_{false};
+  double start_time_s_ = 0.0;
+  double last_counters_s_ = 0.0;
+  std::vector<std::string> faults_;
+  std::map<std::string, long long> progress_;
+  std::map<std::string, Report> reports_;
+};
+
+/// main() of every process: parses the common options (and those `extra` adds), installs the
+/// signal handlers and logging (name: name_prefix, plus the robot id when with_id), runs `run`
+/// and maps a scenario error to exit 2 and any other exception to exit 1.
+int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix, bool with_id,
+              const std::function<int(const NodeOptions&)>& run, const std::function<void(CLI::App&)>& extra = {});
+
+/// spdlog to stderr (the launcher redirects it to RUN_DIR/logs/<name>.log).
+void setup_logging(const std::string& name);
+
+/// Writes a process's stats file (RUN_DIR/logs/<name>.stats.json) atomically.
+void write_stats(const std::string& run_dir, const std::string& name, const nlohmann::json& stats);
+
+}  // namespace formation::process
