@@ -41,6 +41,7 @@
 #include <thread>
 #include <vector>
 
+#include "process/lockstep.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/participant.hpp"
 #include "dds/topics.hpp"
@@ -55,17 +56,17 @@ using formation::dds::Participant;
 using formation::dds::Reader;
 using formation::dds::Writer;
 
-// The project's lockstep constants (leader/main.cpp, monitor/main.cpp, dds/node.hpp), repeated
-// here on purpose: this reference must not depend on the process code it is measuring.
-constexpr long long kLeaderWindow = 64;      // leader steps ahead of the monitor's progress
-constexpr long long kProgressEvery = 32;     // monitor steps between progress reports
-constexpr std::size_t kResendHistory = 128;  // outputs kept for re-sending
+// The project's lockstep protocol constants (process/lockstep.hpp, header only: this
+// reference shares the protocol's numbers, not the process code it is measuring).
+constexpr long long kLeaderWindow = formation::process::lockstep::kLeaderWindow;
+constexpr long long kProgressEvery = formation::process::lockstep::kProgressEvery;
+constexpr std::size_t kResendHistory = formation::process::lockstep::kResendHistory;
 constexpr double kDtS = 0.01;                // simulated step (only written into t_s)
-constexpr double kResendAfterS = 1.0;        // inputs this late: re-send the recent outputs
+constexpr double kResendAfterS = formation::process::lockstep::kResendAfterS;
 constexpr long long kFinished =
     std::numeric_limits<long long>::max();  // working step after the last
 
-// Status states and control kinds on the wire (as dds/node.hpp numbers them).
+// Status states and control kinds on the wire (as process/node.hpp numbers them).
 constexpr std::uint32_t kStatusReady = 0;
 constexpr std::uint32_t kStatusDone = 1;
 constexpr std::uint32_t kStatusProgress = 3;
@@ -734,7 +735,7 @@ class BareMonitor : public BareProcess {
 };
 
 void setup_process(const std::string& name) {
-  // As the project's processes do (dds/node.cpp): keep the heap instead of trimming it with
+  // As the project's processes do (process/node.cpp): keep the heap instead of trimming it with
   // brk() every step (each trim is a TLB shootdown on every core), so that the ratio measures
   // the project's own overhead, not the allocator's.
   mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
