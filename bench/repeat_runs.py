@@ -5,8 +5,8 @@ Each run is `build/bin/formation run configs/default.yaml --quiet --domain D --o
 (N != 4: the N-robot scenario of bench_run.py, robot_overrides(); --transport if not shm), with
 its own domain id from the bench range 100-140 in turn. Per run it records
 
-  run, robots, exit_code, wall_s, steps_per_s, lockstep_resends, max_step_wall_s,
-  steps_over_100ms, aborts, stderr_tail
+  run, robots, exit_code, wall_s, steps_per_s, lockstep_resends, lockstep_resent_on_request,
+  max_step_wall_s, steps_over_100ms, teardown_aborts, aborts, stderr_tail
 
 exit_code: the launcher's ("timeout" if it was stopped after --timeout s); steps_per_s and the
 three lockstep health keys from summary.json (an empty cell when absent); aborts: lines with
@@ -36,8 +36,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_run  # noqa: E402
 
-COLUMNS = ["run", "robots", "exit_code", "wall_s", "steps_per_s", "lockstep_resends", "max_step_wall_s",
-           "steps_over_100ms", "aborts", "stderr_tail"]
+COLUMNS = ["run", "robots", "exit_code", "wall_s", "steps_per_s", "lockstep_resends", "lockstep_resent_on_request",
+           "max_step_wall_s", "steps_over_100ms", "teardown_aborts", "aborts", "stderr_tail"]
 ABORT_MARKS = ("Assertion", "terminate called", "Aborted")
 
 
@@ -90,7 +90,10 @@ def one_run(i: int, args, domain: int, work: Path) -> tuple[dict, Path | None]:
     tail = [l for l in r["stderr"].splitlines() if l.strip()]
     row = {"run": i, "robots": args.robots, "exit_code": "timeout" if r["code"] is None else r["code"],
            "wall_s": r["wall_s"], "steps_per_s": summary.get("steps_per_s"),
-           "lockstep_resends": summary.get("lockstep_resends"), "max_step_wall_s": summary.get("max_step_wall_s"),
+           "lockstep_resends": summary.get("lockstep_resends"),
+           "lockstep_resent_on_request": summary.get("lockstep_resent_on_request"),
+           "teardown_aborts": len(summary.get("teardown_aborts", [])) if summary else None,
+           "max_step_wall_s": summary.get("max_step_wall_s"),
            "steps_over_100ms": summary.get("steps_over_100ms"), "aborts": count_aborts(out),
            "stderr_tail": tail[-1].strip() if tail else ""}
     failed = r["code"] != 0 or row["aborts"] > 0
