@@ -179,6 +179,7 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
     summary["steps_per_s"] = wall > 0 ? static_cast<double>(facts.steps) / wall : 0.0;
     if (monitor.is_object()) {
       summary["max_step_wall_s"] = monitor.value("max_step_wall_s", 0.0);
+      summary["slowest_step"] = monitor.value("slowest_step", 0L);
       summary["steps_over_100ms"] = monitor.value("steps_over_100ms", 0L);
     }
   } else {

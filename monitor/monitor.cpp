@@ -291,6 +291,7 @@ class Monitor {
   process::WaitTicker ticker_;
   long received_at_last_line_ = 0;
   double max_step_wall_s_ = 0.0;
+  long slowest_step_ = 0;
   long steps_over_100ms_ = 0;
   std::FILE* faults_log_ = nullptr;
   nlohmann::json events_ = nlohmann::json::array();
@@ -324,9 +325,13 @@ int Monitor::run() {
         spdlog::error("step {}: commands missing after {:.0f} s", k, node_.options().step_timeout_s);
         return kExitTimeout;
       }
+      // The wall time of step k after step k - 1 (step 0 waits for the start: not a step).
       const double now = steady_now_s();
-      max_step_wall_s_ = std::max(max_step_wall_s_, now - last_step_s);
-      if (now - last_step_s > 0.1) ++steps_over_100ms_;
+      if (k > 0 && now - last_step_s > max_step_wall_s_) {
+        max_step_wall_s_ = now - last_step_s;
+        slowest_step_ = k;
+      }
+      if (k > 0 && now - last_step_s > 0.1) ++steps_over_100ms_;
       last_step_s = now;
     } else {
       watch_liveliness(rec_.t_s);
@@ -392,6 +397,7 @@ void Monitor::finish(double wall) {
   j["received"] = received_samples();
   j["wall_time_s"] = wall;
   j["max_step_wall_s"] = max_step_wall_s_;
+  j["slowest_step"] = slowest_step_;
   j["steps_over_100ms"] = steps_over_100ms_;
   j["reported"] = reported;
   process::write_stats(node_.options().run_dir, "monitor", j);
