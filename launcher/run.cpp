@@ -149,8 +149,9 @@ int run_distributed(const RunOptions& o) {
   process::install_signal_handlers();
   Supervisor supervisor(dir / "logs", domain, o.quiet ? "" : "monitor");
   // A crashed earlier run on this domain can leave a locked discovery port behind, after
-  // which nobody discovers anybody: clear what no live process uses.
-  supervisor.clean_shared_memory(false);
+  // which nobody discovers anybody: clear what no live process uses and nobody touched for a
+  // minute (another run starting on the same domain right now is creating its files).
+  supervisor.clean_shared_memory(false, 60.0);
   const double launch_t0 = process::steady_now_s();
   dds::ParticipantOptions po;
   po.domain_id = domain;

@@ -197,7 +197,7 @@ std::map<std::string, long> Supervisor::pss_kib() const {
   return out;
 }
 
-int Supervisor::clean_shared_memory(bool segments) {
+int Supervisor::clean_shared_memory(bool segments, double min_age_s) {
   // `fastdds shm clean` removes the segments no live process holds (safe next to other runs).
   if (segments && fs::exists("/usr/bin/fastdds")) {
     const pid_t pid = fork();
@@ -231,6 +231,9 @@ int Supervisor::clean_shared_memory(bool segments) {
     }
     const int port = std::atoi(rest.c_str());
     if (port < base || port >= base + 250 || used.count(e.path().string()) != 0) continue;
+    std::error_code time_ec;
+    const auto modified = fs::last_write_time(e.path(), time_ec);
+    if (time_ec || fs::file_time_type::clock::now() - modified < std::chrono::duration<double>(min_age_s)) continue;
     std::error_code rm_ec;
     if (fs::remove(e.path(), rm_ec)) ++removed;
   }

@@ -52,7 +52,9 @@ class Supervisor {
   /// Removes this domain's Fast DDS shared-memory port files that no live process uses (and,
   /// with segments, runs `fastdds shm clean` for the segments no process holds); returns how
   /// many port files were removed.
-  int clean_shared_memory(bool segments = true);
+  /// min_age_s: leave files modified less than that long ago (another run on the same domain
+  /// may be creating them this very moment).
+  int clean_shared_memory(bool segments = true, double min_age_s = 0.0);
 
  private:
   bool spawn(Child& c);

@@ -350,6 +350,7 @@ TEST(FormationRun, RealtimeConvergesOnTheDefaultScenario) {
   expect_realtime_converges("default.yaml", 152, "--set time.duration_s=20", 1.0, 0.05, 0.1);
 }
 
+// N = 20 in lockstep: 42 processes converge, and the run equals `formation sim` byte for byte.
 TEST(FormationRun, TwentyAgentsFortyTwoProcessesConverge) {
   const std::string dir = temp_dir();
   std::string out;
@@ -357,7 +358,12 @@ TEST(FormationRun, TwentyAgentsFortyTwoProcessesConverge) {
                out),
             0)
       << out;
+  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/ring20.yaml --quiet --out " + dir + "/sim", out), 0) << out;
+  for (const char* f : {"states.csv", "metrics.csv", "links.csv"}) {
+    EXPECT_EQ(read_file(dir + "/sim/" + f), read_file(dir + "/r20/" + f)) << f;
+  }
   const auto s = summary(dir + "/r20");
+  EXPECT_TRUE(s["teardown_aborts"].empty()) << s["teardown_aborts"].dump();
   EXPECT_EQ(s["steps"], 1500);
   EXPECT_LT(s["final_formation_error"].get<double>(), 1e-3);
   int logs = 0;
@@ -462,8 +468,18 @@ TEST(FormationRun, TwoRunsOnOneDomainAreIsolated) {
   for (std::size_t r = 0; r < configs.size(); ++r) {
     const std::string name = run_name(r);
     launchers.push_back(start_shell(kBin + "/formation run " + kSrc + "/configs/" + configs[r] +
-                                    " --quiet --set time.duration_s=10 --domain " + domain + " --out " + dir + "/" +
+                                    " --quiet --set time.duration_s=30 --domain " + domain + " --out " + dir + "/" +
                                     name + " > " + dir + "/" + name + ".txt 2>&1"));
+    if (r > 0) continue;
+    // The second starts once the first is recording (bounded wait): two launchers creating
+    // their shared-memory ports on one domain in the same instant can break one of them in
+    // Fast DDS 2.9.1 (docs/performance.md, "Two runs on one domain").
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < until) {
+      std::error_code ec;
+      if (fs::exists(dir + "/r0/metrics.csv") && fs::file_size(dir + "/r0/metrics.csv", ec) > 2000) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
   }
   for (std::size_t r = 0; r < configs.size(); ++r) {
     int status = 0;
@@ -474,7 +490,7 @@ TEST(FormationRun, TwoRunsOnOneDomainAreIsolated) {
   for (std::size_t r = 0; r < configs.size(); ++r) {
     const std::string name = run_name(r);
     std::string out;
-    ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + configs[r] + " --quiet --set time.duration_s=10 --out " +
+    ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + configs[r] + " --quiet --set time.duration_s=30 --out " +
                      dir + "/sim" + name,
                  out),
               0)
