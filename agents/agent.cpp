@@ -32,17 +32,21 @@ AgentIo::AgentIo(process::Node& n) : node(n), sc(n.scenario()), id(n.options().i
     for (std::size_t k = 0; k < m; ++k) {
       const int from = net.symmetric_links ? std::min(neighbours[k], id) : neighbours[k];
       const int to = net.symmetric_links ? std::max(neighbours[k], id) : id;
-      realtime_links.emplace_back(configs.neighbours[k], net.seed, link_id(LinkKind::kNeighbour, from, to));
+      realtime_links.emplace_back(configs.neighbours[k], net.seed,
+                                  link_id(LinkKind::kNeighbour, from, to));
     }
   }
-  const dds::EndpointQos qos = node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
+  const dds::EndpointQos qos =
+      node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
   const int state_dim = plant_model->state_dim();
   leader_reader = std::make_unique<dds::Reader<msg::LeaderStatePubSubType>>(
       node.participant(), dds::leader_topic(), qos,
       [this](const msg::LeaderState& s, const auto&) { store(leader, s, dds::is_valid(s), -1); });
   plant_reader = std::make_unique<dds::Reader<msg::PlantStatePubSubType>>(
       node.participant(), dds::plant_state_topic(id), qos,
-      [this, state_dim](const msg::PlantState& s, const auto&) { store(plant, s, dds::is_valid(s, state_dim), -1); });
+      [this, state_dim](const msg::PlantState& s, const auto&) {
+        store(plant, s, dds::is_valid(s, state_dim), -1);
+      });
   for (std::size_t k = 0; k < m; ++k) {
     neighbour_readers.push_back(std::make_unique<dds::Reader<msg::AgentStatePubSubType>>(
         node.participant(), dds::agent_state_topic(neighbours[k]), qos,
@@ -50,10 +54,10 @@ AgentIo::AgentIo(process::Node& n) : node(n), sc(n.scenario()), id(n.options().i
           store(neighbour[k], s, dds::is_valid(s), static_cast<int>(k));
         }));
   }
-  state_writer = std::make_unique<dds::Writer<msg::AgentStatePubSubType>>(node.participant(),
-                                                                          dds::agent_state_topic(id), qos);
-  command_writer =
-      std::make_unique<dds::Writer<msg::CommandPubSubType>>(node.participant(), dds::command_topic(id), qos);
+  state_writer = std::make_unique<dds::Writer<msg::AgentStatePubSubType>>(
+      node.participant(), dds::agent_state_topic(id), qos);
+  command_writer = std::make_unique<dds::Writer<msg::CommandPubSubType>>(
+      node.participant(), dds::command_topic(id), qos);
 }
 
 template <class Msg>
@@ -70,7 +74,8 @@ void AgentIo::store(dds::Mailbox<Msg>& box, const Msg& m, bool valid, int k) {
       double release = now;
       if (k >= 0) {
         // The same link model as lockstep, on the steady clock: a timed delivery queue.
-        const LinkDecision d = realtime_links[k].decide(static_cast<std::uint64_t>(m.step()), m.t_s());
+        const LinkDecision d =
+            realtime_links[k].decide(static_cast<std::uint64_t>(m.step()), m.t_s());
         if (!d.delivered) {
           ++link_dropped[k];
           return;
@@ -102,14 +107,16 @@ bool AgentIo::await_start() {
     if (leader_reader->matched() < 1) s += " formation/leader writer;";
     if (plant_reader->matched() < 1) s += " " + dds::plant_state_topic(id) + " writer;";
     for (std::size_t k = 0; k < neighbours.size(); ++k) {
-      if (neighbour_readers[k]->matched() < 1) s += " " + dds::agent_state_topic(neighbours[k]) + " writer;";
+      if (neighbour_readers[k]->matched() < 1)
+        s += " " + dds::agent_state_topic(neighbours[k]) + " writer;";
     }
     if (state_writer->matched() < out_degree) {
-      s += " " + dds::agent_state_topic(id) + " readers " + std::to_string(state_writer->matched()) + "/" +
-           std::to_string(out_degree) + ";";
+      s += " " + dds::agent_state_topic(id) + " readers " +
+           std::to_string(state_writer->matched()) + "/" + std::to_string(out_degree) + ";";
     }
     if (command_writer->matched() < 2) {
-      s += " " + dds::command_topic(id) + " readers " + std::to_string(command_writer->matched()) + "/2;";
+      s += " " + dds::command_topic(id) + " readers " + std::to_string(command_writer->matched()) +
+           "/2;";
     }
     return "missing" + s;
   };
@@ -119,9 +126,9 @@ bool AgentIo::await_start() {
   return true;
 }
 
-msg::Command AgentIo::command_msg(long k, double t, const msg::PlantState& pm, const PlantOutput& output,
-                                  const AgentShared& shared, const Vec2& command, const PlantInput& input,
-                                  bool halt) const {
+msg::Command AgentIo::command_msg(long k, double t, const msg::PlantState& pm,
+                                  const PlantOutput& output, const AgentShared& shared,
+                                  const Vec2& command, const PlantInput& input, bool halt) const {
   msg::Command cm;
   cm.robot_id(static_cast<std::uint32_t>(id));
   cm.step(k);
@@ -142,7 +149,8 @@ msg::Command AgentIo::command_msg(long k, double t, const msg::PlantState& pm, c
   return cm;
 }
 
-nlohmann::json AgentIo::stats(const process::Counters& counters, const nlohmann::json& link_rows) const {
+nlohmann::json AgentIo::stats(const process::Counters& counters,
+                              const nlohmann::json& link_rows) const {
   nlohmann::json links = nlohmann::json::array();
   for (std::size_t j = 0; j < neighbours.size(); ++j) {
     links.push_back({{"source", neighbours[j]},

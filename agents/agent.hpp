@@ -50,12 +50,13 @@ class AgentIo {
   std::vector<std::unique_ptr<dds::Reader<msg::AgentStatePubSubType>>> neighbour_readers;
   std::unique_ptr<dds::Writer<msg::AgentStatePubSubType>> state_writer;
   std::unique_ptr<dds::Writer<msg::CommandPubSubType>> command_writer;
-  int matched_state_readers = 0;             // recorded at the start (graph-matching test)
+  int matched_state_readers = 0;  // recorded at the start (graph-matching test)
   std::vector<int> matched_neighbour_writers;
 
   /// The command message for step k (the output and desired state it was computed from).
   msg::Command command_msg(long k, double t, const msg::PlantState& pm, const PlantOutput& output,
-                           const AgentShared& shared, const Vec2& command, const PlantInput& input, bool halt) const;
+                           const AgentShared& shared, const Vec2& command, const PlantInput& input,
+                           bool halt) const;
   /// The stats file's common fields.
   nlohmann::json stats(const process::Counters& counters, const nlohmann::json& link_rows) const;
 

@@ -1,15 +1,16 @@
 // The lockstep agent (docs/lockstep-protocol.md): per step k, wait for leader k and plant k,
 // share agent_state k, wait for every in-neighbour's agent_state k, compute, write command k.
 
+#include "process/lockstep.hpp"
+
 #include <spdlog/spdlog.h>
 
 #include "agents/agent.hpp"
 #include "core/sim/runtime.hpp"
 #include "core/sim/simulator.hpp"
 #include "dds/convert.hpp"
-#include "process/lockstep.hpp"
-#include "process/resend.hpp"
 #include "dds/topics.hpp"
+#include "process/resend.hpp"
 #include "scenario/build.hpp"
 #include "scenario/fault.hpp"
 
@@ -47,7 +48,8 @@ class LockstepAgent {
     }
     write_stats();  // sets the final counters
     waiting_step_ = steps + 1;
-    node_.finish(steps, counters_, [this] { on_wait(); }, lockstep::kRequestAfterS);
+    node_.finish(
+        steps, counters_, [this] { on_wait(); }, lockstep::kRequestAfterS);
     return kExitOk;
   }
 
@@ -92,12 +94,14 @@ class LockstepAgent {
           return true;
         })) {
       if (node_.stop_requested()) return kExitOk;
-      spdlog::error("step {}: neighbour states missing after {:.0f} s", k, io_.node.options().step_timeout_s);
+      spdlog::error("step {}: neighbour states missing after {:.0f} s", k,
+                    io_.node.options().step_timeout_s);
       return kExitTimeout;
     }
     {
       std::lock_guard<std::mutex> lock(node_.mutex());
-      for (std::size_t j = 0; j < io_.neighbours.size(); ++j) shares_[j] = dds::from_msg(io_.neighbour[j].take(k));
+      for (std::size_t j = 0; j < io_.neighbours.size(); ++j)
+        shares_[j] = dds::from_msg(io_.neighbour[j].take(k));
     }
     const CommandSample c = runtime_.compute(k, shares_);
     if (c.halted) ++counters_.halted_steps;
@@ -114,12 +118,14 @@ class LockstepAgent {
     std::lock_guard<std::mutex> lock(node_.mutex());
     if (!waiting_for_neighbours_) {
       if (!io_.leader.has(k)) out.emplace_back("leader", dds::leader_topic());
-      if (!io_.plant.has(k)) out.emplace_back("plant" + std::to_string(io_.id), dds::plant_state_topic(io_.id));
+      if (!io_.plant.has(k))
+        out.emplace_back("plant" + std::to_string(io_.id), dds::plant_state_topic(io_.id));
       return out;
     }
     for (std::size_t j = 0; j < io_.neighbours.size(); ++j) {
       const int n = io_.neighbours[j];
-      if (!io_.neighbour[j].has(k)) out.emplace_back("agent" + std::to_string(n), dds::agent_state_topic(n));
+      if (!io_.neighbour[j].has(k))
+        out.emplace_back("agent" + std::to_string(n), dds::agent_state_topic(n));
     }
     return out;
   }
@@ -140,7 +146,8 @@ class LockstepAgent {
   }
 
   bool wait(const std::function<bool()>& pred) {
-    return node_.wait_until(pred, node_.options().step_timeout_s, [this] { on_wait(); }, lockstep::kRequestAfterS);
+    return node_.wait_until(
+        pred, node_.options().step_timeout_s, [this] { on_wait(); }, lockstep::kRequestAfterS);
   }
 
   /// The processes whose outputs this agent reads.
@@ -154,7 +161,8 @@ class LockstepAgent {
   /// missing inputs of the step it waits on, and every kResendAfterS re-send everything.
   void on_wait() {
     for (const process::ResendRequest& r : channel_.take()) {
-      msg::AgentState* s = r.topic == dds::agent_state_topic(io_.id) ? states_.find(r.step) : nullptr;
+      msg::AgentState* s =
+          r.topic == dds::agent_state_topic(io_.id) ? states_.find(r.step) : nullptr;
       msg::Command* c = r.topic == dds::command_topic(io_.id) ? commands_.find(r.step) : nullptr;
       if (s != nullptr && io_.state_writer->write(*s)) ++counters_.served;
       if (c != nullptr && io_.command_writer->write(*c)) ++counters_.served;
@@ -164,14 +172,18 @@ class LockstepAgent {
       for (const auto& [owner, topic] : missing_inputs(k)) channel_.request(owner, topic, k);
       counters_.requests = channel_.asked();
     }
-    if (ticker_.tick(k, static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS))) resend();
+    if (ticker_.tick(k, static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS)))
+      resend();
   }
 
   /// Inputs late: re-publish the recent outputs (receivers ignore steps they already used).
   void resend() {
     if (++counters_.resends <= 5) {
-      spdlog::warn("step {}: inputs late by {:.1f} s (missing:{}): re-sending the last {} states and {} commands",
-                   waiting_step_, lockstep::kResendAfterS, missing(waiting_step_), states_.size(), commands_.size());
+      spdlog::warn(
+          "step {}: inputs late by {:.1f} s (missing:{}): re-sending the last {} states and {} "
+          "commands",
+          waiting_step_, lockstep::kResendAfterS, missing(waiting_step_), states_.size(),
+          commands_.size());
     }
     states_.resend(*io_.state_writer);
     commands_.resend(*io_.command_writer);
@@ -187,7 +199,8 @@ class LockstepAgent {
       try {
         const scenario::FaultCommand f = scenario::FaultCommand::parse(text);
         const int changed = runtime_.reconfigure(scenario::make_link_change(f));
-        if (changed > 0) spdlog::info("step {}: live fault applied to {} link(s): {}", k, changed, f.describe());
+        if (changed > 0)
+          spdlog::info("step {}: live fault applied to {} link(s): {}", k, changed, f.describe());
       } catch (const std::exception& e) {
         spdlog::warn("step {}: ignored fault command: {}", k, e.what());
       }
@@ -201,13 +214,18 @@ class LockstepAgent {
     for (std::size_t j = 0; j < io_.neighbours.size(); ++j) {
       const auto& l = runtime_.neighbour_link(j);
       const auto& c = l.counters();
-      rows.push_back({{"from", io_.neighbours[j]}, {"to", io_.id}, {"sent", c.sent}, {"delivered", c.delivered},
-                      {"dropped", c.dropped}, {"delayed", c.delayed}, {"age_mean_s", l.age_mean_steps() * sc_.dt_s},
+      rows.push_back({{"from", io_.neighbours[j]},
+                      {"to", io_.id},
+                      {"sent", c.sent},
+                      {"delivered", c.delivered},
+                      {"dropped", c.dropped},
+                      {"delayed", c.delayed},
+                      {"age_mean_s", l.age_mean_steps() * sc_.dt_s},
                       {"age_p50_s", l.age_percentile_steps(50) * sc_.dt_s},
                       {"age_p99_s", l.age_percentile_steps(99) * sc_.dt_s}});
     }
-    spdlog::info("done: {} halted steps, {} invalid samples dropped, {} re-sends", counters_.halted_steps,
-                 counters_.invalid_samples, counters_.resends);
+    spdlog::info("done: {} halted steps, {} invalid samples dropped, {} re-sends",
+                 counters_.halted_steps, counters_.invalid_samples, counters_.resends);
     process::write_stats(node_.options().run_dir, node_.name(), io_.stats(counters_, rows));
   }
 
@@ -229,6 +247,8 @@ class LockstepAgent {
 
 }  // namespace
 
-int run_lockstep(AgentIo& io, long long lose_state_at) { return LockstepAgent(io, lose_state_at).run(); }
+int run_lockstep(AgentIo& io, long long lose_state_at) {
+  return LockstepAgent(io, lose_state_at).run();
+}
 
 }  // namespace formation::agent

@@ -11,13 +11,16 @@ int main(int argc, char** argv) {
                                       static_cast<std::uint32_t>(options.id));
         formation::agent::AgentIo io(node);
         if (!io.await_start()) {
-          return node.stop_requested() ? formation::process::kExitOk : formation::process::kExitTimeout;
+          return node.stop_requested() ? formation::process::kExitOk
+                                       : formation::process::kExitTimeout;
         }
-        return node.lockstep() ? formation::agent::run_lockstep(io, lose_state_at) : formation::agent::run_realtime(io);
+        return node.lockstep() ? formation::agent::run_lockstep(io, lose_state_at)
+                               : formation::agent::run_realtime(io);
       },
       [&](CLI::App& app) {
-        app.add_option("--test-lose-state", lose_state_at,
-                       "Test only (lockstep): do not write this step's agent_state once, as if the transport "
-                       "had lost it, to exercise the re-send");
+        app.add_option(
+            "--test-lose-state", lose_state_at,
+            "Test only (lockstep): do not write this step's agent_state once, as if the transport "
+            "had lost it, to exercise the re-send");
       });
 }

@@ -52,12 +52,14 @@ class RealtimeAgent {
     apply_faults(k);
     // Triggered by the plant's state of tick k (the controller runs as soon as its sensor data
     // is in); the robot halts if it does not come within the stale timeout.
-    const bool in_time = node_.wait_until([&] { return release_plant() >= k; }, sc_.dt_s + sc_.stale_timeout_s);
+    const bool in_time =
+        node_.wait_until([&] { return release_plant() >= k; }, sc_.dt_s + sc_.stale_timeout_s);
     if (node_.stop_requested()) return false;
     std::unique_lock<std::mutex> lock(node_.mutex());
     if (io_.plant.latest_step() > k) k = static_cast<long>(io_.plant.latest_step());  // catch up
     if (!in_time && ++deadline_misses_ <= 5) {
-      spdlog::warn("step {}: no plant state within {:.3f} s: robot halts", k, sc_.dt_s + sc_.stale_timeout_s);
+      spdlog::warn("step {}: no plant state within {:.3f} s: robot halts", k,
+                   sc_.dt_s + sc_.stale_timeout_s);
     }
     const double now = steady_now_s();
     io_.leader.release_due(now);
@@ -67,7 +69,9 @@ class RealtimeAgent {
     ages.plant_s = io_.plant.has_latest() ? now - io_.plant.latest_received_s() : -1.0;
     for (std::size_t j = 0; j < io_.neighbours.size(); ++j) {
       auto& box = io_.neighbour[j];
-      box.release_due(now, [&](double at, const msg::AgentState& m) { io_.neighbour_age_s[j].add(at - m.sample_time_s()); });
+      box.release_due(now, [&](double at, const msg::AgentState& m) {
+        io_.neighbour_age_s[j].add(at - m.sample_time_s());
+      });
       ages.neighbours_s.push_back(box.has_latest() ? now - box.latest_received_s() : -1.0);
       ages.neighbour_held.push_back(have_held_[j]);
     }
@@ -93,12 +97,14 @@ class RealtimeAgent {
 
   /// Releases the plant's states that are due; the newest step (under the node mutex).
   long long release_plant() {
-    io_.plant.release_due(steady_now_s(), [&](double at, const msg::PlantState& m) { io_.plant_age_s.add(at - m.sample_time_s()); });
+    io_.plant.release_due(steady_now_s(), [&](double at, const msg::PlantState& m) {
+      io_.plant_age_s.add(at - m.sample_time_s());
+    });
     return io_.plant.latest_step();
   }
 
-  void control(long k, const msg::LeaderState& lm, const msg::PlantState& pm, bool have_inputs, bool halt,
-               const std::vector<NeighbourTerm>& terms) {
+  void control(long k, const msg::LeaderState& lm, const msg::PlantState& pm, bool have_inputs,
+               bool halt, const std::vector<NeighbourTerm>& terms) {
     const double t = step_time(k, sc_.dt_s);
     PlantState x;
     dds::state_of(pm, x);
@@ -116,7 +122,8 @@ class RealtimeAgent {
       command = agent_->consensus_command(shared_, terms);
       // Over the time since the previous step: a catch-up skips steps, and the tracker and the
       // virtual reference must not fall behind the wall clock.
-      const double elapsed_s = static_cast<double>(previous_k_ >= 0 ? k - previous_k_ : 1) * sc_.dt_s;
+      const double elapsed_s =
+          static_cast<double>(previous_k_ >= 0 ? k - previous_k_ : 1) * sc_.dt_s;
       input = agent_->plant_input(t, elapsed_s, x, output, command);
       if (!input.allFinite()) {
         input.setZero();  // never send a non-finite input
@@ -140,7 +147,8 @@ class RealtimeAgent {
     auto apply = [&](const LinkChange& change) {
       std::lock_guard<std::mutex> lock(node_.mutex());
       for (std::size_t j = 0; j < io_.neighbours.size(); ++j) {
-        if (auto c = change("neighbour", io_.neighbours[j], io_.id, io_.realtime_links[j].config())) {
+        if (auto c =
+                change("neighbour", io_.neighbours[j], io_.id, io_.realtime_links[j].config())) {
           io_.realtime_links[j].reconfigure(*c);
           ++changed;
         }
@@ -155,7 +163,8 @@ class RealtimeAgent {
         const scenario::FaultCommand f = scenario::FaultCommand::parse(text);
         changed = 0;
         apply(scenario::make_link_change(f));
-        if (changed > 0) spdlog::info("step {}: live fault applied to {} link(s): {}", k, changed, f.describe());
+        if (changed > 0)
+          spdlog::info("step {}: live fault applied to {} link(s): {}", k, changed, f.describe());
       } catch (const std::exception& e) {
         spdlog::warn("step {}: ignored fault command: {}", k, e.what());
       }
@@ -180,15 +189,22 @@ class RealtimeAgent {
     for (std::size_t j = 0; j < io_.neighbours.size(); ++j) {
       const auto& b = io_.neighbour[j];
       const long arrived = b.received();
-      const long sent = std::max<long>(static_cast<long>(b.latest_step()) + 1, arrived + io_.link_dropped[j]);
+      const long sent =
+          std::max<long>(static_cast<long>(b.latest_step()) + 1, arrived + io_.link_dropped[j]);
       const long delivered = arrived - static_cast<long>(b.pending());
       const auto& age = io_.neighbour_age_s[j];
-      rows.push_back({{"from", io_.neighbours[j]}, {"to", io_.id}, {"sent", sent}, {"delivered", delivered},
-                      {"dropped", sent - delivered}, {"delayed", io_.link_delayed[j]}, {"age_mean_s", age.mean()},
-                      {"age_p50_s", age.percentile(50)}, {"age_p99_s", age.percentile(99)}});
+      rows.push_back({{"from", io_.neighbours[j]},
+                      {"to", io_.id},
+                      {"sent", sent},
+                      {"delivered", delivered},
+                      {"dropped", sent - delivered},
+                      {"delayed", io_.link_delayed[j]},
+                      {"age_mean_s", age.mean()},
+                      {"age_p50_s", age.percentile(50)},
+                      {"age_p99_s", age.percentile(99)}});
     }
-    spdlog::info("done: {} halted steps, {} stale neighbour steps, {} invalid samples dropped", c.halted_steps,
-                 stale_neighbour_steps_, c.invalid_samples);
+    spdlog::info("done: {} halted steps, {} stale neighbour steps, {} invalid samples dropped",
+                 c.halted_steps, stale_neighbour_steps_, c.invalid_samples);
     nlohmann::json j = io_.stats(c, rows);
     j["stale_neighbour_steps"] = stale_neighbour_steps_;
     process::write_stats(node_.options().run_dir, node_.name(), j);

@@ -41,11 +41,11 @@
 #include <thread>
 #include <vector>
 
-#include "process/lockstep.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/participant.hpp"
 #include "dds/topics.hpp"
 #include "formationPubSubTypes.h"
+#include "process/lockstep.hpp"
 
 namespace {
 
@@ -61,7 +61,7 @@ using formation::dds::Writer;
 constexpr long long kLeaderWindow = formation::process::lockstep::kLeaderWindow;
 constexpr long long kProgressEvery = formation::process::lockstep::kProgressEvery;
 constexpr std::size_t kResendHistory = formation::process::lockstep::kResendHistory;
-constexpr double kDtS = 0.01;                // simulated step (only written into t_s)
+constexpr double kDtS = 0.01;  // simulated step (only written into t_s)
 constexpr double kResendAfterS = formation::process::lockstep::kResendAfterS;
 constexpr long long kFinished =
     std::numeric_limits<long long>::max();  // working step after the last

@@ -45,12 +45,16 @@ std::string scenario_yaml(PlantCase plant, int n, Graph graph = Graph::kRing, do
     consensus = "consensus: {order: double, kp: 1.0, kv: 2.0}\n";
   }
   return "name: bench\n"
-         "time: {dt_s: " + std::to_string(dt_s) +
-         ", duration_s: " + std::to_string(dt_s * kStepsPerRun) + ", substeps: 1}\n"
+         "time: {dt_s: " +
+         std::to_string(dt_s) + ", duration_s: " + std::to_string(dt_s * kStepsPerRun) +
+         ", substeps: 1}\n"
          "robots:\n"
-         "  count: " + std::to_string(n) + "\n" + robots +
+         "  count: " +
+         std::to_string(n) + "\n" + robots +
          "  initial: {layout: circle, radius_m: 2.0, centre_m: [0.5, 3.5]}\n"
-         "graph: {topology: " + std::string(graph == Graph::kRing ? "ring" : "complete") + "}\n"
+         "graph: {topology: " +
+         std::string(graph == Graph::kRing ? "ring" : "complete") +
+         "}\n"
          "formation: {shape: polygon, radius_m: 1.0}\n"
          "leader: {trajectory: circle, centre_m: [0.0, 0.0], radius_m: 3.0,"
          " rate_radps: -0.5235987755982988, phase_rad: 1.5707963267948966}\n" +
@@ -62,8 +66,8 @@ struct Run {
   explicit Run(const sc::Scenario& scenario, bool with_metrics)
       : sim(sc::make_sim_setup(scenario)) {
     if (with_metrics) {
-      accumulator = std::make_unique<formation::MetricsAccumulator>(scenario.dt_s,
-                                                                    sim.robot_count());
+      accumulator =
+          std::make_unique<formation::MetricsAccumulator>(scenario.dt_s, sim.robot_count());
       inputs.resize(static_cast<std::size_t>(sim.robot_count()));
     }
   }
@@ -89,7 +93,8 @@ void bm_sim_step(benchmark::State& state, PlantCase plant, bool with_metrics) {
     }
     const formation::StepRecord& record = run->sim.step();
     if (with_metrics) {
-      for (std::size_t i = 0; i < record.robots.size(); ++i) run->inputs[i] = record.robots[i].input;
+      for (std::size_t i = 0; i < record.robots.size(); ++i)
+        run->inputs[i] = record.robots[i].input;
       run->accumulator->add(record.t_s, record.metrics,
                             std::span<const formation::PlantInput>(run->inputs));
     }
@@ -104,7 +109,8 @@ void bm_sim_step(benchmark::State& state, PlantCase plant, bool with_metrics) {
   }
   const auto agent_steps = static_cast<double>(state.iterations()) * n;
   state.SetItemsProcessed(static_cast<std::int64_t>(agent_steps));
-  state.counters["agent_steps_per_s"] = benchmark::Counter(agent_steps, benchmark::Counter::kIsRate);
+  state.counters["agent_steps_per_s"] =
+      benchmark::Counter(agent_steps, benchmark::Counter::kIsRate);
   state.counters["runs"] = static_cast<double>(runs);
 }
 
@@ -180,25 +186,38 @@ void bm_step_metrics(benchmark::State& state) {
   }
   const auto agent_steps = static_cast<double>(state.iterations()) * n;
   state.SetItemsProcessed(static_cast<std::int64_t>(agent_steps));
-  state.counters["agent_steps_per_s"] = benchmark::Counter(agent_steps, benchmark::Counter::kIsRate);
+  state.counters["agent_steps_per_s"] =
+      benchmark::Counter(agent_steps, benchmark::Counter::kIsRate);
 }
 
 }  // namespace
 
 BENCHMARK_CAPTURE(bm_sim_step, single_integrator, PlantCase::kSingleIntegrator, false)
-    ->ArgName("N")->Arg(4)->Arg(20)->Arg(100);
+    ->ArgName("N")
+    ->Arg(4)
+    ->Arg(20)
+    ->Arg(100);
 BENCHMARK_CAPTURE(bm_sim_step, single_integrator_metrics, PlantCase::kSingleIntegrator, true)
-    ->ArgName("N")->Arg(4)->Arg(20)->Arg(100);
+    ->ArgName("N")
+    ->Arg(4)
+    ->Arg(20)
+    ->Arg(100);
 BENCHMARK_CAPTURE(bm_sim_step, dynamic_wmr, PlantCase::kDynamicWmr, false)
-    ->ArgName("N")->Arg(4)->Arg(20)->Arg(100);
+    ->ArgName("N")
+    ->Arg(4)
+    ->Arg(20)
+    ->Arg(100);
 BENCHMARK_CAPTURE(bm_sim_step, dynamic_wmr_metrics, PlantCase::kDynamicWmr, true)
-    ->ArgName("N")->Arg(4)->Arg(20)->Arg(100);
+    ->ArgName("N")
+    ->Arg(4)
+    ->Arg(20)
+    ->Arg(100);
 BENCHMARK(bm_step_metrics)->ArgName("N")->Arg(4)->Arg(20)->Arg(100);
-BENCHMARK_CAPTURE(bm_link_steps, ring, Graph::kRing, false)
-    ->ArgName("N")->Arg(100)->Arg(1000);
+BENCHMARK_CAPTURE(bm_link_steps, ring, Graph::kRing, false)->ArgName("N")->Arg(100)->Arg(1000);
 BENCHMARK_CAPTURE(bm_link_steps, complete, Graph::kComplete, false)
-    ->ArgName("N")->Arg(100)->Arg(300);
-BENCHMARK_CAPTURE(bm_link_steps, complete_faulty, Graph::kComplete, true)
-    ->ArgName("N")->Arg(100);
+    ->ArgName("N")
+    ->Arg(100)
+    ->Arg(300);
+BENCHMARK_CAPTURE(bm_link_steps, complete_faulty, Graph::kComplete, true)->ArgName("N")->Arg(100);
 
 BENCHMARK_MAIN();

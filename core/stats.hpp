@@ -13,7 +13,8 @@ inline double percentile(std::vector<double>& values, double p) {
   if (values.empty()) return 0.0;
   std::sort(values.begin(), values.end());
   const double rank = std::ceil(p / 100.0 * static_cast<double>(values.size()));
-  const auto idx = static_cast<std::size_t>(std::clamp(rank, 1.0, static_cast<double>(values.size()))) - 1;
+  const auto idx =
+      static_cast<std::size_t>(std::clamp(rank, 1.0, static_cast<double>(values.size()))) - 1;
   return values[idx];
 }
 
@@ -29,7 +30,9 @@ class Samples {
     for (double v : values_) s += v;
     return s / static_cast<double>(values_.size());
   }
-  double max() const { return values_.empty() ? 0.0 : *std::max_element(values_.begin(), values_.end()); }
+  double max() const {
+    return values_.empty() ? 0.0 : *std::max_element(values_.begin(), values_.end());
+  }
 
  private:
   mutable std::vector<double> values_;

@@ -17,8 +17,10 @@ eprosima::fastrtps::Duration_t duration(double s) {
 
 template <class Qos>
 void apply_common(Qos& qos, const EndpointQos& q) {
-  qos.reliability().kind = q.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
-  qos.durability().kind = q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  qos.reliability().kind =
+      q.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  qos.durability().kind =
+      q.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   if (q.keep_all) {
     qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
   } else {
@@ -36,7 +38,8 @@ void apply_common(Qos& qos, const EndpointQos& q) {
   // Keyed types: size the instance table (Fast DDS 2.9 defaults to 10 instances).
   // Keep-all queues: room for a few hundred thousand samples in all, as lockstep never holds
   // more than the leader's window plus a few steps per topic.
-  const int per_instance = q.keep_all ? std::max(1000, 200000 / std::max(1, q.max_instances)) : q.depth;
+  const int per_instance =
+      q.keep_all ? std::max(1000, 200000 / std::max(1, q.max_instances)) : q.depth;
   qos.resource_limits().max_instances = q.max_instances;
   qos.resource_limits().max_samples_per_instance = per_instance;
   qos.resource_limits().max_samples = per_instance * q.max_instances;

@@ -1,14 +1,14 @@
 #include "dds/participant.hpp"
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/domain/DomainParticipantListener.hpp>
-#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
-#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -65,9 +65,10 @@ void add_discovery_server(fdds::DomainParticipantQos& qos, const std::string& se
   }
   rtps::RemoteServerAttributes remote;
   remote.ReadguidPrefix(kDiscoveryServerPrefix);
-  remote.metatrafficUnicastLocatorList.push_back(
-      udp_locator(server.substr(0, colon), static_cast<uint32_t>(std::stoul(server.substr(colon + 1)))));
-  qos.wire_protocol().builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+  remote.metatrafficUnicastLocatorList.push_back(udp_locator(
+      server.substr(0, colon), static_cast<uint32_t>(std::stoul(server.substr(colon + 1)))));
+  qos.wire_protocol().builtin.discovery_config.discoveryProtocol =
+      rtps::DiscoveryProtocol_t::CLIENT;
   qos.wire_protocol().builtin.discovery_config.m_DiscoveryServers.push_back(remote);
 }
 
@@ -84,7 +85,8 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
   builtin.discovery_config.leaseDuration = eprosima::fastrtps::c_TimeInfinite;
   builtin.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(1, 0);
   const std::string user_data = run_user_data(o.run_id);
-  qos.user_data().data_vec(std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
+  qos.user_data().data_vec(
+      std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
 
   switch (o.transport) {
     case Transport::kShm: {
@@ -143,7 +145,8 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
 class Participant::DiscoveryListener : public fdds::DomainParticipantListener {
  public:
   explicit DiscoveryListener(std::string own) : own_(std::move(own)) {}
-  void on_participant_discovery(fdds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) override {
+  void on_participant_discovery(fdds::DomainParticipant*,
+                                rtps::ParticipantDiscoveryInfo&& info) override {
     if (info.status != rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) return;
     const auto& data = info.info.m_userData.data_vec();
     const std::string text(data.begin(), data.end());
@@ -164,13 +167,15 @@ class Participant::DiscoveryListener : public fdds::DomainParticipantListener {
 };
 
 Participant::Participant(const ParticipantOptions& options)
-    : options_(options), listener_(std::make_unique<DiscoveryListener>(run_user_data(options.run_id))) {
+    : options_(options),
+      listener_(std::make_unique<DiscoveryListener>(run_user_data(options.run_id))) {
   if (options.domain_id < 0 || options.domain_id > 232) {
-    throw std::invalid_argument("domain id must be in 0-232, got " + std::to_string(options.domain_id));
+    throw std::invalid_argument("domain id must be in 0-232, got " +
+                                std::to_string(options.domain_id));
   }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  participant_ = factory->create_participant(options.domain_id, participant_qos(options), listener_.get(),
-                                             fdds::StatusMask::none());
+  participant_ = factory->create_participant(options.domain_id, participant_qos(options),
+                                             listener_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr) throw std::runtime_error("cannot create the DDS participant");
   fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
   pub_qos.partition().push_back(run_partition(options.run_id).c_str());

@@ -9,13 +9,12 @@
 ///  - lan: UDPv4 on one named interface with multicast discovery, for real multi-host runs.
 ///    Never used by tests or demos.
 
+#include <cstdint>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-
-#include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>

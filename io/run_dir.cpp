@@ -146,9 +146,10 @@ RunRecorder::RunRecorder(fs::path dir, const scenario::Scenario& sc, const RunIn
   states_ = open_or_throw(dir_ / "states.csv");
   metrics_ = open_or_throw(dir_ / "metrics.csv");
   std::fputs("step,t_s,robot,x_m,y_m,theta_rad,vx_mps,vy_mps,xd_m,yd_m,ux,uy,in0,in1\n", states_);
-  std::fputs("step,t_s,leader_x_m,leader_y_m,leader_theta_rad,formation_rms_m,formation_max_m,"
-             "tracking_rms_m,tracking_max_m,consensus_disagreement_m\n",
-             metrics_);
+  std::fputs(
+      "step,t_s,leader_x_m,leader_y_m,leader_theta_rad,formation_rms_m,formation_max_m,"
+      "tracking_rms_m,tracking_max_m,consensus_disagreement_m\n",
+      metrics_);
   inputs_.resize(sc.robot_count);
 }
 
@@ -171,9 +172,9 @@ void RunRecorder::record(const StepRecord& step, bool write_rows, bool applied) 
     append(line_, step.t_s);
     line_ += ',';
     line_ += std::to_string(i);
-    for (double v : {r.output.position.x(), r.output.position.y(), r.output.heading_rad,
-                     r.output.velocity.x(), r.output.velocity.y(), r.desired.p.x(),
-                     r.desired.p.y(), r.command.x(), r.command.y()}) {
+    for (double v :
+         {r.output.position.x(), r.output.position.y(), r.output.heading_rad, r.output.velocity.x(),
+          r.output.velocity.y(), r.desired.p.x(), r.desired.p.y(), r.command.x(), r.command.y()}) {
       line_ += ',';
       append(line_, v);
     }
@@ -187,9 +188,9 @@ void RunRecorder::record(const StepRecord& step, bool write_rows, bool applied) 
   const StepMetrics& m = step.metrics;
   line_.clear();
   line_ += std::to_string(step.k);
-  for (double v : {step.t_s, step.leader.p.x(), step.leader.p.y(), step.leader.heading_rad,
-                   m.formation_rms_m, m.formation_max_m, m.tracking_rms_m, m.tracking_max_m,
-                   m.consensus_disagreement_m}) {
+  for (double v :
+       {step.t_s, step.leader.p.x(), step.leader.p.y(), step.leader.heading_rad, m.formation_rms_m,
+        m.formation_max_m, m.tracking_rms_m, m.tracking_max_m, m.consensus_disagreement_m}) {
     line_ += ',';
     append(line_, v);
   }
@@ -207,7 +208,8 @@ class LinksCsvWriter {
         << "from,to,sent,delivered,dropped,delayed,delivery_ratio,age_mean_s,age_p50_s,age_p99_s\n";
   }
   void add(const LinkRow& r) {
-    const double ratio = r.sent ? static_cast<double>(r.delivered) / static_cast<double>(r.sent) : 1.0;
+    const double ratio =
+        r.sent ? static_cast<double>(r.delivered) / static_cast<double>(r.sent) : 1.0;
     out_ << r.from << ',' << r.to << ',' << r.sent << ',' << r.delivered << ',' << r.dropped << ','
          << r.delayed << ',' << format_double(ratio) << ',' << format_double(r.age_mean_s) << ','
          << format_double(r.age_p50_s) << ',' << format_double(r.age_p99_s) << '\n';

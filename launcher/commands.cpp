@@ -151,7 +151,8 @@ bool memory_fits(const Scenario& sc) {
   return false;
 }
 
-bool load_checked(const std::string& file, const std::vector<std::string>& overrides, Scenario& out) {
+bool load_checked(const std::string& file, const std::vector<std::string>& overrides,
+                  Scenario& out) {
   try {
     out = scenario::load_scenario(file, overrides);
     if (!memory_fits(out)) return false;  // before building it
@@ -187,13 +188,15 @@ Summary simulate_to_dir(const Scenario& sc, const fs::path& dir, const std::stri
     recorder.record(rec, rec.k % sc.output_every == 0, true);
     if (!quiet && (rec.k & 255) == 0 && std::chrono::steady_clock::now() >= next_progress) {
       next_progress += std::chrono::seconds(1);
-      std::fprintf(stderr, "sim %.2f / %.2f s (%3.0f %%)  formation rms %.4g m  tracking rms %.4g m\n",
+      std::fprintf(stderr,
+                   "sim %.2f / %.2f s (%3.0f %%)  formation rms %.4g m  tracking rms %.4g m\n",
                    rec.t_s, duration, 100.0 * static_cast<double>(rec.k) / steps,
                    rec.metrics.formation_rms_m, rec.metrics.tracking_rms_m);
     }
   }
   recorder.record(sim.final_record(), true, false);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const Summary summary = recorder.finish(wall);
   io::add_link_totals(dir, io::write_links_csv(dir, sim, sc.dt_s));
   if (!quiet) print_summary(summary, wall, dir);
@@ -204,8 +207,10 @@ int run_sim(const SimOptions& o) {
   Scenario sc;
   if (!load_checked(o.scenario, o.overrides, sc)) return kExitBadInput;
   if (sc.has_process_faults()) {
-    std::fprintf(stderr, "formation: %s: faults: kill / restart events need processes: use "
-                 "formation run --mode realtime\n", o.scenario.c_str());
+    std::fprintf(stderr,
+                 "formation: %s: faults: kill / restart events need processes: use "
+                 "formation run --mode realtime\n",
+                 o.scenario.c_str());
     return kExitBadInput;
   }
 
@@ -285,12 +290,16 @@ int run_graph(const std::string& file, const std::vector<std::string>& overrides
                 lmax + sc.consensus.kp > 0 ? kPi / (2.0 * (lmax + sc.consensus.kp)) : INFINITY);
     std::printf("delay margin, pinned         pi / (2 lambda_max(L + diag(b)))  = %.6g s\n",
                 delay_margin_s(a, b));
-    std::printf("(x' = -M x(t - tau) with M = L, or L + diag(b) when the pinning term is delayed alike, is\n"
-                " stable iff tau < pi / (2 lambda_max(M)): Olfati-Saber & Murray 2004, Thm. 10. network.\n"
-                " symmetric_delay delays the neighbour terms only, so with kp = 0 it is this model exactly.)\n");
+    std::printf(
+        "(x' = -M x(t - tau) with M = L, or L + diag(b) when the pinning term is delayed alike, "
+        "is\n"
+        " stable iff tau < pi / (2 lambda_max(M)): Olfati-Saber & Murray 2004, Thm. 10. network.\n"
+        " symmetric_delay delays the neighbour terms only, so with kp = 0 it is this model "
+        "exactly.)\n");
   } else {
-    std::printf("directed graph: the delay margins pi / (2 lambda_max) hold for undirected graphs "
-                "only and are not printed\n");
+    std::printf(
+        "directed graph: the delay margins pi / (2 lambda_max) hold for undirected graphs "
+        "only and are not printed\n");
   }
   return kExitOk;
 }
@@ -339,7 +348,8 @@ std::string number_text(double v) {
 std::string field_default(const ParamField& f) {
   if (f.fallback.size() == 1) return number_text(f.fallback[0]);
   std::string out = "[";
-  for (std::size_t i = 0; i < f.fallback.size(); ++i) out += (i ? ", " : "") + number_text(f.fallback[i]);
+  for (std::size_t i = 0; i < f.fallback.size(); ++i)
+    out += (i ? ", " : "") + number_text(f.fallback[i]);
   return out + "]";
 }
 

@@ -25,7 +25,8 @@ int run_fault(const FaultOptions& o) {
       f.from = std::stol(o.link.substr(0, dash));
       f.to = std::stol(o.link.substr(dash + 1));
     } catch (const std::exception&) {
-      std::fprintf(stderr, "formation fault: --link must be FROM-TO (e.g. 1-2) or all, got '%s'\n", o.link.c_str());
+      std::fprintf(stderr, "formation fault: --link must be FROM-TO (e.g. 1-2) or all, got '%s'\n",
+                   o.link.c_str());
       return kExitBadInput;
     }
   }
@@ -36,7 +37,9 @@ int run_fault(const FaultOptions& o) {
   if (o.down) f.down = true;
   if (o.up) f.down = false;
   if (!f.clear && !f.loss_p && !f.delay_s && !f.jitter_s && !f.down) {
-    std::fprintf(stderr, "formation fault: nothing to change: give --drop, --delay, --jitter, --down, --up or --clear\n");
+    std::fprintf(stderr,
+                 "formation fault: nothing to change: give --drop, --delay, --jitter, --down, --up "
+                 "or --clear\n");
     return kExitBadInput;
   }
   try {
@@ -46,7 +49,8 @@ int run_fault(const FaultOptions& o) {
     return kExitBadInput;
   }
 
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
   dds::ParticipantOptions po;
   po.domain_id = o.domain;
   po.transport = dds::parse_transport(o.transport);
@@ -64,21 +68,24 @@ int run_fault(const FaultOptions& o) {
         runs = seen;
         settle = std::chrono::steady_clock::now();
       }
-      if (!runs.empty() && std::chrono::steady_clock::now() - settle > std::chrono::milliseconds(500)) break;
+      if (!runs.empty() &&
+          std::chrono::steady_clock::now() - settle > std::chrono::milliseconds(500))
+        break;
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     if (runs.size() != 1) {
       std::string list;
       for (const auto& r : runs) list += " " + r;
       std::fprintf(stderr, "formation fault: %s on domain %d (%s) within %.0f s; give --run-id%s\n",
-                   runs.empty() ? "no run found" : "several runs found", o.domain, o.transport.c_str(), o.timeout_s,
-                   runs.empty() ? "" : (":" + list).c_str());
+                   runs.empty() ? "no run found" : "several runs found", o.domain,
+                   o.transport.c_str(), o.timeout_s, runs.empty() ? "" : (":" + list).c_str());
       return runs.empty() ? kExitFailure : kExitBadInput;
     }
     po.run_id = *runs.begin();
   }
   dds::Participant participant(po);
-  dds::Writer<msg::ControlPubSubType> writer(participant, dds::control_topic(), dds::control_qos(2048));
+  dds::Writer<msg::ControlPubSubType> writer(participant, dds::control_topic(),
+                                             dds::control_qos(2048));
   // Every process of a run reads the control topic: wait for them to match (bounded).
   int matched = 0;
   auto settle = std::chrono::steady_clock::now();
@@ -88,7 +95,8 @@ int run_fault(const FaultOptions& o) {
       settle = std::chrono::steady_clock::now();
     }
     // Matched and no new reader for 300 ms: discovery has settled.
-    if (matched > 0 && std::chrono::steady_clock::now() - settle > std::chrono::milliseconds(300)) break;
+    if (matched > 0 && std::chrono::steady_clock::now() - settle > std::chrono::milliseconds(300))
+      break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (matched == 0) {
@@ -106,8 +114,8 @@ int run_fault(const FaultOptions& o) {
     return kExitFailure;
   }
   writer.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
-  std::printf("formation fault: sent to %d processes of run %s on domain %d: %s\n", matched, po.run_id.c_str(),
-              o.domain, f.describe().c_str());
+  std::printf("formation fault: sent to %d processes of run %s on domain %d: %s\n", matched,
+              po.run_id.c_str(), o.domain, f.describe().c_str());
   return kExitOk;
 }
 

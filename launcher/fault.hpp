@@ -11,9 +11,9 @@ struct FaultOptions {
   std::string transport = "shm";
   std::string link = "all";  // FROM-TO (neighbour link FROM -> TO) | all
   std::string kind = "neighbour";
-  double drop = -1.0;        // Bernoulli loss probability (< 0: unchanged)
-  double delay_s = -1.0;     // constant delay (< 0: unchanged)
-  double jitter_s = -1.0;    // uniform jitter width (< 0: unchanged)
+  double drop = -1.0;      // Bernoulli loss probability (< 0: unchanged)
+  double delay_s = -1.0;   // constant delay (< 0: unchanged)
+  double jitter_s = -1.0;  // uniform jitter width (< 0: unchanged)
   bool clear = false;
   bool down = false;
   bool up = false;

@@ -1,16 +1,15 @@
 // formation: run, simulate, validate and inspect multi-robot formation experiments.
 
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include "launcher/commands.hpp"
-#include "launcher/run.hpp"
 #include "launcher/compare.hpp"
-#include "launcher/sweep.hpp"
 #include "launcher/fault.hpp"
+#include "launcher/run.hpp"
+#include "launcher/sweep.hpp"
 
 int main(int argc, char** argv) {
   namespace cli = formation::cli;
@@ -24,115 +23,174 @@ int main(int argc, char** argv) {
   cli::SimOptions sim;
   auto* sim_cmd = app.add_subcommand(
       "sim", "Run the whole experiment in one process and write a run directory");
-  sim_cmd->add_option("scenario", sim.scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  sim_cmd->add_option("scenario", sim.scenario, "Scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
   sim_cmd->add_option("--out", sim.out,
                       "Run directory to write (default: <output.dir>/<name>-<utc>)");
-  sim_cmd->add_option("--set", sim.overrides, "Override a scenario key: key.path=value (repeatable)");
+  sim_cmd->add_option("--set", sim.overrides,
+                      "Override a scenario key: key.path=value (repeatable)");
   sim_cmd->add_flag("--quiet", sim.quiet, "No progress lines and no summary on the terminal");
   sim_cmd->add_flag("--plot", sim.plot, "Write the plots into <run>/plots when done");
 
   cli::RunOptions run;
-  auto* run_cmd = app.add_subcommand(
-      "run", "Launch the distributed system: one process per plant and agent, a leader and a monitor over DDS");
-  run_cmd->add_option("scenario", run.scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
-  run_cmd->add_option("--out", run.out, "Run directory to write (default: <output.dir>/<name>-<utc>)");
-  run_cmd->add_option("--mode", run.mode, "lockstep (deterministic, default) | realtime (wall clock)")
+  auto* run_cmd = app.add_subcommand("run",
+                                     "Launch the distributed system: one process per plant and "
+                                     "agent, a leader and a monitor over DDS");
+  run_cmd->add_option("scenario", run.scenario, "Scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  run_cmd->add_option("--out", run.out,
+                      "Run directory to write (default: <output.dir>/<name>-<utc>)");
+  run_cmd
+      ->add_option("--mode", run.mode, "lockstep (deterministic, default) | realtime (wall clock)")
       ->check(CLI::IsMember({"lockstep", "realtime"}));
-  run_cmd->add_option("--transport", run.transport, "shm (default) | udp (loopback only) | lan (needs --interface)")
+  run_cmd
+      ->add_option("--transport", run.transport,
+                   "shm (default) | udp (loopback only) | lan (needs --interface)")
       ->check(CLI::IsMember({"shm", "udp", "lan"}));
-  run_cmd->add_option("--interface", run.interface, "lan transport: address of the interface to use");
-  run_cmd->add_option("--domain", run.domain, "DDS domain id 0-232 (default: random)")->check(CLI::Range(0, 232));
-  run_cmd->add_option("--set", run.overrides, "Override a scenario key: key.path=value (repeatable)");
-  run_cmd->add_flag("--discovery-server", run.discovery_server,
-                    "udp: discover through a Fast DDS discovery server run by the launcher (loopback)");
+  run_cmd->add_option("--interface", run.interface,
+                      "lan transport: address of the interface to use");
+  run_cmd->add_option("--domain", run.domain, "DDS domain id 0-232 (default: random)")
+      ->check(CLI::Range(0, 232));
+  run_cmd->add_option("--set", run.overrides,
+                      "Override a scenario key: key.path=value (repeatable)");
+  run_cmd->add_flag(
+      "--discovery-server", run.discovery_server,
+      "udp: discover through a Fast DDS discovery server run by the launcher (loopback)");
   run_cmd->add_flag("--quiet", run.quiet, "No progress lines and no summary on the terminal");
   run_cmd->add_flag("--plot", run.plot, "Write the plots into <run>/plots when done");
-  run_cmd->add_option("--match-timeout", run.match_timeout_s, "Seconds to wait until every process has matched its peers")
+  run_cmd
+      ->add_option("--match-timeout", run.match_timeout_s,
+                   "Seconds to wait until every process has matched its peers")
       ->check(CLI::PositiveNumber);
-  run_cmd->add_option("--step-timeout", run.step_timeout_s, "Lockstep: seconds a process waits for one step's inputs")
+  run_cmd
+      ->add_option("--step-timeout", run.step_timeout_s,
+                   "Lockstep: seconds a process waits for one step's inputs")
       ->check(CLI::PositiveNumber);
-  run_cmd->add_option("--test-lose-state", run.test_lose_state,
-                      "Test only (lockstep): AGENT:STEP, that agent does not write its agent_state of that step "
-                      "once, as if the transport had lost it (exercises the re-send)");
+  run_cmd->add_option(
+      "--test-lose-state", run.test_lose_state,
+      "Test only (lockstep): AGENT:STEP, that agent does not write its agent_state of that step "
+      "once, as if the transport had lost it (exercises the re-send)");
 
   cli::SweepOptions sweep;
   bool sweep_no_plot = false;
   auto* sweep_cmd = app.add_subcommand(
-      "sweep", "Run a scenario over a grid of parameter values and seeds; write sweep.csv and a plot");
-  sweep_cmd->add_option("scenario", sweep.scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
-  sweep_cmd->add_option("--vary", sweep.vary, "key=start:step:stop (inclusive) or key=v1,v2,... (repeatable: a grid)")
+      "sweep",
+      "Run a scenario over a grid of parameter values and seeds; write sweep.csv and a plot");
+  sweep_cmd->add_option("scenario", sweep.scenario, "Scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sweep_cmd
+      ->add_option("--vary", sweep.vary,
+                   "key=start:step:stop (inclusive) or key=v1,v2,... (repeatable: a grid)")
       ->required();
-  sweep_cmd->add_option("--seeds", sweep.seeds, "Seeds per grid point: the scenario's seed, seed + 1, ...")
+  sweep_cmd
+      ->add_option("--seeds", sweep.seeds,
+                   "Seeds per grid point: the scenario's seed, seed + 1, ...")
       ->check(CLI::Range(1, 100000));
   sweep_cmd->add_option("--jobs", sweep.jobs, "Points run at once")->check(CLI::Range(1, 64));
-  sweep_cmd->add_option("--engine", sweep.engine, "sim (in-process, default) | run (distributed lockstep processes)")
+  sweep_cmd
+      ->add_option("--engine", sweep.engine,
+                   "sim (in-process, default) | run (distributed lockstep processes)")
       ->check(CLI::IsMember({"sim", "run"}));
-  sweep_cmd->add_option("--out", sweep.out, "Sweep directory (default <output.dir>/sweep-<name>-<utc>); an "
-                                            "existing one is resumed: finished points are not rerun");
-  sweep_cmd->add_option("--set", sweep.overrides, "Override a scenario key for every point (repeatable)");
-  sweep_cmd->add_option("--metric", sweep.metric, "sweep.csv column to plot against the first varied key (e.g. formation_growth_rate)");
-  sweep_cmd->add_option("--domain-base", sweep.domain_base, "engine run: first DDS domain id (one per job)")
+  sweep_cmd->add_option("--out", sweep.out,
+                        "Sweep directory (default <output.dir>/sweep-<name>-<utc>); an "
+                        "existing one is resumed: finished points are not rerun");
+  sweep_cmd->add_option("--set", sweep.overrides,
+                        "Override a scenario key for every point (repeatable)");
+  sweep_cmd->add_option(
+      "--metric", sweep.metric,
+      "sweep.csv column to plot against the first varied key (e.g. formation_growth_rate)");
+  sweep_cmd
+      ->add_option("--domain-base", sweep.domain_base,
+                   "engine run: first DDS domain id (one per job)")
       ->check(CLI::Range(0, 232));
-  sweep_cmd->add_flag("--keep-runs", sweep.keep_runs, "engine run: keep every point's run directory");
+  sweep_cmd->add_flag("--keep-runs", sweep.keep_runs,
+                      "engine run: keep every point's run directory");
   sweep_cmd->add_flag("--no-plot", sweep_no_plot, "Do not write plots/sweep.png");
   sweep_cmd->add_flag("--quiet", sweep.quiet, "No progress bar and no summary");
 
   cli::FaultOptions fault;
   auto* fault_cmd = app.add_subcommand(
-      "fault", "Inject a link fault into a running `formation run` (applied from the agents' next step)");
-  fault_cmd->add_option("--domain", fault.domain, "DDS domain id of the run")->required()->check(CLI::Range(0, 232));
-  fault_cmd->add_option("--run-id", fault.run_id,
-                        "The run's id (printed by `formation run`, in its summary.json); default: the one run "
-                        "found on the domain");
+      "fault",
+      "Inject a link fault into a running `formation run` (applied from the agents' next step)");
+  fault_cmd->add_option("--domain", fault.domain, "DDS domain id of the run")
+      ->required()
+      ->check(CLI::Range(0, 232));
+  fault_cmd->add_option(
+      "--run-id", fault.run_id,
+      "The run's id (printed by `formation run`, in its summary.json); default: the one run "
+      "found on the domain");
   fault_cmd->add_option("--transport", fault.transport, "Transport of the run: shm | udp")
       ->check(CLI::IsMember({"shm", "udp"}));
-  fault_cmd->add_option("--link", fault.link, "FROM-TO: the neighbour link FROM -> TO (robot indices), or all");
-  fault_cmd->add_option("--kind", fault.kind, "Link kind: neighbour (default) | leader | plant | command (use --link all or --link R-R for robot R)")
+  fault_cmd->add_option("--link", fault.link,
+                        "FROM-TO: the neighbour link FROM -> TO (robot indices), or all");
+  fault_cmd
+      ->add_option("--kind", fault.kind,
+                   "Link kind: neighbour (default) | leader | plant | command (use --link all or "
+                   "--link R-R for robot R)")
       ->check(CLI::IsMember({"neighbour", "leader", "plant", "command"}));
-  fault_cmd->add_option("--drop", fault.drop, "Bernoulli loss probability")->check(CLI::Range(0.0, 1.0));
-  fault_cmd->add_option("--delay", fault.delay_s, "Constant delay (s)")->check(CLI::NonNegativeNumber);
+  fault_cmd->add_option("--drop", fault.drop, "Bernoulli loss probability")
+      ->check(CLI::Range(0.0, 1.0));
+  fault_cmd->add_option("--delay", fault.delay_s, "Constant delay (s)")
+      ->check(CLI::NonNegativeNumber);
   fault_cmd->add_option("--jitter", fault.jitter_s, "Uniform jitter width on top of the delay (s)")
       ->check(CLI::NonNegativeNumber);
   fault_cmd->add_flag("--down", fault.down, "Take the link down (until --up or --clear)");
   fault_cmd->add_flag("--up", fault.up, "Bring the link back up");
-  fault_cmd->add_flag("--clear", fault.clear, "Make the link perfect again (then apply the other options)");
+  fault_cmd->add_flag("--clear", fault.clear,
+                      "Make the link perfect again (then apply the other options)");
   fault_cmd->add_option("--timeout", fault.timeout_s, "Seconds to wait for the run's processes")
       ->check(CLI::PositiveNumber);
 
   cli::CompareOptions compare;
   bool compare_no_plot = false;
   auto* compare_cmd = app.add_subcommand(
-      "compare", "Run every scenario in a directory (formation sim) and print one table: tracker, "
-                 "formation/tracking error, IAE, ISE, ITAE, control effort, chattering");
+      "compare",
+      "Run every scenario in a directory (formation sim) and print one table: tracker, "
+      "formation/tracking error, IAE, ISE, ITAE, control effort, chattering");
   compare_cmd->add_option("dir", compare.dir, "Directory of *.yaml scenarios, e.g. configs/compare")
-      ->required()->check(CLI::ExistingDirectory);
-  compare_cmd->add_option("--set", compare.overrides, "Override a scenario key in every scenario (repeatable)");
-  compare_cmd->add_option("--out", compare.out, "Output directory (default <output.dir>/compare-<utc>); "
-                                                "gets compare.md, compare.csv, runs/<scenario>/");
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  compare_cmd->add_option("--set", compare.overrides,
+                          "Override a scenario key in every scenario (repeatable)");
+  compare_cmd->add_option("--out", compare.out,
+                          "Output directory (default <output.dir>/compare-<utc>); "
+                          "gets compare.md, compare.csv, runs/<scenario>/");
   compare_cmd->add_flag("--no-plot", compare_no_plot, "Do not write plots/compare.png");
   compare_cmd->add_flag("--quiet", compare.quiet, "No progress lines");
 
   auto* catalog_cmd = app.add_subcommand(
-      "catalog", "Print the seeds' plant, tracker and trajectory kinds with every parameter (markdown)");
+      "catalog",
+      "Print the seeds' plant, tracker and trajectory kinds with every parameter (markdown)");
 
   std::string validate_file;
   std::vector<std::string> validate_set;
   bool print_resolved = false;
-  auto* validate_cmd = app.add_subcommand("validate", "Check a scenario file; exit 2 if it is invalid");
-  validate_cmd->add_option("scenario", validate_file, "Scenario YAML file")->required()->check(CLI::ExistingFile);
-  validate_cmd->add_option("--set", validate_set, "Override a scenario key: key.path=value (repeatable)");
-  validate_cmd->add_flag("--print", print_resolved, "Print the resolved scenario (all defaults filled in)");
+  auto* validate_cmd =
+      app.add_subcommand("validate", "Check a scenario file; exit 2 if it is invalid");
+  validate_cmd->add_option("scenario", validate_file, "Scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  validate_cmd->add_option("--set", validate_set,
+                           "Override a scenario key: key.path=value (repeatable)");
+  validate_cmd->add_flag("--print", print_resolved,
+                         "Print the resolved scenario (all defaults filled in)");
 
   std::string graph_file;
   std::vector<std::string> graph_set;
   auto* graph_cmd = app.add_subcommand(
       "graph", "Print the scenario's adjacency, Laplacian, eigenvalues and delay margins");
-  graph_cmd->add_option("scenario", graph_file, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  graph_cmd->add_option("scenario", graph_file, "Scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
   graph_cmd->add_option("--set", graph_set, "Override a scenario key: key.path=value (repeatable)");
 
   std::string plot_dir;
   int snapshots = 5;
-  auto* plot_cmd = app.add_subcommand("plot", "Write PNG plots of a run directory into RUN_DIR/plots");
+  auto* plot_cmd =
+      app.add_subcommand("plot", "Write PNG plots of a run directory into RUN_DIR/plots");
   plot_cmd->add_option("run_dir", plot_dir, "Run directory written by formation sim")->required();
   plot_cmd->add_option("--snapshots", snapshots, "Formation snapshots drawn on the XY plot")
       ->check(CLI::Range(0, 100));

@@ -43,7 +43,8 @@ std::vector<std::pair<double, double>> formation_rms_series(const fs::path& dir)
 /// process_events with, for every kill, how long the monitor took to see the robot's writers
 /// lose liveliness, and the formation's recovery time: from the restart (or the kill, if never
 /// restarted) until formation_rms is back within max(1.5 x its value at the kill, 2 cm) for good.
-void add_process_events(nlohmann::json& summary, nlohmann::json events, const nlohmann::json& liveliness,
+void add_process_events(nlohmann::json& summary, nlohmann::json events,
+                        const nlohmann::json& liveliness,
                         const std::vector<std::pair<double, double>>& metrics) {
   auto rms_at = [&](double t) {
     double v = 0.0;
@@ -59,7 +60,8 @@ void add_process_events(nlohmann::json& summary, nlohmann::json events, const nl
     if (action.rfind("killed", 0) != 0 && action != "died") continue;
     const double kill_steady = ev["steady_s"];
     for (const auto& l : liveliness) {
-      if (l["event"] == "lost" && l["process"] == ev["process"] && l["steady_s"].get<double>() >= kill_steady - 0.05) {
+      if (l["event"] == "lost" && l["process"] == ev["process"] &&
+          l["steady_s"].get<double>() >= kill_steady - 0.05) {
         ev["detected_after_s"] = std::max(0.0, l["steady_s"].get<double>() - kill_steady);
         break;
       }
@@ -67,7 +69,8 @@ void add_process_events(nlohmann::json& summary, nlohmann::json events, const nl
     const double t_kill = ev["t_s"];
     double t_from = t_kill;
     for (const auto& r : events) {
-      if (r["action"] == "restarted" && r["process"] == ev["process"] && r["t_s"].get<double>() > t_kill) {
+      if (r["action"] == "restarted" && r["process"] == ev["process"] &&
+          r["t_s"].get<double>() > t_kill) {
         t_from = r["t_s"];
         break;
       }
@@ -96,7 +99,8 @@ void add_process_events(nlohmann::json& summary, nlohmann::json events, const nl
 
 }  // namespace
 
-bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& facts, std::string* why) {
+bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& facts,
+                    std::string* why) {
   nlohmann::json summary = read_json(dir / "summary.json");  // the monitor's metrics
   if (!summary.is_object() || summary.value("steps", -1L) < 0) {
     *why = "the run produced no results: the monitor wrote no summary.json";
@@ -111,8 +115,9 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
     }
   }
   const nlohmann::json monitor = read_json(dir / "logs" / "monitor.stats.json");
-  const nlohmann::json reported = monitor.is_object() ? monitor.value("reported", nlohmann::json::object())
-                                                      : nlohmann::json::object();
+  const nlohmann::json reported = monitor.is_object()
+                                      ? monitor.value("reported", nlohmann::json::object())
+                                      : nlohmann::json::object();
 
   // Counters: each process's stats file, or (it died) its last report as the monitor heard it.
   // The monitor's progress lines sum the same reports.
@@ -184,8 +189,9 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
     }
   } else {
     summary["deadline_misses"] = total.deadline_misses;
-    summary["deadline_miss_ratio"] =
-        total.ticks > 0 ? static_cast<double>(total.deadline_misses) / static_cast<double>(total.ticks) : 0.0;
+    summary["deadline_miss_ratio"] = total.ticks > 0 ? static_cast<double>(total.deadline_misses) /
+                                                           static_cast<double>(total.ticks)
+                                                     : 0.0;
     // Per-plant percentiles: the median of the p50s and the worst p99.
     summary["latency_p50_s"] = percentile(lat50, 50);
     summary["latency_p99_s"] = lat99.empty() ? 0.0 : *std::max_element(lat99.begin(), lat99.end());
@@ -195,11 +201,12 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
   // links.csv from the agents' link rows, in the order `formation sim` writes them.
   std::vector<io::LinkRow> rows;
   for (int i = 0; i < facts.robots; ++i) {
-    const nlohmann::json j = read_json(dir / "logs" / ("agent" + std::to_string(i) + ".stats.json"));
+    const nlohmann::json j =
+        read_json(dir / "logs" / ("agent" + std::to_string(i) + ".stats.json"));
     if (!j.is_object() || !j.contains("link_rows")) continue;
     for (const auto& r : j["link_rows"]) {
-      rows.push_back({r["from"], r["to"], r["sent"], r["delivered"], r["dropped"], r["delayed"], r["age_mean_s"],
-                      r["age_p50_s"], r["age_p99_s"]});
+      rows.push_back({r["from"], r["to"], r["sent"], r["delivered"], r["dropped"], r["delayed"],
+                      r["age_mean_s"], r["age_p50_s"], r["age_p99_s"]});
     }
   }
   const io::LinkTotals links = io::write_links_csv(dir, rows);
@@ -208,8 +215,9 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
   summary["age_p99_s"] = links.age_p99_s;  // the worst link's p99, as `formation sim` writes it
   if (!facts.process_events.empty()) {
     add_process_events(summary, facts.process_events,
-                       monitor.is_object() ? monitor.value("liveliness_events", nlohmann::json::array())
-                                           : nlohmann::json::array(),
+                       monitor.is_object()
+                           ? monitor.value("liveliness_events", nlohmann::json::array())
+                           : nlohmann::json::array(),
                        formation_rms_series(dir));
   }
   const fs::path tmp = dir / "summary.json.tmp";
@@ -224,32 +232,42 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
 void print_run_summary(const fs::path& dir) {
   const nlohmann::json s = read_json(dir / "summary.json");
   if (!s.is_object()) return;
-  auto num = [&](const char* k) { return s.contains(k) && s[k].is_number() ? s[k].get<double>() : 0.0; };
+  auto num = [&](const char* k) {
+    return s.contains(k) && s[k].is_number() ? s[k].get<double>() : 0.0;
+  };
   std::printf("run directory        %s\n", dir.c_str());
   std::printf("mode                 %s over %s, domain %d, run %s\n", s.value("mode", "?").c_str(),
-              s.value("transport", "?").c_str(), s.value("domain", -1), s.value("run_id", "?").c_str());
-  std::printf("steps                %ld (%.6g s simulated, %.3f s wall)\n", s.value("steps", 0L), num("sim_time_s"),
-              num("wall_time_s"));
-  std::printf("formation error      rms %.6g m, max %.6g m, final %.6g m\n", num("rms_formation_error"),
-              num("max_formation_error"), num("final_formation_error"));
-  std::printf("tracking error       rms %.6g m, max %.6g m, final %.6g m\n", num("rms_tracking_error"),
-              num("max_tracking_error"), num("final_tracking_error"));
-  std::printf("indices              MSE %.6g m^2, IAE %.6g m s, ISE %.6g m^2 s, ITAE %.6g m s^2\n", num("mse"),
-              num("iae"), num("ise"), num("itae"));
+              s.value("transport", "?").c_str(), s.value("domain", -1),
+              s.value("run_id", "?").c_str());
+  std::printf("steps                %ld (%.6g s simulated, %.3f s wall)\n", s.value("steps", 0L),
+              num("sim_time_s"), num("wall_time_s"));
+  std::printf("formation error      rms %.6g m, max %.6g m, final %.6g m\n",
+              num("rms_formation_error"), num("max_formation_error"), num("final_formation_error"));
+  std::printf("tracking error       rms %.6g m, max %.6g m, final %.6g m\n",
+              num("rms_tracking_error"), num("max_tracking_error"), num("final_tracking_error"));
+  std::printf("indices              MSE %.6g m^2, IAE %.6g m s, ISE %.6g m^2 s, ITAE %.6g m s^2\n",
+              num("mse"), num("iae"), num("ise"), num("itae"));
   if (s.value("mode", "") == "lockstep") {
-    std::printf("throughput           %.0f steps/s (slowest step %.1f ms), all matched %.3f s after launch\n",
-                num("steps_per_s"), 1e3 * num("max_step_wall_s"), num("launch_to_matched_s"));
-    std::printf("lost-sample recovery %.0f samples re-sent on request (%.0f requests), %.0f full re-sends\n",
-                num("lockstep_resent_on_request"), num("lockstep_resend_requests"), num("lockstep_resends"));
+    std::printf(
+        "throughput           %.0f steps/s (slowest step %.1f ms), all matched %.3f s after "
+        "launch\n",
+        num("steps_per_s"), 1e3 * num("max_step_wall_s"), num("launch_to_matched_s"));
+    std::printf(
+        "lost-sample recovery %.0f samples re-sent on request (%.0f requests), %.0f full "
+        "re-sends\n",
+        num("lockstep_resent_on_request"), num("lockstep_resend_requests"),
+        num("lockstep_resends"));
   } else {
-    std::printf("realtime             deadline misses %.0f (ratio %.3g), latency p50 %.3g ms p99 %.3g ms\n",
-                num("deadline_misses"), num("deadline_miss_ratio"), 1e3 * num("latency_p50_s"),
-                1e3 * num("latency_p99_s"));
+    std::printf(
+        "realtime             deadline misses %.0f (ratio %.3g), latency p50 %.3g ms p99 %.3g ms\n",
+        num("deadline_misses"), num("deadline_miss_ratio"), 1e3 * num("latency_p50_s"),
+        1e3 * num("latency_p99_s"));
   }
-  std::printf("halted steps         %.0f, link drops %.0f, invalid samples dropped %.0f\n", num("halted_steps"),
-              num("link_dropped"), num("invalid_samples_dropped"));
+  std::printf("halted steps         %.0f, link drops %.0f, invalid samples dropped %.0f\n",
+              num("halted_steps"), num("link_dropped"), num("invalid_samples_dropped"));
   if (s.contains("teardown_aborts") && !s["teardown_aborts"].empty()) {
-    std::printf("teardown aborts      %zu (after finishing; results complete)\n", s["teardown_aborts"].size());
+    std::printf("teardown aborts      %zu (after finishing; results complete)\n",
+                s["teardown_aborts"].size());
   }
 }
 

@@ -19,16 +19,16 @@ struct RunFacts {
   long steps = 0;
   int robots = 0;
   double matched_s = 0.0;
-  std::map<std::string, long> pss_kib;  // per process, at the end of the run
-  nlohmann::json process_events = nlohmann::json::array();  // kills, deaths, restarts
+  std::map<std::string, long> pss_kib;                       // per process, at the end of the run
+  nlohmann::json process_events = nlohmann::json::array();   // kills, deaths, restarts
   nlohmann::json teardown_aborts = nlohmann::json::array();  // finished, then died in teardown
-  std::vector<std::string> foreign_runs;  // other runs seen on the domain
+  std::vector<std::string> foreign_runs;                     // other runs seen on the domain
 };
 
 /// Writes summary.json and links.csv. False (with the reason) when the run produced no
 /// results: no summary from the monitor, or no recorded step.
-bool finish_run_dir(const std::filesystem::path& dir, const RunOptions& options, const RunFacts& facts,
-                    std::string* why);
+bool finish_run_dir(const std::filesystem::path& dir, const RunOptions& options,
+                    const RunFacts& facts, std::string* why);
 
 void print_run_summary(const std::filesystem::path& dir);
 

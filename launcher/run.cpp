@@ -41,28 +41,46 @@ fs::path executable_dir() {
 /// A fresh run id: 12 hex digits.
 std::string make_run_id() {
   std::random_device rd;
-  const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^
-                          static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+  const std::uint64_t v =
+      (static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^
+      static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
   char text[17];
-  std::snprintf(text, sizeof text, "%012llx", static_cast<unsigned long long>(v & 0xffffffffffffULL));
+  std::snprintf(text, sizeof text, "%012llx",
+                static_cast<unsigned long long>(v & 0xffffffffffffULL));
   return text;
 }
 
 /// Highest UDP/SHM port a run of `participants` uses on `domain` (RTPS port mapping: user
 /// unicast 7411 + 250 d + 2 p for participant ids p = 0 ... participants - 1).
-long highest_port(int domain, int participants) { return 7411L + 250L * domain + 2L * (participants - 1); }
+long highest_port(int domain, int participants) {
+  return 7411L + 250L * domain + 2L * (participants - 1);
+}
 
-std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& sc, const fs::path& resolved,
-                                 const fs::path& dir, int domain, const std::string& run_id,
-                                 const std::string& server_address) {
+std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& sc,
+                                 const fs::path& resolved, const fs::path& dir, int domain,
+                                 const std::string& run_id, const std::string& server_address) {
   const int n = static_cast<int>(sc.robot_count);
   const fs::path bin = executable_dir();
   auto common = [&](const std::string& exe) {
-    std::vector<std::string> a{(bin / exe).string(), "--scenario", resolved.string(), "--domain",
-                               std::to_string(domain), "--run-id", run_id, "--mode", o.mode, "--transport",
-                               o.transport, "--run-dir", dir.string(), "--max-participants",
-                               std::to_string(2 * n + 4), "--match-timeout", std::to_string(o.match_timeout_s),
-                               "--step-timeout", std::to_string(o.step_timeout_s)};
+    std::vector<std::string> a{(bin / exe).string(),
+                               "--scenario",
+                               resolved.string(),
+                               "--domain",
+                               std::to_string(domain),
+                               "--run-id",
+                               run_id,
+                               "--mode",
+                               o.mode,
+                               "--transport",
+                               o.transport,
+                               "--run-dir",
+                               dir.string(),
+                               "--max-participants",
+                               std::to_string(2 * n + 4),
+                               "--match-timeout",
+                               std::to_string(o.match_timeout_s),
+                               "--step-timeout",
+                               std::to_string(o.step_timeout_s)};
     if (!o.interface.empty()) a.insert(a.end(), {"--interface", o.interface});
     if (!server_address.empty()) a.insert(a.end(), {"--discovery-server", server_address});
     return a;
@@ -104,8 +122,10 @@ int run_distributed(const RunOptions& o) {
   }
   const int n = static_cast<int>(sc.robot_count);
   if (sc.has_process_faults() && o.mode != "realtime") {
-    std::fprintf(stderr, "formation: %s: faults: kill / restart events need --mode realtime (lockstep "
-                 "cannot step past a dead process)\n", o.scenario.c_str());
+    std::fprintf(stderr,
+                 "formation: %s: faults: kill / restart events need --mode realtime (lockstep "
+                 "cannot step past a dead process)\n",
+                 o.scenario.c_str());
     return kExitBadInput;
   }
   if (!o.test_lose_state.empty()) {
@@ -113,8 +133,9 @@ int run_distributed(const RunOptions& o) {
     if (colon == std::string::npos || colon == 0 || colon + 1 == o.test_lose_state.size() ||
         o.test_lose_state.find_first_not_of("0123456789:") != std::string::npos ||
         std::stol(o.test_lose_state.substr(0, colon)) >= n) {
-      std::fprintf(stderr, "formation run: --test-lose-state must be AGENT:STEP with AGENT < %d, got '%s'\n", n,
-                   o.test_lose_state.c_str());
+      std::fprintf(
+          stderr, "formation run: --test-lose-state must be AGENT:STEP with AGENT < %d, got '%s'\n",
+          n, o.test_lose_state.c_str());
       return kExitBadInput;
     }
   }
@@ -125,9 +146,11 @@ int run_distributed(const RunOptions& o) {
   const int domain = o.domain >= 0 ? o.domain : dds::random_domain_id();
   const int participants = 2 * n + 3;  // the processes and the launcher
   if (highest_port(domain, participants) > 65535) {
-    std::fprintf(stderr, "formation run: %d participants do not fit domain %d: participant %d would need port %ld "
-                 "(> 65535); use a lower --domain\n", participants, domain, participants - 1,
-                 highest_port(domain, participants));
+    std::fprintf(
+        stderr,
+        "formation run: %d participants do not fit domain %d: participant %d would need port %ld "
+        "(> 65535); use a lower --domain\n",
+        participants, domain, participants - 1, highest_port(domain, participants));
     return kExitBadInput;
   }
   const std::string run_id = make_run_id();
@@ -178,10 +201,11 @@ int run_distributed(const RunOptions& o) {
   const int processes = 2 * n + 2;
   std::mutex mutex;
   std::map<std::string, std::uint32_t> states;  // the furthest status of each process
-  auto control = std::make_unique<dds::Writer<msg::ControlPubSubType>>(*participant, dds::control_topic(),
-                                                                        dds::control_qos(processes + 8));
+  auto control = std::make_unique<dds::Writer<msg::ControlPubSubType>>(
+      *participant, dds::control_topic(), dds::control_qos(processes + 8));
   auto status = std::make_unique<dds::Reader<msg::StatusPubSubType>>(
-      *participant, dds::status_topic(), dds::control_qos(processes + 8), [&](const msg::Status& s, const auto&) {
+      *participant, dds::status_topic(), dds::control_qos(processes + 8),
+      [&](const msg::Status& s, const auto&) {
         std::lock_guard<std::mutex> lock(mutex);
         auto& st = states[s.name()];
         // Keep the furthest state: ready < progress < done; failed overrides.
@@ -199,13 +223,16 @@ int run_distributed(const RunOptions& o) {
 
   // Spawned in groups of 16, 50 ms apart: participants announce themselves in waves rather
   // than all at once.
-  if (!supervisor.spawn_all(make_children(o, sc, resolved, dir, domain, run_id, server_address), 16, 0.05)) {
+  if (!supervisor.spawn_all(make_children(o, sc, resolved, dir, domain, run_id, server_address), 16,
+                            0.05)) {
     std::fprintf(stderr, "formation run: cannot fork: %s\n", std::strerror(errno));
     return kExitFailure;
   }
   if (!o.quiet) {
-    std::printf("formation run: %d processes (%d plants, %d agents, leader, monitor), %s over %s, domain %d, run %s\n",
-                processes, n, n, o.mode.c_str(), o.transport.c_str(), domain, run_id.c_str());
+    std::printf(
+        "formation run: %d processes (%d plants, %d agents, leader, monitor), %s over %s, domain "
+        "%d, run %s\n",
+        processes, n, n, o.mode.c_str(), o.transport.c_str(), domain, run_id.c_str());
     std::fflush(stdout);
   }
 
@@ -264,25 +291,28 @@ int run_distributed(const RunOptions& o) {
       if (phase == Phase::kRunning && o.mode == "realtime" && c->robot()) {
         // Realtime: the formation keeps running without it (stale-input policies).
         if (!c->killed_on_purpose) {
-          std::fprintf(stderr, "formation run: %s (pid %d) %s; the run continues without it\n", c->name.c_str(),
-                       c->pid, describe_exit(st).c_str());
+          std::fprintf(stderr, "formation run: %s (pid %d) %s; the run continues without it\n",
+                       c->name.c_str(), c->pid, describe_exit(st).c_str());
         }
-        facts.process_events.push_back({{"process", c->name},
-                                         {"action", c->killed_on_purpose ? "killed (scheduled)" : "died"},
-                                         {"how", describe_exit(st)}, {"t_s", now - start_steady_s},
-                                         {"steady_s", now}});
+        facts.process_events.push_back(
+            {{"process", c->name},
+             {"action", c->killed_on_purpose ? "killed (scheduled)" : "died"},
+             {"how", describe_exit(st)},
+             {"t_s", now - start_steady_s},
+             {"steady_s", now}});
         continue;
       }
       if (clean) {
-        if (phase != Phase::kStopping) fail(c->name + " (pid " + std::to_string(c->pid) + ") exited before the end");
+        if (phase != Phase::kStopping)
+          fail(c->name + " (pid " + std::to_string(c->pid) + ") exited before the end");
         continue;
       }
       if (phase == Phase::kStopping && state_of(c->name) == static_cast<int>(StatusState::kDone)) {
         // It finished every step and wrote its results, then died tearing down (Fast DDS 2.9.1
         // asserts there): reported, not a failure of the run.
         facts.teardown_aborts.push_back({{"process", c->name}, {"how", describe_exit(st)}});
-        std::fprintf(stderr, "formation run: warning: %s %s after it finished (teardown)\n", c->name.c_str(),
-                     describe_exit(st).c_str());
+        std::fprintf(stderr, "formation run: warning: %s %s after it finished (teardown)\n",
+                     c->name.c_str(), describe_exit(st).c_str());
         continue;
       }
       fail(c->name + " (pid " + std::to_string(c->pid) + ") " + describe_exit(st) + "; see " +
@@ -299,7 +329,9 @@ int run_distributed(const RunOptions& o) {
     }
     for (const std::string& run : participant->foreign_runs()) {
       if (foreign_reported.insert(run).second) {
-        std::fprintf(stderr, "formation run: another run (%s) is on domain %d; the two are isolated from each other\n",
+        std::fprintf(stderr,
+                     "formation run: another run (%s) is on domain %d; the two are isolated from "
+                     "each other\n",
                      run.c_str(), domain);
         facts.foreign_runs.push_back(run);
       }
@@ -323,7 +355,8 @@ int run_distributed(const RunOptions& o) {
              (dir / "logs").string() + ")");
       } else if (now >= next_match_line && !o.quiet) {
         next_match_line += 2.0;
-        std::printf("formation run: %zu of %d processes matched\n", processes - not_ready.size(), processes);
+        std::printf("formation run: %zu of %d processes matched\n", processes - not_ready.size(),
+                    processes);
         std::fflush(stdout);
       }
     }
@@ -339,12 +372,14 @@ int run_distributed(const RunOptions& o) {
           // The start command is transient-local, but a late joiner has been seen to miss it:
           // repeat it (same start time; a running process ignores a repeated start).
           for (double d = 0.5; d <= 4.0; d += 0.5) restart_starts.push_back(now + d);
-          facts.process_events.push_back(
-              {{"process", c->name}, {"action", "restarted"}, {"t_s", now - start_steady_s}, {"steady_s", now}});
+          facts.process_events.push_back({{"process", c->name},
+                                          {"action", "restarted"},
+                                          {"t_s", now - start_steady_s},
+                                          {"steady_s", now}});
         }
         if (!o.quiet) {
-          std::printf("formation run: t = %.2f s: %s %s\n", ev.at_s, restart ? "restarted" : "killed",
-                      c->name.c_str());
+          std::printf("formation run: t = %.2f s: %s %s\n", ev.at_s,
+                      restart ? "restarted" : "killed", c->name.c_str());
           std::fflush(stdout);
         }
       }
@@ -379,7 +414,8 @@ int run_distributed(const RunOptions& o) {
   if (!failure.empty()) {
     std::fprintf(stderr, "formation run: %s\n", failure.c_str());
     for (const auto& c : supervisor.children()) {
-      if (c.status != 0) std::fprintf(stderr, "  %s %s\n", c.name.c_str(), describe_exit(c.status).c_str());
+      if (c.status != 0)
+        std::fprintf(stderr, "  %s %s\n", c.name.c_str(), describe_exit(c.status).c_str());
     }
     return exit_code;
   }

@@ -30,11 +30,20 @@ std::string describe_exit(int status) {
     const int code = WEXITSTATUS(status);
     std::string why;
     switch (code) {
-      case process::kExitFailure: why = " (runtime failure)"; break;
-      case process::kExitBadInput: why = " (bad input)"; break;
-      case process::kExitTimeout: why = " (timed out waiting for peers or inputs)"; break;
-      case 127: why = " (could not be started)"; break;
-      default: break;
+      case process::kExitFailure:
+        why = " (runtime failure)";
+        break;
+      case process::kExitBadInput:
+        why = " (bad input)";
+        break;
+      case process::kExitTimeout:
+        why = " (timed out waiting for peers or inputs)";
+        break;
+      case 127:
+        why = " (could not be started)";
+        break;
+      default:
+        break;
     }
     return "exited with code " + std::to_string(code) + why;
   }
@@ -56,7 +65,8 @@ std::set<std::string> shm_in_use() {
       const auto pos = line.find("/dev/shm/");
       if (pos == std::string::npos) continue;
       const auto deleted = line.find(" (deleted)");
-      used.insert(line.substr(pos, deleted == std::string::npos ? std::string::npos : deleted - pos));
+      used.insert(
+          line.substr(pos, deleted == std::string::npos ? std::string::npos : deleted - pos));
     }
     std::error_code fd_ec;
     for (const auto& fd : fs::directory_iterator(proc.path() / "fd", fd_ec)) {
@@ -233,7 +243,9 @@ int Supervisor::clean_shared_memory(bool segments, double min_age_s) {
     if (port < base || port >= base + 250 || used.count(e.path().string()) != 0) continue;
     std::error_code time_ec;
     const auto modified = fs::last_write_time(e.path(), time_ec);
-    if (time_ec || fs::file_time_type::clock::now() - modified < std::chrono::duration<double>(min_age_s)) continue;
+    if (time_ec ||
+        fs::file_time_type::clock::now() - modified < std::chrono::duration<double>(min_age_s))
+      continue;
     std::error_code rm_ec;
     if (fs::remove(e.path(), rm_ec)) ++removed;
   }

@@ -25,19 +25,23 @@ namespace {
 class Leader {
  public:
   explicit Leader(process::Node& node)
-      : node_(node), sc_(node.scenario()), trajectory_(scenario::make_trajectory(sc_.leader)),
+      : node_(node),
+        sc_(node.scenario()),
+        trajectory_(scenario::make_trajectory(sc_.leader)),
         heading_(sc_.leader.initial_heading_rad),
         writer_(node.participant(), dds::leader_topic(),
                 node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5)) {
-    if (node.lockstep()) channel_ = std::make_unique<process::ResendChannel>(node, std::vector<std::string>{});
+    if (node.lockstep())
+      channel_ = std::make_unique<process::ResendChannel>(node, std::vector<std::string>{});
   }
 
   int run() {
     const int expected = static_cast<int>(sc_.robot_count) + 1;  // every agent and the monitor
-    if (!node_.await_start([&] { return writer_.matched() >= expected; }, [&] {
-          return "formation/leader has " + std::to_string(writer_.matched()) + " of " + std::to_string(expected) +
-                 " readers";
-        })) {
+    if (!node_.await_start([&] { return writer_.matched() >= expected; },
+                           [&] {
+                             return "formation/leader has " + std::to_string(writer_.matched()) +
+                                    " of " + std::to_string(expected) + " readers";
+                           })) {
       return node_.stop_requested() ? kExitOk : kExitTimeout;
     }
     process::RateLoop loop(node_.start_time_s(), sc_.dt_s, 0.0);
@@ -45,10 +49,12 @@ class Leader {
     for (long k = 0; k <= steps; ++k) {
       if (node_.lockstep()) {
         waiting_step_ = k;
-        if (!node_.wait_until([&] { return node_.progress_of("monitor") >= k - lockstep::kLeaderWindow; },
-                              node_.options().step_timeout_s, [this] { on_wait(); }, lockstep::kRequestAfterS)) {
+        if (!node_.wait_until(
+                [&] { return node_.progress_of("monitor") >= k - lockstep::kLeaderWindow; },
+                node_.options().step_timeout_s, [this] { on_wait(); }, lockstep::kRequestAfterS)) {
           if (node_.stop_requested()) return kExitOk;
-          spdlog::error("step {}: the monitor reported no progress for {:.0f} s", k, node_.options().step_timeout_s);
+          spdlog::error("step {}: the monitor reported no progress for {:.0f} s", k,
+                        node_.options().step_timeout_s);
           return kExitTimeout;
         }
       } else {
@@ -61,14 +67,15 @@ class Leader {
       counters_.deadline_misses = node_.lockstep() ? 0 : loop.deadline_misses();
       node_.report_counters_every_second(k, counters_);
     }
-    spdlog::info("published {} leader states ({} write failures, {} deadline misses)", steps + 1, write_failures_,
-                 counters_.deadline_misses);
+    spdlog::info("published {} leader states ({} write failures, {} deadline misses)", steps + 1,
+                 write_failures_, counters_.deadline_misses);
     nlohmann::json j = counters_.to_json();
     j["name"] = node_.name();
     j["write_failures"] = write_failures_;
     process::write_stats(node_.options().run_dir, node_.name(), j);
     waiting_step_ = steps + 1;
-    node_.finish(steps, counters_, node_.lockstep() ? std::function<void()>([this] { on_wait(); }) : nullptr,
+    node_.finish(steps, counters_,
+                 node_.lockstep() ? std::function<void()>([this] { on_wait(); }) : nullptr,
                  lockstep::kRequestAfterS);
     return write_failures_ == 0 ? kExitOk : process::kExitFailure;
   }
@@ -93,7 +100,9 @@ class Leader {
       msg::LeaderState* m = r.topic == dds::leader_topic() ? history_.find(r.step) : nullptr;
       if (m != nullptr && writer_.write(*m)) ++counters_.served;
     }
-    if (ticker_.tick(waiting_step_, static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS))) resend();
+    if (ticker_.tick(waiting_step_,
+                     static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS)))
+      resend();
   }
 
   /// Re-sends what the monitor has not reported yet (an agent or the monitor may have lost it).
@@ -104,10 +113,12 @@ class Leader {
       done = node_.progress_of("monitor");
     }
     if (++counters_.resends <= 5) {
-      spdlog::warn("step {}: no progress from the monitor for {:.1f} s (at {}): re-sending", waiting_step_,
-                   lockstep::kResendAfterS, done);
+      spdlog::warn("step {}: no progress from the monitor for {:.1f} s (at {}): re-sending",
+                   waiting_step_, lockstep::kResendAfterS, done);
     }
-    history_.resend(writer_, [done](const msg::LeaderState& m) { return static_cast<long long>(m.step()) > done; });
+    history_.resend(writer_, [done](const msg::LeaderState& m) {
+      return static_cast<long long>(m.step()) > done;
+    });
   }
 
   process::Node& node_;
@@ -128,10 +139,11 @@ class Leader {
 }  // namespace formation::leader
 
 int main(int argc, char** argv) {
-  return formation::process::node_main(argc, argv, "formation-leader: the virtual leader of a Formation run", "leader",
-                                       false, [](const formation::process::NodeOptions& options) {
-                                         formation::process::Node node(options, "leader", formation::dds::kLeaderId,
-                                                                       formation::process::StatusReader::kAll);
-                                         return formation::leader::Leader(node).run();
-                                       });
+  return formation::process::node_main(
+      argc, argv, "formation-leader: the virtual leader of a Formation run", "leader", false,
+      [](const formation::process::NodeOptions& options) {
+        formation::process::Node node(options, "leader", formation::dds::kLeaderId,
+                                      formation::process::StatusReader::kAll);
+        return formation::leader::Leader(node).run();
+      });
 }

@@ -36,11 +36,15 @@ namespace {
 class Monitor {
  public:
   Monitor(process::Node& node, bool quiet)
-      : node_(node), sc_(node.scenario()), n_(static_cast<int>(sc_.robot_count)), quiet_(quiet),
+      : node_(node),
+        sc_(node.scenario()),
+        n_(static_cast<int>(sc_.robot_count)),
+        quiet_(quiet),
         // lockstep with perfect leader and plant links: each command carries the true plant
         // output it was computed from, so the plant states need not be read.
         from_commands_(node.lockstep() && scenario::agents_see_truth(sc_)),
-        commands_(n_), plants_(n_) {
+        commands_(n_),
+        plants_(n_) {
     if (node.options().run_dir.empty()) throw std::invalid_argument("the monitor needs --run-dir");
     info_.mode = node.lockstep() ? "lockstep" : "realtime";
     info_.command = "formation run";
@@ -51,7 +55,8 @@ class Monitor {
       info_.input_names.push_back(plant_models_.back()->input_names());
       info_.state_names.push_back(plant_models_.back()->state_names());
     }
-    const dds::EndpointQos qos = node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5);
+    const dds::EndpointQos qos =
+        node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5);
     leader_reader_ = std::make_unique<dds::Reader<msg::LeaderStatePubSubType>>(
         node.participant(), dds::leader_topic(), qos,
         [this](const msg::LeaderState& m, const auto&) { store(leader_, m, dds::is_valid(m)); });
@@ -59,7 +64,8 @@ class Monitor {
       const int input_dim = plant_models_[i]->input_dim();
       const int state_dim = plant_models_[i]->state_dim();
       command_readers_.push_back(std::make_unique<dds::Reader<msg::CommandPubSubType>>(
-          node.participant(), dds::command_topic(i), qos, [this, i, input_dim](const msg::Command& m, const auto&) {
+          node.participant(), dds::command_topic(i), qos,
+          [this, i, input_dim](const msg::Command& m, const auto&) {
             store(commands_[i], m, dds::is_valid(m, input_dim));
           }));
       if (!from_commands_) {
@@ -121,7 +127,8 @@ class Monitor {
       if (leader_reader_->matched() < 1) s += " formation/leader";
       for (int i = 0; i < n_; ++i) {
         if (command_readers_[i]->matched() < 1) s += " " + dds::command_topic(i);
-        if (!from_commands_ && plant_readers_[i]->matched() < 1) s += " " + dds::plant_state_topic(i);
+        if (!from_commands_ && plant_readers_[i]->matched() < 1)
+          s += " " + dds::plant_state_topic(i);
       }
       return s;
     };
@@ -177,7 +184,8 @@ class Monitor {
       std::lock_guard<std::mutex> lock(node_.mutex());
       if (!leader_.has(k)) missing.emplace_back("leader", dds::leader_topic());
       for (int i = 0; i < n_; ++i) {
-        if (!commands_[i].has(k)) missing.emplace_back("agent" + std::to_string(i), dds::command_topic(i));
+        if (!commands_[i].has(k))
+          missing.emplace_back("agent" + std::to_string(i), dds::command_topic(i));
         if (!from_commands_ && !plants_[i].has(k)) {
           missing.emplace_back("plant" + std::to_string(i), dds::plant_state_topic(i));
         }
@@ -185,9 +193,11 @@ class Monitor {
     }
     for (const auto& [owner, topic] : missing) channel_->request(owner, topic, k);
     counters_.requests = channel_->asked();
-    if (ticker_.tick(k, static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS)) && last_report_ >= 0) {
+    if (ticker_.tick(k, static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS)) &&
+        last_report_ >= 0) {
       // Re-send the last progress report (the leader may have lost it).
-      if (++counters_.resends <= 5) spdlog::warn("step {}: inputs late: re-sending progress {}", k, last_report_);
+      if (++counters_.resends <= 5)
+        spdlog::warn("step {}: inputs late: re-sending progress {}", k, last_report_);
       node_.report(process::StatusState::kProgress, last_report_);
     }
   }
@@ -231,11 +241,13 @@ class Monitor {
       received = received_samples();
     }
     if (!quiet_) {
-      std::printf("t %7.2f / %.2f s  formation rms %.4g m  tracking rms %.4g m  %ld msg/s  deadline misses %ld  "
-                  "halted steps %ld  link drops %ld  re-sends %ld\n",
-                  t_s, sc_.duration_s, rec_.metrics.formation_rms_m, rec_.metrics.tracking_rms_m,
-                  received - received_at_last_line_, total.deadline_misses, total.halted_steps, total.link_dropped,
-                  total.resends);
+      std::printf(
+          "t %7.2f / %.2f s  formation rms %.4g m  tracking rms %.4g m  %ld msg/s  deadline misses "
+          "%ld  "
+          "halted steps %ld  link drops %ld  re-sends %ld\n",
+          t_s, sc_.duration_s, rec_.metrics.formation_rms_m, rec_.metrics.tracking_rms_m,
+          received - received_at_last_line_, total.deadline_misses, total.halted_steps,
+          total.link_dropped, total.resends);
       std::fflush(stdout);
     }
     received_at_last_line_ = received;
@@ -286,7 +298,7 @@ class Monitor {
   process::Counters counters_;
   long invalid_ = 0;
   long long last_report_ = -1;
-  bool progress_resent_ = false;  // this step's wait re-reported the progress
+  bool progress_resent_ = false;                     // this step's wait re-reported the progress
   std::unique_ptr<process::ResendChannel> channel_;  // lockstep
   process::WaitTicker ticker_;
   long received_at_last_line_ = 0;
@@ -322,7 +334,8 @@ int Monitor::run() {
     if (node_.lockstep()) {
       if (!gather_lockstep(k)) {
         if (node_.stop_requested()) return kExitOk;
-        spdlog::error("step {}: commands missing after {:.0f} s", k, node_.options().step_timeout_s);
+        spdlog::error("step {}: commands missing after {:.0f} s", k,
+                      node_.options().step_timeout_s);
         return kExitTimeout;
       }
       // The wall time of step k after step k - 1 (step 0 waits for the start: not a step).
@@ -383,13 +396,17 @@ void Monitor::finish(double wall) {
     total = total_counters();
   }
   if (!quiet_) {
-    std::printf("final: deadline misses %ld  halted steps %ld  link drops %ld  re-sends %ld  resent on request %ld\n",
-                total.deadline_misses, total.halted_steps, total.link_dropped, total.resends, total.served);
+    std::printf(
+        "final: deadline misses %ld  halted steps %ld  link drops %ld  re-sends %ld  resent on "
+        "request %ld\n",
+        total.deadline_misses, total.halted_steps, total.link_dropped, total.resends, total.served);
     std::fflush(stdout);
   }
   long requested_deadline_missed = leader_reader_->status().deadline_missed.load();
-  for (const auto& r : command_readers_) requested_deadline_missed += r->status().deadline_missed.load();
-  for (const auto& r : plant_readers_) requested_deadline_missed += r->status().deadline_missed.load();
+  for (const auto& r : command_readers_)
+    requested_deadline_missed += r->status().deadline_missed.load();
+  for (const auto& r : plant_readers_)
+    requested_deadline_missed += r->status().deadline_missed.load();
   nlohmann::json j = counters_.to_json();
   j["name"] = "monitor";
   j["liveliness_events"] = events_;
@@ -423,7 +440,8 @@ void Monitor::log_fault_commands(double t_s) {
 void Monitor::watch_liveliness(double t_s) {
   for (int i = 0; i < n_; ++i) {
     for (int which = 0; which < 2; ++which) {
-      const dds::ReaderStatus& st = which == 0 ? command_readers_[i]->status() : plant_readers_[i]->status();
+      const dds::ReaderStatus& st =
+          which == 0 ? command_readers_[i]->status() : plant_readers_[i]->status();
       int& before = alive_[which][i];
       int& seen = seen_[which][i];
       const int alive = st.alive_writers.load() > 0 ? 1 : 0;
@@ -434,8 +452,11 @@ void Monitor::watch_liveliness(double t_s) {
       }
       if (!seen || alive == before) continue;
       const std::string topic = which == 0 ? dds::command_topic(i) : dds::plant_state_topic(i);
-      spdlog::warn("t = {:.3f} s: {} on {}", t_s, alive ? "liveliness regained" : "liveliness lost", topic);
-      events_.push_back({{"t_s", t_s}, {"steady_s", steady_now_s()}, {"robot", i},
+      spdlog::warn("t = {:.3f} s: {} on {}", t_s, alive ? "liveliness regained" : "liveliness lost",
+                   topic);
+      events_.push_back({{"t_s", t_s},
+                         {"steady_s", steady_now_s()},
+                         {"robot", i},
                          {"process", (which == 0 ? "agent" : "plant") + std::to_string(i)},
                          {"event", alive ? "alive" : "lost"}});
       before = alive;
@@ -450,7 +471,8 @@ void Monitor::watch_liveliness(double t_s) {
 int main(int argc, char** argv) {
   bool quiet = false;
   return formation::process::node_main(
-      argc, argv, "formation-monitor: measures a Formation run and writes its run directory", "monitor", false,
+      argc, argv, "formation-monitor: measures a Formation run and writes its run directory",
+      "monitor", false,
       [&](const formation::process::NodeOptions& options) {
         formation::process::Node node(options, "monitor", formation::dds::kLeaderId,
                                       formation::process::StatusReader::kAll);

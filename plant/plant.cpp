@@ -3,12 +3,13 @@
 // realtime: integrates at the control rate, switching to each command the moment it arrives,
 // and halts the robot (zero input) when the command is stale or invalid.
 
+#include "core/model/plant.hpp"
+
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 
 #include "core/control/realtime_policy.hpp"
-#include "core/model/plant.hpp"
 #include "core/sim/runtime.hpp"
 #include "core/sim/simulator.hpp"
 #include "core/stats.hpp"
@@ -35,23 +36,31 @@ namespace {
 class PlantIo {
  public:
   explicit PlantIo(process::Node& n)
-      : node(n), sc(n.scenario()), id(n.options().id), plant(scenario::make_plant(sc, id)),
-        x(plant->initial_state(sc.initial_poses.at(id))), input_dim(plant->input_dim()) {
-    const dds::EndpointQos qos = node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
-    writer = std::make_unique<dds::Writer<msg::PlantStatePubSubType>>(node.participant(), dds::plant_state_topic(id), qos);
+      : node(n),
+        sc(n.scenario()),
+        id(n.options().id),
+        plant(scenario::make_plant(sc, id)),
+        x(plant->initial_state(sc.initial_poses.at(id))),
+        input_dim(plant->input_dim()) {
+    const dds::EndpointQos qos =
+        node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
+    writer = std::make_unique<dds::Writer<msg::PlantStatePubSubType>>(
+        node.participant(), dds::plant_state_topic(id), qos);
     reader = std::make_unique<dds::Reader<msg::CommandPubSubType>>(
-        node.participant(), dds::command_topic(id), qos, [this](const msg::Command& c, const auto&) { store(c); });
+        node.participant(), dds::command_topic(id), qos,
+        [this](const msg::Command& c, const auto&) { store(c); });
   }
 
   bool await_start() {
     // Agent i reads the state, and the monitor too unless (lockstep) the agents see the truth.
     const int readers = node.lockstep() && scenario::agents_see_truth(sc) ? 1 : 2;
-    return node.await_start([&] { return writer->matched() >= readers && reader->matched() >= 1; },
-                            [&] {
-                              return dds::plant_state_topic(id) + " has " + std::to_string(writer->matched()) +
-                                     " of " + std::to_string(readers) + " readers, " + dds::command_topic(id) +
-                                     " has " + std::to_string(reader->matched()) + " of 1 writers";
-                            });
+    return node.await_start(
+        [&] { return writer->matched() >= readers && reader->matched() >= 1; },
+        [&] {
+          return dds::plant_state_topic(id) + " has " + std::to_string(writer->matched()) + " of " +
+                 std::to_string(readers) + " readers, " + dds::command_topic(id) + " has " +
+                 std::to_string(reader->matched()) + " of 1 writers";
+        });
   }
 
   msg::PlantState publish(long long k, double t) {
@@ -110,8 +119,9 @@ class PlantIo {
 class LockstepPlant {
  public:
   explicit LockstepPlant(PlantIo& io)
-      : io_(io), runtime_(scenario::make_command_link(io.sc, io.id), io.id, scenario::make_network_options(io.sc),
-                          io.input_dim),
+      : io_(io),
+        runtime_(scenario::make_command_link(io.sc, io.id), io.id,
+                 scenario::make_network_options(io.sc), io.input_dim),
         events_(scenario::make_link_events(io.sc)),
         channel_(io.node, {"agent" + std::to_string(io.id)}) {}
 
@@ -124,10 +134,11 @@ class LockstepPlant {
       history_.add(io_.publish(k, t));
       if (k == steps) break;
       waiting_step_ = k;
-      if (!node.wait_until([&] { return io_.commands.has(k); }, node.options().step_timeout_s, [this] { on_wait(); },
-                           lockstep::kRequestAfterS)) {
+      if (!node.wait_until([&] { return io_.commands.has(k); }, node.options().step_timeout_s,
+                           [this] { on_wait(); }, lockstep::kRequestAfterS)) {
         if (node.stop_requested()) return kExitOk;
-        spdlog::error("step {}: no command from agent{} within {:.0f} s", k, io_.id, node.options().step_timeout_s);
+        spdlog::error("step {}: no command from agent{} within {:.0f} s", k, io_.id,
+                      node.options().step_timeout_s);
         return kExitTimeout;
       }
       msg::Command c;
@@ -148,10 +159,12 @@ class LockstepPlant {
       node.report_counters_every_second(k, counters());
     }
     const process::Counters c = counters();  // the stats file and the final report say the same
-    spdlog::info("done: {} halted steps, {} invalid commands dropped", c.halted_steps, c.invalid_samples);
+    spdlog::info("done: {} halted steps, {} invalid commands dropped", c.halted_steps,
+                 c.invalid_samples);
     process::write_stats(node.options().run_dir, node.name(), io_.stats(c));
     waiting_step_ = steps + 1;
-    node.finish(steps, c, [this] { on_wait(); }, lockstep::kRequestAfterS);
+    node.finish(
+        steps, c, [this] { on_wait(); }, lockstep::kRequestAfterS);
     return kExitOk;
   }
 
@@ -160,20 +173,23 @@ class LockstepPlant {
   /// missing command, and every kResendAfterS re-send everything.
   void on_wait() {
     for (const process::ResendRequest& r : channel_.take()) {
-      msg::PlantState* m = r.topic == dds::plant_state_topic(io_.id) ? history_.find(r.step) : nullptr;
+      msg::PlantState* m =
+          r.topic == dds::plant_state_topic(io_.id) ? history_.find(r.step) : nullptr;
       if (m != nullptr && io_.writer->write(*m)) ++counters_.served;
     }
     if (waiting_step_ < io_.sc.steps()) {
       channel_.request("agent" + std::to_string(io_.id), dds::command_topic(io_.id), waiting_step_);
       counters_.requests = channel_.asked();
     }
-    if (ticker_.tick(waiting_step_, static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS))) resend();
+    if (ticker_.tick(waiting_step_,
+                     static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS)))
+      resend();
   }
 
   void resend() {
     if (++counters_.resends <= 5) {
-      spdlog::warn("step {}: no command from agent{} for {:.1f} s: re-sending the last {} states", waiting_step_,
-                   io_.id, lockstep::kResendAfterS, history_.size());
+      spdlog::warn("step {}: no command from agent{} for {:.1f} s: re-sending the last {} states",
+                   waiting_step_, io_.id, lockstep::kResendAfterS, history_.size());
     }
     history_.resend(*io_.writer);
   }
@@ -185,7 +201,8 @@ class LockstepPlant {
     }
     for (const std::string& text : io_.node.take_fault_commands()) {
       try {
-        if (runtime_.reconfigure(scenario::make_link_change(scenario::FaultCommand::parse(text))) > 0) {
+        if (runtime_.reconfigure(scenario::make_link_change(scenario::FaultCommand::parse(text))) >
+            0) {
           spdlog::info("step {}: live fault applied to the command link: {}", k, text);
         }
       } catch (const std::exception& e) {
@@ -213,7 +230,9 @@ class LockstepPlant {
 class RealtimePlant {
  public:
   explicit RealtimePlant(PlantIo& io)
-      : io_(io), loop_(io.node.start_time_s(), io.sc.dt_s, 0.0), u_(PlantInput::Zero(io.input_dim)) {}
+      : io_(io),
+        loop_(io.node.start_time_s(), io.sc.dt_s, 0.0),
+        u_(PlantInput::Zero(io.input_dim)) {}
 
   int run() {
     process::Node& node = io_.node;
@@ -224,7 +243,8 @@ class RealtimePlant {
       if (node.stop_requested()) break;
       if (k > 0) integrate(k);
       // A command older than the stale timeout is not trusted for the next interval.
-      if (k < steps && command_is_stale(applied_ > 0, steady_now_s() - last_command_s_, io_.sc.stale_timeout_s)) {
+      if (k < steps && command_is_stale(applied_ > 0, steady_now_s() - last_command_s_,
+                                        io_.sc.stale_timeout_s)) {
         if (!halted_) spdlog::warn("step {}: command stale: robot halts", k);
         u_.setZero();
         ++halts_;
@@ -235,8 +255,8 @@ class RealtimePlant {
       node.report_counters_every_second(k, counters());
     }
     const process::Counters c = counters();  // the stats file and the final report say the same
-    spdlog::info("done: {} commands applied, {} halted steps, {} invalid commands dropped", applied_, halts_,
-                 c.invalid_samples);
+    spdlog::info("done: {} commands applied, {} halted steps, {} invalid commands dropped",
+                 applied_, halts_, c.invalid_samples);
     process::write_stats(node.options().run_dir, node.name(), io_.stats(c));
     node.finish(steps, c);
     return kExitOk;
@@ -257,7 +277,8 @@ class RealtimePlant {
     double done = 0.0;
     auto advance = [&](double to) {
       if (to <= done) return;
-      io_.x = rk4_step(*io_.plant, t0 + done * dt, io_.x, u_, (to - done) * dt, static_cast<int>(io_.sc.substeps));
+      io_.x = rk4_step(*io_.plant, t0 + done * dt, io_.x, u_, (to - done) * dt,
+                       static_cast<int>(io_.sc.substeps));
       done = to;
     };
     for (const auto& [received_s, command] : arrivals) {
@@ -296,7 +317,8 @@ class RealtimePlant {
 };
 
 int run(const process::NodeOptions& options) {
-  process::Node node(options, "plant" + std::to_string(options.id), static_cast<std::uint32_t>(options.id));
+  process::Node node(options, "plant" + std::to_string(options.id),
+                     static_cast<std::uint32_t>(options.id));
   PlantIo io(node);
   if (!io.await_start()) return node.stop_requested() ? kExitOk : kExitTimeout;
   return node.lockstep() ? LockstepPlant(io).run() : RealtimePlant(io).run();
@@ -307,6 +329,7 @@ int run(const process::NodeOptions& options) {
 }  // namespace formation::plant
 
 int main(int argc, char** argv) {
-  return formation::process::node_main(argc, argv, "formation-plant: one simulated robot body of a Formation run",
-                                       "plant", true, formation::plant::run);
+  return formation::process::node_main(
+      argc, argv, "formation-plant: one simulated robot body of a Formation run", "plant", true,
+      formation::plant::run);
 }

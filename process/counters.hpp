@@ -5,20 +5,19 @@
 /// process that died (its last report counts).
 
 #include <nlohmann/json.hpp>
-
 #include <string>
 
 namespace formation::process {
 
 struct Counters {
-  long ticks = 0;             // realtime: loop ticks run
-  long deadline_misses = 0;   // realtime: ticks that ran or finished late
-  long halted_steps = 0;      // steps with a zero input (stale, missing or invalid data)
-  long link_dropped = 0;      // realtime: samples the link fault model dropped on receipt
-  long resends = 0;           // lockstep: times the process re-sent all its recent outputs
-  long requests = 0;          // lockstep: resend requests it sent for missing inputs
-  long served = 0;            // lockstep: samples it re-sent on request
-  long invalid_samples = 0;   // non-finite samples received and never used
+  long ticks = 0;            // realtime: loop ticks run
+  long deadline_misses = 0;  // realtime: ticks that ran or finished late
+  long halted_steps = 0;     // steps with a zero input (stale, missing or invalid data)
+  long link_dropped = 0;     // realtime: samples the link fault model dropped on receipt
+  long resends = 0;          // lockstep: times the process re-sent all its recent outputs
+  long requests = 0;         // lockstep: resend requests it sent for missing inputs
+  long served = 0;           // lockstep: samples it re-sent on request
+  long invalid_samples = 0;  // non-finite samples received and never used
 
   Counters& operator+=(const Counters& o) {
     ticks += o.ticks;
@@ -32,8 +31,13 @@ struct Counters {
     return *this;
   }
   nlohmann::json to_json() const {
-    return {{"ticks", ticks}, {"deadline_misses", deadline_misses}, {"halted_steps", halted_steps}, {"link_dropped", link_dropped},
-            {"lockstep_resends", resends}, {"resend_requests", requests}, {"resent_on_request", served},
+    return {{"ticks", ticks},
+            {"deadline_misses", deadline_misses},
+            {"halted_steps", halted_steps},
+            {"link_dropped", link_dropped},
+            {"lockstep_resends", resends},
+            {"resend_requests", requests},
+            {"resent_on_request", served},
             {"invalid_samples", invalid_samples}};
   }
   static Counters from_json(const nlohmann::json& j) {

@@ -18,7 +18,8 @@ inline constexpr long long kLeaderWindow = 64;
 inline constexpr std::size_t kResendHistory = 128;
 static_assert(kResendHistory >= static_cast<std::size_t>(kLeaderWindow + kProgressEvery),
               "the re-send history must cover the furthest a reader can lag behind a writer");
-static_assert(kProgressEvery <= kLeaderWindow, "the leader would stall between two progress reports");
+static_assert(kProgressEvery <= kLeaderWindow,
+              "the leader would stall between two progress reports");
 /// Recovery of a sample the middleware lost (docs/lockstep-protocol.md "Recovery"):
 ///  - a process whose inputs for a step are kRequestAfterS late asks their writers for exactly
 ///    those samples (a resend request on formation/control), and again every kRequestAfterS;
@@ -30,7 +31,8 @@ static_assert(kProgressEvery <= kLeaderWindow, "the leader would stall between t
 inline constexpr double kRequestAfterS = 0.05;
 inline constexpr double kResendAfterS = 1.0;
 inline constexpr double kHeartbeatPeriodS = 0.1;
-static_assert(kResendAfterS >= 10 * kRequestAfterS, "the blanket re-send is the fallback, not the rule");
+static_assert(kResendAfterS >= 10 * kRequestAfterS,
+              "the blanket re-send is the fallback, not the rule");
 
 /// The last kResendHistory outputs of one topic, oldest first.
 template <class Msg>

@@ -44,22 +44,33 @@ double steady_now_s() {
 }
 
 void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
-  app.add_option("--scenario", o.scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
-  if (with_id) app.add_option("--id", o.id, "Robot index (0-based)")->required()->check(CLI::NonNegativeNumber);
-  app.add_option("--domain", o.domain, "DDS domain id (0-232)")->required()->check(CLI::Range(0, 232));
+  app.add_option("--scenario", o.scenario, "Scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  if (with_id)
+    app.add_option("--id", o.id, "Robot index (0-based)")
+        ->required()
+        ->check(CLI::NonNegativeNumber);
+  app.add_option("--domain", o.domain, "DDS domain id (0-232)")
+      ->required()
+      ->check(CLI::Range(0, 232));
   app.add_option("--run-id", o.run_id,
-                 "The run's identity: processes of other runs on the domain are never matched (default: none)");
+                 "The run's identity: processes of other runs on the domain are never matched "
+                 "(default: none)");
   app.add_option("--mode", o.mode, "Time mode")->check(CLI::IsMember({"lockstep", "realtime"}));
-  app.add_option("--transport", o.transport, "shm (default) | udp (loopback) | lan (needs --interface)")
+  app.add_option("--transport", o.transport,
+                 "shm (default) | udp (loopback) | lan (needs --interface)")
       ->check(CLI::IsMember({"shm", "udp", "lan"}));
   app.add_option("--interface", o.interface, "lan transport: address of the interface to use");
-  app.add_option("--discovery-server", o.discovery_server, "Fast DDS discovery server ip:port (udp/lan)");
+  app.add_option("--discovery-server", o.discovery_server,
+                 "Fast DDS discovery server ip:port (udp/lan)");
   app.add_option("--set", o.overrides, "Override a scenario key: key.path=value (repeatable)");
   app.add_option("--run-dir", o.run_dir, "Run directory (monitor output; stats of the others)");
   app.add_option("--max-participants", o.max_participants,
                  "Participants of the run (udp initial-peer range; default 2 N + 4)");
   app.add_option("--match-timeout", o.match_timeout_s, "Seconds to wait for peers and start");
-  app.add_option("--step-timeout", o.step_timeout_s, "Seconds to wait for the inputs of one lockstep step");
+  app.add_option("--step-timeout", o.step_timeout_s,
+                 "Seconds to wait for the inputs of one lockstep step");
 }
 
 void setup_logging(const std::string& name) {
@@ -77,7 +88,8 @@ void setup_logging(const std::string& name) {
 
 void write_stats(const std::string& run_dir, const std::string& name, const nlohmann::json& stats) {
   if (run_dir.empty()) return;
-  const std::filesystem::path path = std::filesystem::path(run_dir) / "logs" / (name + ".stats.json");
+  const std::filesystem::path path =
+      std::filesystem::path(run_dir) / "logs" / (name + ".stats.json");
   const std::filesystem::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp);
@@ -87,28 +99,31 @@ void write_stats(const std::string& run_dir, const std::string& name, const nloh
   std::filesystem::rename(tmp, path, ec);
 }
 
-Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id, StatusReader status)
+Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
+           StatusReader status)
     : options_(options), name_(std::move(name)), robot_id_(robot_id) {
   scenario_ = scenario::load_scenario(options.scenario, options.overrides);
   mode_ = parse_time_mode(options.mode);
   if (options.id < 0 || (robot_id != dds::kLeaderId && options.id >= scenario_.robot_count)) {
-    throw std::invalid_argument("--id " + std::to_string(options.id) + " is out of range: the scenario has " +
+    throw std::invalid_argument("--id " + std::to_string(options.id) +
+                                " is out of range: the scenario has " +
                                 std::to_string(scenario_.robot_count) + " robots");
   }
   dds::ParticipantOptions po;
   po.domain_id = options.domain;
   po.transport = dds::parse_transport(options.transport);
   po.name = name_;
-  po.max_participants =
-      options.max_participants > 0 ? options.max_participants : static_cast<int>(2 * scenario_.robot_count + 4);
+  po.max_participants = options.max_participants > 0
+                            ? options.max_participants
+                            : static_cast<int>(2 * scenario_.robot_count + 4);
   po.lan_interface = options.interface;
   po.discovery_server = options.discovery_server;
   po.run_id = options.run_id;
   participant_ = std::make_unique<dds::Participant>(po);
 
   const int processes = static_cast<int>(2 * scenario_.robot_count + 8);
-  status_writer_ = std::make_unique<dds::Writer<msg::StatusPubSubType>>(*participant_, dds::status_topic(),
-                                                                         dds::control_qos(processes));
+  status_writer_ = std::make_unique<dds::Writer<msg::StatusPubSubType>>(
+      *participant_, dds::status_topic(), dds::control_qos(processes));
   control_reader_ = std::make_unique<dds::Reader<msg::ControlPubSubType>>(
       *participant_, dds::control_topic(), dds::control_qos(processes),
       [this](const msg::Control& c, const eprosima::fastdds::dds::SampleInfo&) {
@@ -127,8 +142,8 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
             case ControlKind::kFault:
               faults_.push_back(c.text());
               break;
-            case ControlKind::kResendRequest:
-              break;  // on the resend topics (process/resend.hpp), never here
+            case ControlKind::kResendRequest:  // travels on formation/resend/<name> only
+              break;
           }
         }
         cv_.notify_all();
@@ -141,12 +156,14 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
           if (state != StatusState::kProgress && state != StatusState::kDone) return;
           {
             std::lock_guard<std::mutex> lock(mutex_);
-            progress_[s.name()] = state == StatusState::kDone ? std::numeric_limits<long long>::max() : s.step();
+            progress_[s.name()] =
+                state == StatusState::kDone ? std::numeric_limits<long long>::max() : s.step();
             if (!s.text().empty()) {
               const nlohmann::json j = nlohmann::json::parse(s.text(), nullptr, false);
               if (!j.is_discarded()) {
                 Report& r = reports_[s.name()];
-                if (!r.done) r = Report{Counters::from_json(j), state == StatusState::kDone, steady_now_s()};
+                if (!r.done)
+                  r = Report{Counters::from_json(j), state == StatusState::kDone, steady_now_s()};
               }
             }
           }
@@ -179,11 +196,12 @@ bool Node::wait_until(const std::function<bool()>& pred, double timeout_s) {
   return wait_until(pred, timeout_s, {}, timeout_s);
 }
 
-bool Node::wait_until(const std::function<bool()>& pred, double timeout_s, const std::function<void()>& resend,
-                      double resend_every_s) {
+bool Node::wait_until(const std::function<bool()>& pred, double timeout_s,
+                      const std::function<void()>& resend, double resend_every_s) {
   using Clock = std::chrono::steady_clock;
   const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
-  const auto every = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(resend_every_s));
+  const auto every =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(resend_every_s));
   auto next_resend = Clock::now() + every;
   std::unique_lock<std::mutex> lock(mutex_);
   while (!pred()) {
@@ -202,13 +220,15 @@ bool Node::wait_until(const std::function<bool()>& pred, double timeout_s, const
   return true;
 }
 
-bool Node::await_start(const std::function<bool()>& matched, const std::function<std::string()>& describe_missing) {
+bool Node::await_start(const std::function<bool()>& matched,
+                       const std::function<std::string()>& describe_missing) {
   const double t0 = steady_now_s();
   // Matches are counted by the listeners outside the node mutex: poll them.
   while (!matched()) {
     if (stop_requested()) return false;
     if (steady_now_s() - t0 > options_.match_timeout_s) {
-      spdlog::error("timed out after {:.1f} s waiting for peers: {}", options_.match_timeout_s, describe_missing());
+      spdlog::error("timed out after {:.1f} s waiting for peers: {}", options_.match_timeout_s,
+                    describe_missing());
       return false;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -224,13 +244,15 @@ bool Node::await_start(const std::function<bool()>& matched, const std::function
   return true;
 }
 
-void Node::finish(long long step, const Counters& counters, const std::function<void()>& on_wait, double every_s) {
+void Node::finish(long long step, const Counters& counters, const std::function<void()>& on_wait,
+                  double every_s) {
   report(StatusState::kDone, step, counters.to_json().dump());
   wait_until([] { return false; }, options_.match_timeout_s, on_wait, every_s);
 }
 
-int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix, bool with_id,
-              const std::function<int(const NodeOptions&)>& run, const std::function<void(CLI::App&)>& extra) {
+int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix,
+              bool with_id, const std::function<int(const NodeOptions&)>& run,
+              const std::function<void(CLI::App&)>& extra) {
   CLI::App app{description};
   NodeOptions options;
   add_node_options(app, options, with_id);

@@ -6,7 +6,6 @@
 /// executable, one class per process and time mode.
 
 #include <CLI/CLI.hpp>
-
 #include <atomic>
 #include <condition_variable>
 #include <functional>
@@ -100,8 +99,8 @@ class Node {
   bool wait_until(const std::function<bool()>& pred, double timeout_s);
   /// The same; while pred() is false, calls resend() (without the mutex held) every
   /// resend_every_s (see lockstep::kResendAfterS).
-  bool wait_until(const std::function<bool()>& pred, double timeout_s, const std::function<void()>& resend,
-                  double resend_every_s);
+  bool wait_until(const std::function<bool()>& pred, double timeout_s,
+                  const std::function<void()>& resend, double resend_every_s);
   std::mutex& mutex() { return mutex_; }
   /// Call after storing a sample (with the mutex released).
   void notify() { cv_.notify_all(); }
@@ -114,14 +113,14 @@ class Node {
 
   /// Waits until matched() holds, then reports ready and waits for the start command. False
   /// on timeout or stop (with a log line naming what is missing, from describe_missing()).
-  bool await_start(const std::function<bool()>& matched, const std::function<std::string()>& describe_missing);
+  bool await_start(const std::function<bool()>& matched,
+                   const std::function<std::string()>& describe_missing);
   /// Steady-clock time at which the run starts (realtime: the launcher's start time).
   double start_time_s() const { return start_time_s_; }
 
   bool stop_requested() const;
   /// Fault commands received (text) since the last call.
   std::vector<std::string> take_fault_commands();
-
 
   /// End of a process's work: reports done with its final counters, then waits (bounded by
   /// the match timeout) for the launcher's stop, so that its last samples stay available to
@@ -166,8 +165,9 @@ class Node {
 /// main() of every process: parses the common options (and those `extra` adds), installs the
 /// signal handlers and logging (name: name_prefix, plus the robot id when with_id), runs `run`
 /// and maps a scenario error to exit 2 and any other exception to exit 1.
-int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix, bool with_id,
-              const std::function<int(const NodeOptions&)>& run, const std::function<void(CLI::App&)>& extra = {});
+int node_main(int argc, char** argv, const std::string& description, const std::string& name_prefix,
+              bool with_id, const std::function<int(const NodeOptions&)>& run,
+              const std::function<void(CLI::App&)>& extra = {});
 
 /// spdlog to stderr (the launcher redirects it to RUN_DIR/logs/<name>.log).
 void setup_logging(const std::string& name);

@@ -45,7 +45,8 @@ class ResendChannel {
   ResendChannel(Node& node, const std::vector<std::string>& owners) : node_(node) {
     const dds::EndpointQos qos = dds::lockstep_qos();
     reader_ = std::make_unique<dds::Reader<msg::ControlPubSubType>>(
-        node.participant(), resend_topic(node.name()), qos, [this](const msg::Control& c, const auto&) {
+        node.participant(), resend_topic(node.name()), qos,
+        [this](const msg::Control& c, const auto&) {
           {
             std::lock_guard<std::mutex> lock(mutex_);
             requests_.push_back({c.text(), c.step()});
@@ -54,8 +55,8 @@ class ResendChannel {
         });
     for (const std::string& owner : owners) {
       if (writers_.count(owner) == 0) {
-        writers_[owner] = std::make_unique<dds::Writer<msg::ControlPubSubType>>(node.participant(),
-                                                                                resend_topic(owner), qos);
+        writers_[owner] = std::make_unique<dds::Writer<msg::ControlPubSubType>>(
+            node.participant(), resend_topic(owner), qos);
       }
     }
   }

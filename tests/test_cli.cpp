@@ -231,9 +231,9 @@ TEST_F(FormationCli, ValidateEveryConfig) {
 TEST_F(FormationCli, CatalogIsDocumented) {
   const Result r = run({"catalog"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* kind : {"plant `platform`", "tracker `adp_dob`", "tracker `pfsmc`", "tracker `mrac`",
-                           "tracker `lqi`", "tracker `computed_torque`", "tracker `fl_smc_nn`",
-                           "trajectory `programmed_motion`"}) {
+  for (const char* kind : {"plant `platform`", "tracker `adp_dob`", "tracker `pfsmc`",
+                           "tracker `mrac`", "tracker `lqi`", "tracker `computed_torque`",
+                           "tracker `fl_smc_nn`", "trajectory `programmed_motion`"}) {
     expect_contains(r.out, kind);
   }
   std::ifstream in(kSourceDir / "configs" / "README.md");
@@ -274,8 +274,9 @@ TEST_F(FormationCli, CompareRunsEveryScenarioOfADirectory) {
   expect_contains(bad.err, "no *.yaml scenario files");
 
   // Every scenario is built before any runs: a factory's check fails the whole compare (exit 2).
-  const Result unstable = run({"compare", dir.string(), "--set", "robots.tracker.k_ref_1ps=[3000, 3000]",
-                               "--out", (tmp_ / "out2").string(), "--quiet"});
+  const Result unstable =
+      run({"compare", dir.string(), "--set", "robots.tracker.k_ref_1ps=[3000, 3000]", "--out",
+           (tmp_ / "out2").string(), "--quiet"});
   EXPECT_EQ(unstable.exit_code, 2);
   expect_contains(unstable.err, "k_ref_1ps * dt_s = 3");
   EXPECT_FALSE(fs::exists(tmp_ / "out2"));

@@ -54,8 +54,8 @@ TEST(RealtimePolicy, StaleNeighbourIsHeldDroppedOrHalts) {
   EXPECT_FALSE(hold.halt);
   EXPECT_EQ(hold.stale_neighbours, 3);
   // Hold needs an earlier fresh state; without one the term is left out.
-  EXPECT_EQ(hold.neighbours,
-            (std::vector<NeighbourUse>{NeighbourUse::kHeld, NeighbourUse::kLeftOut, NeighbourUse::kLeftOut}));
+  EXPECT_EQ(hold.neighbours, (std::vector<NeighbourUse>{NeighbourUse::kHeld, NeighbourUse::kLeftOut,
+                                                        NeighbourUse::kLeftOut}));
   const auto drop = decide_realtime_inputs(a, 0.05, StaleNeighbourPolicy::kDrop);
   EXPECT_FALSE(drop.halt);
   EXPECT_EQ(drop.neighbours[0], NeighbourUse::kLeftOut);

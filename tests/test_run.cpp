@@ -1,9 +1,8 @@
 // Multi-process tests through `formation run` (each on its own DDS domain id). Lockstep is
 // used wherever timing is not under test; waits are bounded and generous.
 
-#include <gtest/gtest.h>
-
 #include <dirent.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -93,11 +92,14 @@ void expect_same_as_sim(const std::string& config, int domain, const std::string
                         const std::string& sets = "") {
   const std::string dir = temp_dir();
   std::string out;
-  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + config + " --quiet " + sets + " --out " + dir + "/sim", out),
+  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + config + " --quiet " + sets +
+                   " --out " + dir + "/sim",
+               out),
             0)
       << out;
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/" + config + " --quiet " + sets + " --domain " +
-                   std::to_string(domain) + " --transport " + transport + " --out " + dir + "/run",
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/" + config + " --quiet " + sets +
+                   " --domain " + std::to_string(domain) + " --transport " + transport + " --out " +
+                   dir + "/run",
                out),
             0)
       << out;
@@ -137,7 +139,8 @@ TEST(FormationRun, LockstepRecoversALostSampleByResending) {
   const std::string dir = temp_dir();
   std::string out;
   const std::string sets = " --quiet --set time.duration_s=2 --out " + dir;
-  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/default.yaml" + sets + "/sim", out), 0) << out;
+  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/default.yaml" + sets + "/sim", out), 0)
+      << out;
   ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/default.yaml" + sets +
                    "/run --domain 166 --test-lose-state 2:50",
                out),
@@ -145,7 +148,8 @@ TEST(FormationRun, LockstepRecoversALostSampleByResending) {
       << out;
   EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/run/states.csv"));
   EXPECT_EQ(read_file(dir + "/sim/metrics.csv"), read_file(dir + "/run/metrics.csv"));
-  EXPECT_NE(read_file(dir + "/run/logs/agent2.log").find("state 50 not written"), std::string::npos);
+  EXPECT_NE(read_file(dir + "/run/logs/agent2.log").find("state 50 not written"),
+            std::string::npos);
   // Recovered by a resend request (its neighbours asked agent2 for exactly that state within
   // 50 ms), well before the 1 s fallback of re-sending everything; summary.json counts it.
   const auto s = summary(dir + "/run");
@@ -161,19 +165,23 @@ TEST(FormationRun, LockstepRecoversALostSampleByResending) {
 TEST(FormationRun, LiveFaultChangesLinksCsv) {
   const std::string dir = temp_dir();
   const std::string domain = "161";
-  const std::string cmd = kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
-                          domain + " --set time.duration_s=8 --out " + dir + "/live > " + dir + "/out.txt 2>&1";
+  const std::string cmd =
+      kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
+      domain + " --set time.duration_s=8 --out " + dir + "/live > " + dir + "/out.txt 2>&1";
   const pid_t launcher = start_shell(cmd);
   ASSERT_GE(launcher, 0);
   // Once the run is recording (bounded wait), inject.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (std::chrono::steady_clock::now() < deadline) {
     std::error_code ec;
-    if (fs::exists(dir + "/live/metrics.csv") && fs::file_size(dir + "/live/metrics.csv", ec) > 2000) break;
+    if (fs::exists(dir + "/live/metrics.csv") &&
+        fs::file_size(dir + "/live/metrics.csv", ec) > 2000)
+      break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   std::string out;
-  ASSERT_EQ(sh(kBin + "/formation fault --domain " + domain + " --link 1-0 --drop 0.5", out), 0) << out;
+  ASSERT_EQ(sh(kBin + "/formation fault --domain " + domain + " --link 1-0 --drop 0.5", out), 0)
+      << out;
   int status = 0;
   ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read_file(dir + "/out.txt");
@@ -212,8 +220,9 @@ TEST(FormationRun, LiveFaultChangesLinksCsv) {
 TEST(FormationRun, KilledAndRestartedAgentIsSurvivedAndReported) {
   const std::string dir = temp_dir();
   std::string out;
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/process_faults.yaml --mode realtime --quiet --domain 162 " +
-                   "--out " + dir + "/pf",
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/process_faults.yaml --mode realtime --quiet --domain 162 " + "--out " +
+                   dir + "/pf",
                out),
             0)
       << out;
@@ -225,7 +234,8 @@ TEST(FormationRun, KilledAndRestartedAgentIsSurvivedAndReported) {
   EXPECT_LT(kill["detected_after_s"].get<double>(), 1.0);
   EXPECT_GT(kill["peak_formation_error_m"].get<double>(), 0.1);  // the fault was felt
   ASSERT_TRUE(s["recovery_time_s"].is_number()) << s.dump(1);
-  EXPECT_LT(s["recovery_time_s"].get<double>(), 18.0);  // measured 5.3-10.7 s (restart, rejoin, converge)
+  EXPECT_LT(s["recovery_time_s"].get<double>(),
+            18.0);  // measured 5.3-10.7 s (restart, rejoin, converge)
   EXPECT_LT(s["final_formation_error"].get<double>(), 0.05);
   fs::remove_all(dir);
 }
@@ -238,7 +248,8 @@ TEST(FormationRun, LockstepEqualsSimWithLinkFaults) {
 // (not the agents' delayed view) and still writes what `formation sim` writes.
 TEST(FormationRun, LockstepEqualsSimWithDelayedPlantAndLeaderLinks) {
   expect_same_as_sim("default.yaml", 163, "shm",
-                     "--set 'network.applies_to=[plant, leader]' --set network.delay_s=0.03 --set network.jitter=uniform "
+                     "--set 'network.applies_to=[plant, leader]' --set network.delay_s=0.03 --set "
+                     "network.jitter=uniform "
                      "--set network.jitter_s=0.02");
 }
 
@@ -249,8 +260,13 @@ TEST(FormationRun, LockstepEqualsSimTriangleLineOverUdp) {
 TEST(FormationRun, LockstepOverUdpWithDiscoveryServerEqualsSim) {
   const std::string dir = temp_dir();
   std::string out;
-  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/seed000_square_line.yaml --quiet --out " + dir + "/sim", out), 0) << out;
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/seed000_square_line.yaml --quiet --transport udp " +
+  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc +
+                   "/configs/seed000_square_line.yaml --quiet --out " + dir + "/sim",
+               out),
+            0)
+      << out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/seed000_square_line.yaml --quiet --transport udp " +
                    "--discovery-server --domain 157 --out " + dir + "/run",
                out),
             0)
@@ -264,9 +280,10 @@ TEST(FormationRun, LockstepOverUdpWithDiscoveryServerEqualsSim) {
 TEST(FormationRun, NonFiniteCommandsAreDroppedAndCounted) {
   const std::string dir = temp_dir();
   const int domain = 158;
-  const std::string cmd = kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
-                          std::to_string(domain) + " --set time.duration_s=12 --out " + dir + "/nan > " + dir +
-                          "/out.txt 2>&1";
+  const std::string cmd = kBin + "/formation run " + kSrc +
+                          "/configs/default.yaml --mode realtime --quiet --domain " +
+                          std::to_string(domain) + " --set time.duration_s=12 --out " + dir +
+                          "/nan > " + dir + "/out.txt 2>&1";
   const pid_t launcher = start_shell(cmd);
   ASSERT_GE(launcher, 0);
   long sent = 0;
@@ -322,8 +339,9 @@ void expect_realtime_converges(const std::string& config, int domain, const std:
                                double final_tracking_m) {
   const std::string dir = temp_dir();
   std::string out;
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/" + config + " --mode realtime --quiet --domain " +
-                   std::to_string(domain) + " " + sets + " --out " + dir + "/rt",
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/" + config +
+                   " --mode realtime --quiet --domain " + std::to_string(domain) + " " + sets +
+                   " --out " + dir + "/rt",
                out),
             0)
       << out;
@@ -341,8 +359,8 @@ void expect_realtime_converges(const std::string& config, int domain, const std:
 // scenario at dt = 0.01 s), 15 s. `formation sim` ends at 1.6e-4 m formation, 6.4e-4 m tracking;
 // realtime sampling adds a little.
 TEST(FormationRun, RealtimeAdpDobFormationConverges) {
-  expect_realtime_converges("compare/00_adp_dob.yaml", 167, "--set time.dt_s=0.01 --set time.duration_s=15",
-                            0.3, 0.05, 0.05);
+  expect_realtime_converges("compare/00_adp_dob.yaml", 167,
+                            "--set time.dt_s=0.01 --set time.duration_s=15", 0.3, 0.05, 0.05);
 }
 
 // 20 s at 100 Hz in real time; the robots start 2.5 m off.
@@ -354,11 +372,16 @@ TEST(FormationRun, RealtimeConvergesOnTheDefaultScenario) {
 TEST(FormationRun, TwentyAgentsFortyTwoProcessesConverge) {
   const std::string dir = temp_dir();
   std::string out;
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/ring20.yaml --quiet --domain 153 --out " + dir + "/r20",
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/ring20.yaml --quiet --domain 153 --out " + dir + "/r20",
                out),
             0)
       << out;
-  ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/ring20.yaml --quiet --out " + dir + "/sim", out), 0) << out;
+  ASSERT_EQ(
+      sh(kBin + "/formation sim " + kSrc + "/configs/ring20.yaml --quiet --out " + dir + "/sim",
+         out),
+      0)
+      << out;
   for (const char* f : {"states.csv", "metrics.csv", "links.csv"}) {
     EXPECT_EQ(read_file(dir + "/sim/" + f), read_file(dir + "/r20/" + f)) << f;
   }
@@ -380,16 +403,21 @@ TEST(FormationRun, AgentReadersMatchExactlyTheInNeighbours) {
   const std::string dir = temp_dir();
   std::string out;
   const std::string adjacency = "[[0,1,0,0,0],[0,0,1,0,0],[1,0,0,0,1],[0,1,1,0,0],[0,0,0,1,0]]";
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/seed000_square_line.yaml --quiet --domain 154 " +
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/seed000_square_line.yaml --quiet --domain 154 " +
                    "--set robots.count=5 --set robots.initial='{layout: circle, radius_m: 1}' " +
-                   "--set formation.shape=polygon --set graph.topology=explicit --set graph.directed=true " +
-                   "--set 'graph.adjacency=" + adjacency + "' --set time.duration_s=1 --out " + dir + "/g",
+                   "--set formation.shape=polygon --set graph.topology=explicit --set "
+                   "graph.directed=true " +
+                   "--set 'graph.adjacency=" + adjacency + "' --set time.duration_s=1 --out " +
+                   dir + "/g",
                out),
             0)
       << out;
-  const int a[5][5] = {{0, 1, 0, 0, 0}, {0, 0, 1, 0, 0}, {1, 0, 0, 0, 1}, {0, 1, 1, 0, 0}, {0, 0, 0, 1, 0}};
+  const int a[5][5] = {
+      {0, 1, 0, 0, 0}, {0, 0, 1, 0, 0}, {1, 0, 0, 0, 1}, {0, 1, 1, 0, 0}, {0, 0, 0, 1, 0}};
   for (int j = 0; j < 5; ++j) {
-    const auto stats = nlohmann::json::parse(read_file(dir + "/g/logs/agent" + std::to_string(j) + ".stats.json"));
+    const auto stats =
+        nlohmann::json::parse(read_file(dir + "/g/logs/agent" + std::to_string(j) + ".stats.json"));
     int out_degree = 0;
     std::vector<int> in;
     for (int i = 0; i < 5; ++i) {
@@ -406,8 +434,9 @@ TEST(FormationRun, AgentReadersMatchExactlyTheInNeighbours) {
 TEST(FormationRun, KilledAgentIsReportedAndNothingIsLeftBehind) {
   const std::string dir = temp_dir();
   const std::string domain = "155";
-  const std::string cmd = kBin + "/formation run " + kSrc + "/configs/default.yaml --quiet --domain " + domain +
-                          " --set time.duration_s=100000 --out " + dir + "/k > " + dir + "/out.txt 2>&1";
+  const std::string cmd =
+      kBin + "/formation run " + kSrc + "/configs/default.yaml --quiet --domain " + domain +
+      " --set time.duration_s=100000 --out " + dir + "/k > " + dir + "/out.txt 2>&1";
   const pid_t launcher = start_shell(cmd);
   ASSERT_GE(launcher, 0);
   // Wait (bounded) until the run is under way: the monitor has written rows.
@@ -416,7 +445,9 @@ TEST(FormationRun, KilledAgentIsReportedAndNothingIsLeftBehind) {
   while (std::chrono::steady_clock::now() < deadline) {
     agent = processes_with({"formation-agent", "--domain " + domain, "--id 2"});
     std::error_code ec;
-    if (!agent.empty() && fs::exists(dir + "/k/metrics.csv") && fs::file_size(dir + "/k/metrics.csv", ec) > 4096) break;
+    if (!agent.empty() && fs::exists(dir + "/k/metrics.csv") &&
+        fs::file_size(dir + "/k/metrics.csv", ec) > 4096)
+      break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   ASSERT_EQ(agent.size(), 1u) << "agent2 of this run not found";
@@ -426,8 +457,11 @@ TEST(FormationRun, KilledAgentIsReportedAndNothingIsLeftBehind) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_NE(WEXITSTATUS(status), 0);
   const std::string out = read_file(dir + "/out.txt");
-  EXPECT_NE(out.find("agent2 (pid " + std::to_string(agent[0]) + ") was killed by signal 9"), std::string::npos) << out;
-  EXPECT_TRUE(processes_with({"--domain " + domain, "formation-"}).empty()) << "processes left behind";
+  EXPECT_NE(out.find("agent2 (pid " + std::to_string(agent[0]) + ") was killed by signal 9"),
+            std::string::npos)
+      << out;
+  EXPECT_TRUE(processes_with({"--domain " + domain, "formation-"}).empty())
+      << "processes left behind";
   // No shared-memory port file of this domain is left (ports 7400 + 250 d ...).
   const int base = 7400 + 250 * std::stoi(domain);
   for (const auto& e : fs::directory_iterator("/dev/shm")) {
@@ -444,10 +478,14 @@ TEST(FormationRun, KilledAgentIsReportedAndNothingIsLeftBehind) {
 TEST(FormationRun, SweepWithTheRunEngineEqualsTheSimEngine) {
   const std::string dir = temp_dir();
   std::string out;
-  const std::string args = kSrc + "/configs/delay_ring4.yaml --vary network.delay_s=0.2,0.4 --seeds 2 " +
-                           "--set time.duration_s=1 --set time.dt_s=0.01 --quiet --no-plot --jobs 2 ";
+  const std::string args =
+      kSrc + "/configs/delay_ring4.yaml --vary network.delay_s=0.2,0.4 --seeds 2 " +
+      "--set time.duration_s=1 --set time.dt_s=0.01 --quiet --no-plot --jobs 2 ";
   ASSERT_EQ(sh(kBin + "/formation sweep " + args + "--out " + dir + "/sim", out), 0) << out;
-  ASSERT_EQ(sh(kBin + "/formation sweep " + args + "--engine run --domain-base 170 --out " + dir + "/run", out), 0)
+  ASSERT_EQ(
+      sh(kBin + "/formation sweep " + args + "--engine run --domain-base 170 --out " + dir + "/run",
+         out),
+      0)
       << out;
   const std::string a = read_file(dir + "/sim/sweep.csv");
   EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 5);
@@ -468,8 +506,9 @@ TEST(FormationRun, TwoRunsOnOneDomainAreIsolated) {
   for (std::size_t r = 0; r < configs.size(); ++r) {
     const std::string name = run_name(r);
     launchers.push_back(start_shell(kBin + "/formation run " + kSrc + "/configs/" + configs[r] +
-                                    " --quiet --set time.duration_s=30 --domain " + domain + " --out " + dir + "/" +
-                                    name + " > " + dir + "/" + name + ".txt 2>&1"));
+                                    " --quiet --set time.duration_s=30 --domain " + domain +
+                                    " --out " + dir + "/" + name + " > " + dir + "/" + name +
+                                    ".txt 2>&1"));
     if (r > 0) continue;
     // The second starts once the first is recording (bounded wait): two launchers creating
     // their shared-memory ports on one domain in the same instant can break one of them in
@@ -477,7 +516,8 @@ TEST(FormationRun, TwoRunsOnOneDomainAreIsolated) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (std::chrono::steady_clock::now() < until) {
       std::error_code ec;
-      if (fs::exists(dir + "/r0/metrics.csv") && fs::file_size(dir + "/r0/metrics.csv", ec) > 2000) break;
+      if (fs::exists(dir + "/r0/metrics.csv") && fs::file_size(dir + "/r0/metrics.csv", ec) > 2000)
+        break;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
@@ -485,24 +525,33 @@ TEST(FormationRun, TwoRunsOnOneDomainAreIsolated) {
     int status = 0;
     ASSERT_EQ(waitpid(launchers[r], &status, 0), launchers[r]);
     const std::string name = run_name(r);
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read_file(dir + "/" + name + ".txt");
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+        << read_file(dir + "/" + name + ".txt");
   }
   for (std::size_t r = 0; r < configs.size(); ++r) {
     const std::string name = run_name(r);
     std::string out;
-    ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + configs[r] + " --quiet --set time.duration_s=30 --out " +
-                     dir + "/sim" + name,
+    ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + configs[r] +
+                     " --quiet --set time.duration_s=30 --out " + dir + "/sim" + name,
                  out),
               0)
         << out;
-    EXPECT_EQ(read_file(dir + "/sim" + name + "/states.csv"), read_file(dir + "/" + name + "/states.csv")) << name;
-    EXPECT_EQ(read_file(dir + "/sim" + name + "/metrics.csv"), read_file(dir + "/" + name + "/metrics.csv")) << name;
-    EXPECT_EQ(read_file(dir + "/sim" + name + "/links.csv"), read_file(dir + "/" + name + "/links.csv")) << name;
+    EXPECT_EQ(read_file(dir + "/sim" + name + "/states.csv"),
+              read_file(dir + "/" + name + "/states.csv"))
+        << name;
+    EXPECT_EQ(read_file(dir + "/sim" + name + "/metrics.csv"),
+              read_file(dir + "/" + name + "/metrics.csv"))
+        << name;
+    EXPECT_EQ(read_file(dir + "/sim" + name + "/links.csv"),
+              read_file(dir + "/" + name + "/links.csv"))
+        << name;
     const auto s = summary(dir + "/" + name);
     const auto other = summary(dir + "/" + run_name(1 - r));
-    ASSERT_TRUE(s.contains("foreign_runs_seen")) << name << ": " << read_file(dir + "/" + name + ".txt");
+    ASSERT_TRUE(s.contains("foreign_runs_seen"))
+        << name << ": " << read_file(dir + "/" + name + ".txt");
     EXPECT_EQ(s["foreign_runs_seen"], nlohmann::json::array({other["run_id"]})) << name;
-    EXPECT_NE(read_file(dir + "/" + name + ".txt").find("another run (" + other["run_id"].get<std::string>()),
+    EXPECT_NE(read_file(dir + "/" + name + ".txt")
+                  .find("another run (" + other["run_id"].get<std::string>()),
               std::string::npos);
   }
   fs::remove_all(dir);
@@ -514,16 +563,19 @@ TEST(FormationRun, TwoRunsOnOneDomainAreIsolated) {
 TEST(FormationRun, PrintedCountersAgreeWithTheSummaryAfterAProcessDied) {
   const std::string dir = temp_dir();
   const std::string domain = "169";
-  const pid_t launcher = start_shell(kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime " +
-                                     "--set time.duration_s=8 --domain " + domain + " --out " + dir +
-                                     "/c > " + dir + "/out.txt 2>&1");
+  const pid_t launcher =
+      start_shell(kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime " +
+                  "--set time.duration_s=8 --domain " + domain + " --out " + dir + "/c > " + dir +
+                  "/out.txt 2>&1");
   ASSERT_GE(launcher, 0);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   std::vector<pid_t> agent;
   while (std::chrono::steady_clock::now() < deadline) {
     agent = processes_with({"formation-agent", "--domain " + domain, "--id 2"});
     std::error_code ec;
-    if (!agent.empty() && fs::exists(dir + "/c/metrics.csv") && fs::file_size(dir + "/c/metrics.csv", ec) > 20000) break;
+    if (!agent.empty() && fs::exists(dir + "/c/metrics.csv") &&
+        fs::file_size(dir + "/c/metrics.csv", ec) > 20000)
+      break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   ASSERT_EQ(agent.size(), 1u);
@@ -540,8 +592,9 @@ TEST(FormationRun, PrintedCountersAgreeWithTheSummaryAfterAProcessDied) {
   std::string line;
   while (std::getline(lines, line)) {
     long a = 0, b = 0, c = 0, d = 0;
-    if (std::sscanf(line.c_str(), "final: deadline misses %ld halted steps %ld link drops %ld re-sends %ld", &a, &b,
-                    &c, &d) == 4) {
+    if (std::sscanf(line.c_str(),
+                    "final: deadline misses %ld halted steps %ld link drops %ld re-sends %ld", &a,
+                    &b, &c, &d) == 4) {
       misses = a, halted = b, drops = c, resends = d;
     }
     const auto at = line.find("deadline misses ");
@@ -565,8 +618,8 @@ TEST(FormationRun, PrintedCountersAgreeWithTheSummaryAfterAProcessDied) {
 TEST(FormationRun, BadScenarioExitsTwoBeforeLaunching) {
   const std::string dir = temp_dir();
   std::string out;
-  EXPECT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/default.yaml --domain 156 --set consensus.kp=-1 --out " +
-                   dir + "/bad",
+  EXPECT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/default.yaml --domain 156 --set consensus.kp=-1 --out " + dir + "/bad",
                out),
             2);
   EXPECT_NE(out.find("consensus.kp"), std::string::npos) << out;

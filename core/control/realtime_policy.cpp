@@ -25,7 +25,8 @@ RealtimeInputDecision decide_realtime_inputs(const RealtimeInputAges& a, double 
     ++d.stale_neighbours;
     if (policy == StaleNeighbourPolicy::kHalt) d.halt = true;
     const bool held = j < a.neighbour_held.size() && a.neighbour_held[j];
-    d.neighbours[j] = policy != StaleNeighbourPolicy::kDrop && held ? NeighbourUse::kHeld : NeighbourUse::kLeftOut;
+    d.neighbours[j] = policy != StaleNeighbourPolicy::kDrop && held ? NeighbourUse::kHeld
+                                                                    : NeighbourUse::kLeftOut;
   }
   return d;
 }

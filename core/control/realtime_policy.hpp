@@ -18,15 +18,15 @@ StaleNeighbourPolicy parse_stale_neighbour_policy(const std::string& name);
 struct RealtimeInputAges {
   double leader_s = -1.0;
   double plant_s = -1.0;
-  bool plant_in_time = true;             // the plant's state of this tick came within its deadline
-  std::vector<double> neighbours_s;      // per in-neighbour
-  std::vector<bool> neighbour_held;      // per in-neighbour: an earlier fresh state exists
+  bool plant_in_time = true;         // the plant's state of this tick came within its deadline
+  std::vector<double> neighbours_s;  // per in-neighbour
+  std::vector<bool> neighbour_held;  // per in-neighbour: an earlier fresh state exists
 };
 
 enum class NeighbourUse { kFresh, kHeld, kLeftOut };
 
 struct RealtimeInputDecision {
-  bool halt = false;                 // zero input this tick
+  bool halt = false;  // zero input this tick
   std::vector<NeighbourUse> neighbours;
   int stale_neighbours = 0;
 };

@@ -46,7 +46,8 @@ bool finite(const AgentShared& s) {
 }
 }  // namespace
 
-const AgentShared& AgentRuntime::share(long k, const LeaderState& leader, const PlantSample& plant) {
+const AgentShared& AgentRuntime::share(long k, const LeaderState& leader,
+                                       const PlantSample& plant) {
   leader_link_.offer(k, leader);
   plant_link_.offer(k, plant);
   const LeaderState* l = leader_link_.newest_at(k);
@@ -93,7 +94,8 @@ CommandSample AgentRuntime::compute(long k, std::span<const AgentShared> shares)
     terms_.push_back(term);
   }
   if (options_.symmetric_delay) {
-    while (own_errors_.size() > 1 && own_errors_.front().first < oldest_used) own_errors_.pop_front();
+    while (own_errors_.size() > 1 && own_errors_.front().first < oldest_used)
+      own_errors_.pop_front();
   }
   CommandSample out;
   if (halted_) {
@@ -102,7 +104,8 @@ CommandSample AgentRuntime::compute(long k, std::span<const AgentShared> shares)
     return out;
   }
   out.command = agent_->consensus_command(shared_, terms_);
-  out.input = agent_->plant_input(t_, options_.dt_s, used_plant_->x, used_plant_->output, out.command);
+  out.input =
+      agent_->plant_input(t_, options_.dt_s, used_plant_->x, used_plant_->output, out.command);
   if (!out.input.allFinite()) {
     out.input.setZero();  // never apply a non-finite input
     out.halted = true;
@@ -120,7 +123,8 @@ int AgentRuntime::reconfigure(const LinkChange& change) {
   };
   apply(leader_link_, "leader", -1);
   apply(plant_link_, "plant", id_);
-  for (std::size_t k = 0; k < neighbour_links_.size(); ++k) apply(neighbour_links_[k], "neighbour", neighbours_[k]);
+  for (std::size_t k = 0; k < neighbour_links_.size(); ++k)
+    apply(neighbour_links_[k], "neighbour", neighbours_[k]);
   return changed;
 }
 
@@ -141,9 +145,11 @@ int PlantRuntime::reconfigure(const LinkChange& change) {
   return 0;
 }
 
-PlantRuntime::PlantRuntime(LinkConfig command_link, int id, const NetworkOptions& options, int input_dim)
+PlantRuntime::PlantRuntime(LinkConfig command_link, int id, const NetworkOptions& options,
+                           int input_dim)
     : id_(id),
-      link_(LinkModel(std::move(command_link), options.seed, link_id(LinkKind::kAgentToPlant, id, id)),
+      link_(LinkModel(std::move(command_link), options.seed,
+                      link_id(LinkKind::kAgentToPlant, id, id)),
             options.dt_s, false),  // before t = 0 the robot stood still: no command
       zero_(PlantInput::Zero(input_dim)) {}
 

@@ -14,10 +14,10 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
-#include <string>
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/control/agent.hpp"
@@ -29,8 +29,8 @@ namespace formation {
 /// A change of link configurations: given a link (kind "leader" | "plant" | "neighbour" |
 /// "command", sending robot, receiving robot; the leader sends as -1) and its configuration,
 /// the new configuration, or nothing to leave it.
-using LinkChange = std::function<std::optional<LinkConfig>(const std::string& kind, int from, int to,
-                                                           const LinkConfig& current)>;
+using LinkChange = std::function<std::optional<LinkConfig>(const std::string& kind, int from,
+                                                           int to, const LinkConfig& current)>;
 
 /// A lost (or not yet delivered) neighbour message: use the last one delivered, or leave the
 /// neighbour's term out of the consensus sum for this step.
@@ -115,7 +115,8 @@ class StepLink {
       if (take_if_newer(Item{k, message})) fresh_ = true;
       return true;
     }
-    const LinkDecision d = model_.decide(static_cast<std::uint64_t>(k), static_cast<double>(k) * dt_);
+    const LinkDecision d =
+        model_.decide(static_cast<std::uint64_t>(k), static_cast<double>(k) * dt_);
     if (!d.delivered) {
       ++counters_.dropped;
       return false;
@@ -220,8 +221,8 @@ struct CommandSample {
 class AgentRuntime {
  public:
   struct Links {
-    LinkConfig leader;         // leader -> agent i
-    LinkConfig plant;          // plant i -> agent i
+    LinkConfig leader;                   // leader -> agent i
+    LinkConfig plant;                    // plant i -> agent i
     std::vector<LinkConfig> neighbours;  // agent j -> agent i, per in-neighbour
   };
 
@@ -248,7 +249,9 @@ class AgentRuntime {
   long invalid_samples() const { return invalid_; }
   const StepLink<AgentShared>& neighbour_link(std::size_t k) const { return neighbour_links_[k]; }
   LinkConfig neighbour_config(std::size_t k) { return neighbour_links_[k].model().config(); }
-  void reconfigure_neighbour(std::size_t k, const LinkConfig& c) { neighbour_links_[k].model().reconfigure(c); }
+  void reconfigure_neighbour(std::size_t k, const LinkConfig& c) {
+    neighbour_links_[k].model().reconfigure(c);
+  }
   /// Applies a change to every link into this agent; returns how many links changed.
   int reconfigure(const LinkChange& change);
   /// Bytes this runtime owns for its links (StepLink::memory_bytes of each, the neighbour

@@ -29,7 +29,8 @@ Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
   std::size_t max_degree = 0;
   for (int i = 0; i < n; ++i) {
     RobotSetup& r = setup_.robots[i];
-    if (!r.plant || !r.agent) throw std::invalid_argument("robot " + std::to_string(i) + " is incomplete");
+    if (!r.plant || !r.agent)
+      throw std::invalid_argument("robot " + std::to_string(i) + " is incomplete");
     std::vector<int> neighbours;
     std::vector<double> weights;
     for (int j : in_neighbours(setup_.adjacency, i)) {

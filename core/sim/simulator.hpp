@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "core/control/agent.hpp"
-#include "core/sim/runtime.hpp"
 #include "core/metrics/metrics.hpp"
 #include "core/model/plant.hpp"
+#include "core/sim/runtime.hpp"
 #include "core/trajectory.hpp"
 
 namespace formation {
@@ -22,8 +22,8 @@ struct RobotSetup {
   std::unique_ptr<AgentController> agent;
   Pose2 initial_pose;
   // Both move into the Simulator's runtimes when it is built.
-  AgentRuntime::Links links;   // into agent i (neighbour links in in-neighbour order)
-  LinkConfig command_link;     // agent i -> plant i
+  AgentRuntime::Links links;  // into agent i (neighbour links in in-neighbour order)
+  LinkConfig command_link;    // agent i -> plant i
 };
 
 /// A scheduled change of link configurations, applied before step `step` is evaluated.
@@ -46,12 +46,12 @@ struct SimSetup {
 
 struct RobotRecord {
   PlantState state;
-  PlantOutput output;      // the plant's true output at t_k
-  DesiredState desired;    // the true desired state at t_k (eq. 39 from the true leader)
-  AgentShared shared;      // what the agent shared (from what its links delivered)
+  PlantOutput output;           // the plant's true output at t_k
+  DesiredState desired;         // the true desired state at t_k (eq. 39 from the true leader)
+  AgentShared shared;           // what the agent shared (from what its links delivered)
   Vec2 command = Vec2::Zero();  // consensus command the agent computed
-  PlantInput input;        // plant input the agent computed (recorded, effort)
-  PlantInput applied;      // input the plant held over [t_k, t_k + dt] after its link
+  PlantInput input;             // plant input the agent computed (recorded, effort)
+  PlantInput applied;           // input the plant held over [t_k, t_k + dt] after its link
 };
 
 struct StepRecord {
