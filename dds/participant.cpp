@@ -1,14 +1,21 @@
 #include "dds/participant.hpp"
 
+#include "dds/ids.hpp"
+
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPFinder.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/utils/md5.h>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
+#include <algorithm>
+#include <cstdio>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -43,9 +50,40 @@ std::string run_partition(const std::string& run_id) {
 
 std::string run_user_data(const std::string& run_id) { return "formation-run=" + run_id; }
 
-int random_domain_id() {
+int random_domain_id(int participants) {
+  int domains = 233;
+  while (domains > 1 && user_port(domains - 1, participants - 1) > 65535) --domains;
   std::random_device rd;
-  return static_cast<int>(rd() % 233);
+  return static_cast<int>(rd() % static_cast<unsigned>(domains));
+}
+
+ParticipantOptions guest_options(const IdBlock& run, int own_id, Transport transport,
+                                 const std::string& name) {
+  ParticipantOptions o;
+  o.domain_id = run.domain;
+  o.transport = transport;
+  o.name = name;
+  o.run_id = run.run_id;
+  o.participant_id = own_id;
+  o.peer_first = run.first;
+  o.peer_count = run.count;
+  o.server_id = run.server;
+  return o;
+}
+
+std::string discovery_server_prefix(const std::string& run_id) {
+  // Six bytes of the run id (12 hex digits; anything else is hashed), so two runs' servers on
+  // one domain never share a GUID.
+  std::string hex = run_id;
+  if (hex.size() != 12 || hex.find_first_not_of("0123456789abcdef") != std::string::npos) {
+    char text[17];
+    std::snprintf(text, sizeof text, "%012llx",
+                  static_cast<unsigned long long>(std::hash<std::string>{}(run_id) & 0xffffffffffffULL));
+    hex = text;
+  }
+  std::string out = "44.53";
+  for (std::size_t i = 0; i < 12; i += 2) out += "." + hex.substr(i, 2);
+  return out + ".5f.46.4f.52";
 }
 
 namespace {
@@ -58,13 +96,96 @@ rtps::Locator_t udp_locator(const std::string& address, uint32_t port) {
   return l;
 }
 
+/// This host's id as Fast DDS computes it (src/cpp/utils/Host.hpp, not installed): shared-memory
+/// locators carry it, and a peer ignores locators of another host.
+std::uint16_t host_id() {
+  static const std::uint16_t id = [] {
+    rtps::LocatorList_t locators;
+    rtps::IPFinder::getIP4Address(&locators);
+    std::uint16_t v = 0;
+    if (locators.empty()) {
+      reinterpret_cast<std::uint8_t*>(&v)[0] = 127;
+      reinterpret_cast<std::uint8_t*>(&v)[1] = 1;
+      return v;
+    }
+    MD5 md5;  // fastrtps/utils/md5.h: global namespace
+    for (const auto& l : locators) md5.update(l.address, sizeof(l.address));
+    md5.finalize();
+    for (std::size_t i = 0; i < sizeof(md5.digest); i += 2) {
+      v ^= static_cast<std::uint16_t>((md5.digest[i] << 8) | md5.digest[i + 1]);
+    }
+    return v;
+  }();
+  return id;
+}
+
+/// A unicast locator of this host for the profile's transport (shm or udp on 127.0.0.1).
+rtps::Locator_t local_locator(Transport t, long port) {
+  if (t == Transport::kUdp) return udp_locator("127.0.0.1", static_cast<uint32_t>(port));
+  rtps::Locator_t l;
+  l.kind = LOCATOR_KIND_SHM;
+  l.port = static_cast<uint32_t>(port);
+  l.address[0] = 'U';
+  l.address[1] = static_cast<rtps::octet>(host_id());
+  l.address[2] = static_cast<rtps::octet>(host_id() >> 8);
+  return l;
+}
+
+/// shm and udp: unicast locators only; discovery to the run's block, or through its server.
+void configure_local(fdds::DomainParticipantQos& qos, const ParticipantOptions& o) {
+  auto& wire = qos.wire_protocol();
+  auto& builtin = wire.builtin;
+  builtin.metatrafficMulticastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.clear();
+  builtin.initialPeersList.clear();
+  wire.default_unicast_locator_list.clear();
+  wire.default_multicast_locator_list.clear();
+  if (o.participant_id < 0) {
+    // Port 0: filled in from the domain and the participant id Fast DDS picks; the initial
+    // peers then cover ids 0 ... max_participants - 1 (maxInitialPeersRange).
+    builtin.metatrafficUnicastLocatorList.push_back(local_locator(o.transport, 0));
+    wire.default_unicast_locator_list.push_back(local_locator(o.transport, 0));
+    builtin.initialPeersList.push_back(local_locator(o.transport, 0));
+    return;
+  }
+  // (A guest's own id lies outside the block; the server is always inside it.)
+  if (o.peer_count <= 0 || (o.server_id >= 0 && (o.server_id < o.peer_first ||
+                                                 o.server_id >= o.peer_first + o.peer_count))) {
+    throw std::invalid_argument("the run's ids " + std::to_string(o.peer_first) + "+" +
+                                std::to_string(o.peer_count) + " do not hold its server " +
+                                std::to_string(o.server_id));
+  }
+  wire.participant_id = o.participant_id;
+  builtin.metatrafficUnicastLocatorList.push_back(
+      local_locator(o.transport, metatraffic_port(o.domain_id, o.participant_id)));
+  wire.default_unicast_locator_list.push_back(
+      local_locator(o.transport, user_port(o.domain_id, o.participant_id)));
+  if (o.server_id == o.participant_id) {
+    builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::SERVER;
+    std::istringstream(discovery_server_prefix(o.run_id)) >> wire.prefix;
+  } else if (o.server_id >= 0) {
+    rtps::RemoteServerAttributes remote;
+    remote.ReadguidPrefix(discovery_server_prefix(o.run_id).c_str());
+    remote.metatrafficUnicastLocatorList.push_back(
+        local_locator(o.transport, metatraffic_port(o.domain_id, o.server_id)));
+    builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+    builtin.discovery_config.m_DiscoveryServers.push_back(remote);
+  } else {
+    for (int id = o.peer_first; id < o.peer_first + o.peer_count; ++id) {
+      if (id == o.participant_id) continue;
+      builtin.initialPeersList.push_back(
+          local_locator(o.transport, metatraffic_port(o.domain_id, id)));
+    }
+  }
+}
+
 void add_discovery_server(fdds::DomainParticipantQos& qos, const std::string& server) {
   const auto colon = server.rfind(':');
   if (colon == std::string::npos) {
     throw std::invalid_argument("discovery server must be ip:port, got '" + server + "'");
   }
   rtps::RemoteServerAttributes remote;
-  remote.ReadguidPrefix(kDiscoveryServerPrefix);
+  remote.ReadguidPrefix("44.53.00.5f.45.50.52.4f.53.49.4d.41");  // Fast DDS's server id 0
   remote.metatrafficUnicastLocatorList.push_back(udp_locator(
       server.substr(0, colon), static_cast<uint32_t>(std::stoul(server.substr(colon + 1)))));
   qos.wire_protocol().builtin.discovery_config.discoveryProtocol =
@@ -93,9 +214,14 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
       auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
       // Room for the bursts of lockstep (the leader's window, the monitor's many readers): a
       // full segment or port queue drops datagrams that reliability must then repair.
-      shm->segment_size(1024 * 1024);
+      // A discovery server sends every client the discovery data of all the others: its
+      // bursts need a segment that grows with the run.
+      const bool server = o.participant_id >= 0 && o.server_id == o.participant_id;
+      shm->segment_size(server ? std::max(1, o.peer_count / 8) * 1024 * 1024 : 1024 * 1024);
       shm->port_queue_capacity(4096);
+      shm->maxInitialPeersRange = static_cast<uint32_t>(o.max_participants);
       qos.transport().user_transports.push_back(shm);
+      configure_local(qos, o);
       break;
     }
     case Transport::kUdp: {
@@ -103,27 +229,7 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
       udp->interfaceWhiteList = {"127.0.0.1"};
       udp->maxInitialPeersRange = static_cast<uint32_t>(o.max_participants);
       qos.transport().user_transports.push_back(udp);
-      // Explicit unicast locators on loopback (port 0: chosen by Fast DDS from the domain and
-      // participant id). Setting them disables the default multicast discovery locator.
-      builtin.metatrafficUnicastLocatorList.clear();
-      builtin.metatrafficMulticastLocatorList.clear();
-      builtin.metatrafficUnicastLocatorList.push_back(udp_locator("127.0.0.1", 0));
-      qos.wire_protocol().default_unicast_locator_list.clear();
-      qos.wire_protocol().default_multicast_locator_list.clear();
-      qos.wire_protocol().default_unicast_locator_list.push_back(udp_locator("127.0.0.1", 0));
-      builtin.initialPeersList.clear();
-      if (o.is_discovery_server) {
-        // The run's own server: listens on loopback only, at a port the launcher chose.
-        builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::SERVER;
-        std::istringstream(kDiscoveryServerPrefix) >> qos.wire_protocol().prefix;
-        builtin.metatrafficUnicastLocatorList.clear();
-        builtin.metatrafficUnicastLocatorList.push_back(
-            udp_locator("127.0.0.1", static_cast<uint32_t>(o.discovery_port)));
-      } else if (!o.discovery_server.empty()) {
-        add_discovery_server(qos, o.discovery_server);
-      } else {
-        builtin.initialPeersList.push_back(udp_locator("127.0.0.1", 0));
-      }
+      configure_local(qos, o);
       break;
     }
     case Transport::kLan: {

@@ -4,8 +4,9 @@
 ///
 /// Profiles:
 ///  - shm (default): shared memory only; no socket is opened for user or discovery traffic.
-///  - udp: UDPv4 whitelisted to 127.0.0.1, unicast discovery to 127.0.0.1 only (no multicast),
-///    initial peers covering `max_participants` participant ids on this host.
+///  - udp: UDPv4 whitelisted to 127.0.0.1, unicast discovery to 127.0.0.1 only (no multicast).
+///  Both: with a participant id, discovery is unicast to the run's block of ids (or through the
+///  run's discovery server); without one, to participant ids 0 ... max_participants.
 ///  - lan: UDPv4 on one named interface with multicast discovery, for real multi-host runs.
 ///    Never used by tests or demos.
 
@@ -21,6 +22,8 @@
 #include <set>
 #include <string>
 
+#include "dds/ids.hpp"
+
 namespace formation::dds {
 
 enum class Transport { kShm, kUdp, kLan };
@@ -35,12 +38,19 @@ struct ParticipantOptions {
   int max_participants = 64;
   /// lan only: the interface address to use (e.g. 192.168.1.10).
   std::string lan_interface;
-  /// Discovery through a Fast DDS discovery server at "ip:port" (udp/lan) instead of simple
-  /// (announce-to-all) discovery; empty: simple discovery.
+  /// lan only: discovery through a Fast DDS discovery server at "ip:port" instead of simple
+  /// (multicast) discovery; empty: simple discovery.
   std::string discovery_server;
-  /// This participant is that server (udp: listening on 127.0.0.1:discovery_port).
-  bool is_discovery_server = false;
-  int discovery_port = 0;
+  /// shm and udp: this participant's id in the run's block (dds/ids.hpp; its ports follow from
+  /// it) and the block's ids [peer_first, peer_first + peer_count). With an id, discovery is
+  /// unicast to exactly the block's participants (or through its server) and no multicast
+  /// locator exists. -1: Fast DDS picks the id, and discovery covers ids 0 ... max_participants.
+  int participant_id = -1;
+  int peer_first = 0;
+  int peer_count = 0;
+  /// The participant id of the run's discovery server (in the block); -1: simple discovery,
+  /// every participant announces itself to every other.
+  int server_id = -1;
   /// The run's identity. Every publisher and subscriber is in the partition run_partition(run_id)
   /// and the participant announces run_user_data(run_id), so two runs on one domain never match
   /// each other's endpoints (their participants still see each other: foreign_runs()).
@@ -52,11 +62,17 @@ std::string run_partition(const std::string& run_id);
 /// "formation-run=<run_id>": the participant user data announcing a run.
 std::string run_user_data(const std::string& run_id);
 
-/// GUID prefix of the run's discovery server (Fast DDS's default for server id 0).
-inline constexpr const char* kDiscoveryServerPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
+/// GUID prefix of a run's discovery server: 44.53, six bytes of the run id, "_FOR".
+std::string discovery_server_prefix(const std::string& run_id);
 
-/// Domain ids are 0-232 (Fast DDS port mapping); a random one unless the user gives one.
-int random_domain_id();
+/// Domain ids are 0-232 (Fast DDS port mapping); a random one unless the user gives one, low
+/// enough that `participants` ids from 0 keep their ports below 65536.
+int random_domain_id(int participants = 1);
+
+/// Options for a guest of a live run (formation fault, a test's rogue writer): its own id
+/// (outside the run's block), discovery to the block's ids or through the run's server.
+ParticipantOptions guest_options(const IdBlock& run, int own_id, Transport transport,
+                                 const std::string& name);
 
 /// Owns one DomainParticipant with one Publisher and one Subscriber (both in the run's
 /// partition); registers types and topics once. Torn down with delete_contained_entities() in

@@ -56,8 +56,32 @@ int run_fault(const FaultOptions& o) {
   po.transport = dds::parse_transport(o.transport);
   po.name = "formation-fault";
   po.run_id = o.run_id;
-  if (po.run_id.empty()) {
-    // Find the run: the participants of a run announce its id (runs are isolated by it).
+  std::unique_ptr<dds::IdClaim> own_id;  // shm/udp: this tool's participant id, a guest's
+  if (po.transport != dds::Transport::kLan) {
+    // A run on shm/udp holds a block of participant ids on its domain; its lock files name it.
+    std::vector<dds::IdBlock> runs;
+    while (std::chrono::steady_clock::now() < deadline) {
+      runs.clear();
+      for (const auto& b : dds::live_blocks(o.domain)) {
+        if (o.run_id.empty() || b.run_id == o.run_id) runs.push_back(b);
+      }
+      if (!runs.empty()) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (runs.size() != 1) {
+      std::string list;
+      for (const auto& r : runs) list += " " + r.run_id;
+      std::fprintf(stderr, "formation fault: %s on domain %d (%s) within %.0f s%s%s\n",
+                   runs.empty() ? "no run found" : "several runs found", o.domain,
+                   o.transport.c_str(), o.timeout_s, runs.empty() ? "" : "; give --run-id:",
+                   list.c_str());
+      return runs.empty() ? kExitFailure : kExitBadInput;
+    }
+    own_id = std::make_unique<dds::IdClaim>(o.domain, 1, runs[0].run_id, -1,
+                                            po.transport == dds::Transport::kUdp);
+    po = dds::guest_options(runs[0], own_id->block().first, po.transport, po.name);
+  } else if (po.run_id.empty()) {
+    // lan: find the run by discovery (the participants of a run announce its id).
     po.run_id = "formation-fault-probe";
     dds::Participant probe(po);
     std::set<std::string> runs;

@@ -55,9 +55,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   run_cmd->add_option("--set", run.overrides,
                       "Override a scenario key: key.path=value (repeatable)");
-  run_cmd->add_flag(
-      "--discovery-server", run.discovery_server,
-      "udp: discover through a Fast DDS discovery server run by the launcher (loopback)");
+  run_cmd
+      ->add_option("--discovery", run.discovery,
+                   "shm/udp: simple (every process announces itself to every other) | server (a "
+                   "Fast DDS discovery server in the launcher) | auto (server from " +
+                       std::to_string(cli::kServerFromRobots) + " robots, the default)")
+      ->check(CLI::IsMember({"auto", "simple", "server"}));
   run_cmd->add_flag("--quiet", run.quiet, "No progress lines and no summary on the terminal");
   run_cmd->add_flag("--plot", run.plot, "Write the plots into <run>/plots when done");
   run_cmd

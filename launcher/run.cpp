@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "dds/endpoint.hpp"
+#include "dds/ids.hpp"
 #include "dds/participant.hpp"
 #include "dds/topics.hpp"
 #include "formationPubSubTypes.h"
@@ -50,15 +51,18 @@ std::string make_run_id() {
   return text;
 }
 
-/// Highest UDP/SHM port a run of `participants` uses on `domain` (RTPS port mapping: user
-/// unicast 7411 + 250 d + 2 p for participant ids p = 0 ... participants - 1).
-long highest_port(int domain, int participants) {
-  return 7411L + 250L * domain + 2L * (participants - 1);
+/// Participant ids within the run's block: the launcher (and discovery server) first, then
+/// the monitor, the leader, and plant i / agent i at 3 + 2 i / 4 + 2 i.
+int id_offset(const std::string& name) {
+  if (name == "monitor") return 1;
+  if (name == "leader") return 2;
+  if (name.rfind("plant", 0) == 0) return 3 + 2 * std::stoi(name.substr(5));
+  return 4 + 2 * std::stoi(name.substr(5));  // agent<i>
 }
 
 std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& sc,
                                  const fs::path& resolved, const fs::path& dir, int domain,
-                                 const std::string& run_id, const std::string& server_address) {
+                                 const std::string& run_id, const dds::IdBlock* ids) {
   const int n = static_cast<int>(sc.robot_count);
   const fs::path bin = executable_dir();
   auto common = [&](const std::string& exe) {
@@ -75,14 +79,17 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
                                o.transport,
                                "--run-dir",
                                dir.string(),
-                               "--max-participants",
-                               std::to_string(2 * n + 4),
                                "--match-timeout",
                                std::to_string(o.match_timeout_s),
                                "--step-timeout",
                                std::to_string(o.step_timeout_s)};
     if (!o.interface.empty()) a.insert(a.end(), {"--interface", o.interface});
-    if (!server_address.empty()) a.insert(a.end(), {"--discovery-server", server_address});
+    if (ids == nullptr) {
+      a.insert(a.end(), {"--max-participants", std::to_string(2 * n + 4)});
+    } else {
+      a.insert(a.end(), {"--peers", std::to_string(ids->first) + ":" + std::to_string(ids->count)});
+      if (ids->server >= 0) a.insert(a.end(), {"--server-id", std::to_string(ids->server)});
+    }
     return a;
   };
   std::vector<Child> children;
@@ -101,6 +108,12 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
       a.args.insert(a.args.end(), {"--test-lose-state", o.test_lose_state.substr(colon + 1)});
     }
     children.push_back(a);
+  }
+  if (ids != nullptr) {
+    for (auto& c : children) {
+      c.args.insert(c.args.end(),
+                    {"--participant-id", std::to_string(ids->first + id_offset(c.name))});
+    }
   }
   return children;
 }
@@ -139,21 +152,29 @@ int run_distributed(const RunOptions& o) {
       return kExitBadInput;
     }
   }
-  if (o.discovery_server && o.transport != "udp") {
-    std::fprintf(stderr, "formation run: --discovery-server needs --transport udp\n");
+  if (o.discovery != "auto" && o.transport == "lan") {
+    std::fprintf(stderr, "formation run: --discovery is for shm and udp (lan: discovery is "
+                         "multicast on the interface)\n");
     return kExitBadInput;
   }
-  const int domain = o.domain >= 0 ? o.domain : dds::random_domain_id();
+  const int domain = o.domain >= 0 ? o.domain : dds::random_domain_id(2 * n + 3);
   const int participants = 2 * n + 3;  // the processes and the launcher
-  if (highest_port(domain, participants) > 65535) {
-    std::fprintf(
-        stderr,
-        "formation run: %d participants do not fit domain %d: participant %d would need port %ld "
-        "(> 65535); use a lower --domain\n",
-        participants, domain, participants - 1, highest_port(domain, participants));
-    return kExitBadInput;
-  }
   const std::string run_id = make_run_id();
+  // shm and udp: a block of participant ids of its own on the domain (dds/ids.hpp).
+  const bool server =
+      o.transport != "lan" && (o.discovery == "server" ||
+                               (o.discovery == "auto" && n >= kServerFromRobots));
+  std::unique_ptr<dds::IdClaim> claim;
+  if (o.transport != "lan") {
+    try {
+      claim = std::make_unique<dds::IdClaim>(domain, participants, run_id, server ? 0 : -1,
+                                             o.transport == "udp");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation run: %s\n", e.what());
+      return kExitBadInput;
+    }
+  }
+  const dds::IdBlock* ids = claim ? &claim->block() : nullptr;
 
   fs::path dir;
   try {
@@ -170,7 +191,10 @@ int run_distributed(const RunOptions& o) {
   }
 
   process::install_signal_handlers();
-  Supervisor supervisor(dir / "logs", domain, o.quiet ? "" : "monitor");
+  const long port_lo = ids ? dds::metatraffic_port(domain, ids->first) : dds::kPortBase + dds::kDomainGain * domain;
+  const long port_hi = ids ? dds::user_port(domain, ids->first + ids->count - 1)
+                           : port_lo + dds::kDomainGain - 1;
+  Supervisor supervisor(dir / "logs", port_lo, port_hi, o.quiet ? "" : "monitor");
   // A crashed earlier run on this domain can leave a locked discovery port behind, after
   // which nobody discovers anybody: clear what no live process uses and nobody touched for a
   // minute (another run starting on the same domain right now is creating its files).
@@ -183,13 +207,12 @@ int run_distributed(const RunOptions& o) {
   po.max_participants = 2 * n + 4;
   po.lan_interface = o.interface;
   po.run_id = run_id;
-  // With --discovery-server the launcher's participant is the discovery server of the run
-  // (loopback only); every child is its client.
-  std::string server_address;
-  if (o.discovery_server) {
-    po.is_discovery_server = true;
-    po.discovery_port = 11811 + domain;  // one port per domain: concurrent runs do not clash
-    server_address = "127.0.0.1:" + std::to_string(po.discovery_port);
+  if (ids != nullptr) {
+    // With a discovery server, the launcher's participant is that server (loopback only).
+    po.participant_id = ids->first;
+    po.peer_first = ids->first;
+    po.peer_count = ids->count;
+    po.server_id = ids->server;
   }
   std::unique_ptr<dds::Participant> participant;
   try {
@@ -223,7 +246,7 @@ int run_distributed(const RunOptions& o) {
 
   // Spawned in groups of 16, 50 ms apart: participants announce themselves in waves rather
   // than all at once.
-  if (!supervisor.spawn_all(make_children(o, sc, resolved, dir, domain, run_id, server_address), 16,
+  if (!supervisor.spawn_all(make_children(o, sc, resolved, dir, domain, run_id, ids), 16,
                             0.05)) {
     std::fprintf(stderr, "formation run: cannot fork: %s\n", std::strerror(errno));
     return kExitFailure;
@@ -231,8 +254,14 @@ int run_distributed(const RunOptions& o) {
   if (!o.quiet) {
     std::printf(
         "formation run: %d processes (%d plants, %d agents, leader, monitor), %s over %s, domain "
-        "%d, run %s\n",
-        processes, n, n, o.mode.c_str(), o.transport.c_str(), domain, run_id.c_str());
+        "%d, run %s%s\n",
+        processes, n, n, o.mode.c_str(), o.transport.c_str(), domain, run_id.c_str(),
+        server ? ", discovery server" : "");
+    if (ids != nullptr && (ids->first + ids->count > dds::kIdsPerDomain)) {
+      std::printf("formation run: participant ids %d-%d: ports %ld-%ld, past domain %d's range "
+                  "(a run on domain %d would find them taken)\n",
+                  ids->first, ids->first + ids->count - 1, port_lo, port_hi, domain, domain + 1);
+    }
     std::fflush(stdout);
   }
 
@@ -262,6 +291,8 @@ int run_distributed(const RunOptions& o) {
   double next_match_line = launch_t0 + 2.0;
   bool termed = false;
   std::set<std::string> foreign_reported;
+  std::set<std::string> foreign_blocks;
+  double next_foreign_scan = 0.0;
   auto send = [&](ControlKind kind, double t) {
     msg::Control c;
     c.robot_id(dds::kLeaderId);
@@ -327,7 +358,15 @@ int run_distributed(const RunOptions& o) {
       begin_stop();
       supervisor.signal_all(SIGTERM);
     }
-    for (const std::string& run : participant->foreign_runs()) {
+    std::set<std::string> foreign = participant->foreign_runs();
+    if (now >= next_foreign_scan) {
+      // Runs on the domain with their own blocks of ids are not discovered over DDS at all:
+      // their lock files say they are there.
+      next_foreign_scan = now + 1.0;
+      for (const auto& b : dds::live_blocks(domain, run_id)) foreign_blocks.insert(b.run_id);
+    }
+    foreign.insert(foreign_blocks.begin(), foreign_blocks.end());
+    for (const std::string& run : foreign) {
       if (foreign_reported.insert(run).second) {
         std::fprintf(stderr,
                      "formation run: another run (%s) is on domain %d; the two are isolated from "

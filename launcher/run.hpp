@@ -16,7 +16,9 @@ struct RunOptions {
   std::string interface;
   int domain = -1;  // -1: random
   std::vector<std::string> overrides;
-  bool discovery_server = false;  // udp: discovery through a server run by the launcher
+  /// shm/udp: "simple" (every participant announces itself to every other), "server" (through
+  /// a Fast DDS discovery server in the launcher) or "auto" (server from kServerFromRobots).
+  std::string discovery = "auto";
   bool quiet = false;
   bool plot = false;
   double match_timeout_s = 60.0;
@@ -24,6 +26,9 @@ struct RunOptions {
   std::string command_line;
   std::string test_lose_state;  // "I:K": agent I skips writing its state of step K once
 };
+
+/// From this many robots `--discovery auto` uses a discovery server (docs/performance.md).
+inline constexpr int kServerFromRobots = 30;
 
 int run_distributed(const RunOptions& options);
 

@@ -94,8 +94,11 @@ long pss_of(pid_t pid) {
 
 }  // namespace
 
-Supervisor::Supervisor(fs::path log_dir, int domain, std::string keep_stdout_of)
-    : log_dir_(std::move(log_dir)), domain_(domain), keep_stdout_of_(std::move(keep_stdout_of)) {}
+Supervisor::Supervisor(fs::path log_dir, long port_lo, long port_hi, std::string keep_stdout_of)
+    : log_dir_(std::move(log_dir)),
+      port_lo_(port_lo),
+      port_hi_(port_hi),
+      keep_stdout_of_(std::move(keep_stdout_of)) {}
 
 Supervisor::~Supervisor() {
   for (auto& c : children_) {
@@ -223,9 +226,8 @@ int Supervisor::clean_shared_memory(bool segments, double min_age_s) {
     int status = 0;
     if (pid > 0) waitpid(pid, &status, 0);
   }
-  // This domain's port files (fastrtps_port<P>, its locks, sem.*_mutex; P in 7400 + 250 d ...)
-  // that no live process uses: the domain is this run's own, so what is left of it is ours.
-  const int base = 7400 + 250 * domain_;
+  // The run's port files (fastrtps_port<P>, its locks, sem.*_mutex) that no live process
+  // uses: the ports are this run's own (dds/ids.hpp), so what is left of them is ours.
   const std::set<std::string> used = shm_in_use();
   int removed = 0;
   std::error_code ec;
@@ -240,7 +242,7 @@ int Supervisor::clean_shared_memory(bool segments, double min_age_s) {
       continue;
     }
     const int port = std::atoi(rest.c_str());
-    if (port < base || port >= base + 250 || used.count(e.path().string()) != 0) continue;
+    if (port < port_lo_ || port > port_hi_ || used.count(e.path().string()) != 0) continue;
     std::error_code time_ec;
     const auto modified = fs::last_write_time(e.path(), time_ec);
     if (time_ec ||

@@ -1,7 +1,7 @@
 #pragma once
 /// The process supervisor of `formation run`: spawns the children (each logging to its own
 /// file, dying with the launcher), reaps them, kills and restarts them by PID, measures their
-/// memory, and removes the shared-memory files Fast DDS leaves behind on the run's domain.
+/// memory, and removes the shared-memory files Fast DDS leaves behind on the run's ports.
 
 #include <sys/types.h>
 
@@ -29,7 +29,9 @@ class Supervisor {
  public:
   /// log_dir: RUN_DIR/logs (child <name> logs to <name>.log); keep_stdout_of: the child whose
   /// stdout stays on the terminal (the monitor's progress lines), empty for none.
-  Supervisor(std::filesystem::path log_dir, int domain, std::string keep_stdout_of);
+  /// ports: the range [lo, hi] of the run's Fast DDS ports (its shared-memory files).
+  Supervisor(std::filesystem::path log_dir, long port_lo, long port_hi,
+             std::string keep_stdout_of);
   ~Supervisor();  // SIGKILLs and reaps whatever still runs
   Supervisor(const Supervisor&) = delete;
   Supervisor& operator=(const Supervisor&) = delete;
@@ -49,7 +51,7 @@ class Supervisor {
   std::vector<Child>& children() { return children_; }
   /// PSS (KiB) of every live child, from /proc/<pid>/smaps_rollup.
   std::map<std::string, long> pss_kib() const;
-  /// Removes this domain's Fast DDS shared-memory port files that no live process uses (and,
+  /// Removes the run's Fast DDS shared-memory port files that no live process uses (and,
   /// with segments, runs `fastdds shm clean` for the segments no process holds); returns how
   /// many port files were removed.
   /// min_age_s: leave files modified less than that long ago (another run on the same domain
@@ -59,7 +61,8 @@ class Supervisor {
  private:
   bool spawn(Child& c);
   std::filesystem::path log_dir_;
-  int domain_;
+  long port_lo_;
+  long port_hi_;
   std::string keep_stdout_of_;
   std::vector<Child> children_;
 };

@@ -63,7 +63,15 @@ void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
       ->check(CLI::IsMember({"shm", "udp", "lan"}));
   app.add_option("--interface", o.interface, "lan transport: address of the interface to use");
   app.add_option("--discovery-server", o.discovery_server,
-                 "Fast DDS discovery server ip:port (udp/lan)");
+                 "lan transport: Fast DDS discovery server ip:port");
+  app.add_option("--participant-id", o.participant_id,
+                 "shm/udp: this process's DDS participant id (its ports follow from it)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--peers", o.peers,
+                 "shm/udp: FIRST:COUNT, the run's participant ids (unicast discovery to these)");
+  app.add_option("--server-id", o.server_id,
+                 "shm/udp: participant id of the run's discovery server (default: none)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--set", o.overrides, "Override a scenario key: key.path=value (repeatable)");
   app.add_option("--run-dir", o.run_dir, "Run directory (monitor output; stats of the others)");
   app.add_option("--max-participants", o.max_participants,
@@ -118,6 +126,16 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
                             : static_cast<int>(2 * scenario_.robot_count + 4);
   po.lan_interface = options.interface;
   po.discovery_server = options.discovery_server;
+  po.participant_id = options.participant_id;
+  po.server_id = options.server_id;
+  if (!options.peers.empty()) {
+    const auto colon = options.peers.find(':');
+    if (colon == std::string::npos) {
+      throw std::invalid_argument("--peers must be FIRST:COUNT, got '" + options.peers + "'");
+    }
+    po.peer_first = std::stoi(options.peers.substr(0, colon));
+    po.peer_count = std::stoi(options.peers.substr(colon + 1));
+  }
   po.run_id = options.run_id;
   participant_ = std::make_unique<dds::Participant>(po);
 
@@ -224,14 +242,21 @@ bool Node::await_start(const std::function<bool()>& matched,
                        const std::function<std::string()>& describe_missing) {
   const double t0 = steady_now_s();
   // Matches are counted by the listeners outside the node mutex: poll them.
+  double next_note = t0 + 5.0;
   while (!matched()) {
     if (stop_requested()) return false;
+    if (steady_now_s() >= next_note) {
+      next_note += 5.0;
+      spdlog::info("still waiting after {:.0f} s for: {}", steady_now_s() - t0, describe_missing());
+    }
     if (steady_now_s() - t0 > options_.match_timeout_s) {
       spdlog::error("timed out after {:.1f} s waiting for peers: {}", options_.match_timeout_s,
                     describe_missing());
       return false;
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    // Not faster: a hundred processes polling every few milliseconds take a core from the
+    // discovery they are waiting for.
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   spdlog::info("all expected peers matched after {:.3f} s", steady_now_s() - t0);
   report(StatusState::kReady, 0);

@@ -141,6 +141,60 @@ TEST(LoopbackOnly, UdpQosHasNoMulticastLocator) {
   EXPECT_EQ(qos.transport().user_transports[0]->max_initial_peers_range(), 42u);
 }
 
+TEST(ParticipantIds, TwoClaimsOnOneDomainGetDisjointBlocksAndSeeEachOther) {
+  const int domain = 203;
+  auto a = std::make_unique<IdClaim>(domain, 5, "aaaaaaaaaaaa", 0, false);
+  IdClaim b(domain, 3, "bbbbbbbbbbbb", -1, false);
+  EXPECT_EQ(a->block().first, 0);
+  EXPECT_EQ(a->block().server, 0);
+  EXPECT_EQ(b.block().first, 5);
+  EXPECT_EQ(b.block().server, -1);
+  const auto seen_by_b = live_blocks(domain, "bbbbbbbbbbbb");
+  ASSERT_EQ(seen_by_b.size(), 1u);
+  EXPECT_EQ(seen_by_b[0].run_id, "aaaaaaaaaaaa");
+  EXPECT_EQ(seen_by_b[0].first, 0);
+  EXPECT_EQ(seen_by_b[0].count, 5);
+  EXPECT_EQ(seen_by_b[0].server, 0);
+  a.reset();  // released: the next claim reuses the low ids
+  IdClaim c(domain, 4, "cccccccccccc", -1, false);
+  EXPECT_EQ(c.block().first, 0);
+  EXPECT_EQ(live_blocks(domain, "cccccccccccc").size(), 1u);
+}
+
+TEST(ParticipantIds, BlockPastPort65535IsRefusedWithTheReason) {
+  // Domain 232: user ports 65411 + 2 p, room for ids 0-62.
+  EXPECT_NO_THROW(IdClaim(232, 63, "dddddddddddd", -1, false));
+  try {
+    IdClaim too_many(232, 64, "dddddddddddd", -1, false);
+    FAIL() << "64 ids fit domain 232";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("would need port 65537 (> 65535)"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(metatraffic_port(1, 120), 7410 + 250 + 240);
+  EXPECT_EQ(metatraffic_port(1, 125), metatraffic_port(2, 0));  // why locks are per port
+}
+
+TEST(ParticipantIds, ExplicitIdsDiscoverByUnicastToTheBlockOnly) {
+  ParticipantOptions o;
+  o.domain_id = 3;
+  o.participant_id = 7;
+  o.peer_first = 5;
+  o.peer_count = 4;
+  const auto qos = participant_qos(o);
+  EXPECT_EQ(qos.wire_protocol().participant_id, 7);
+  EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
+  std::vector<std::uint32_t> ports;
+  for (const auto& l : qos.wire_protocol().builtin.initialPeersList) ports.push_back(l.port);
+  const std::uint32_t base = 7400 + 250 * 3 + 10;
+  EXPECT_EQ(ports, (std::vector<std::uint32_t>{base + 10, base + 12, base + 16}));
+  o.server_id = 5;
+  const auto client = participant_qos(o);
+  EXPECT_TRUE(client.wire_protocol().builtin.initialPeersList.empty());
+  ASSERT_EQ(client.wire_protocol().builtin.discovery_config.m_DiscoveryServers.size(), 1u);
+  o.server_id = 9;  // outside the block
+  EXPECT_THROW(participant_qos(o), std::invalid_argument);
+}
+
 TEST(Participant, RejectsDomainOutOfRange) {
   ParticipantOptions o;
   o.domain_id = 233;

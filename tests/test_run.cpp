@@ -257,7 +257,9 @@ TEST(FormationRun, LockstepEqualsSimTriangleLineOverUdp) {
   expect_same_as_sim("seed000_triangle_line.yaml", 151, "udp");
 }
 
-TEST(FormationRun, LockstepOverUdpWithDiscoveryServerEqualsSim) {
+// Both transports through the launcher's discovery server (the default from
+// kServerFromRobots robots), each equal to the sim.
+TEST(FormationRun, LockstepWithDiscoveryServerEqualsSimOverShmAndUdp) {
   const std::string dir = temp_dir();
   std::string out;
   ASSERT_EQ(sh(kBin + "/formation sim " + kSrc +
@@ -265,13 +267,17 @@ TEST(FormationRun, LockstepOverUdpWithDiscoveryServerEqualsSim) {
                out),
             0)
       << out;
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc +
-                   "/configs/seed000_square_line.yaml --quiet --transport udp " +
-                   "--discovery-server --domain 157 --out " + dir + "/run",
-               out),
-            0)
-      << out;
-  EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/run/states.csv"));
+  for (const std::string transport : {"udp", "shm"}) {
+    ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/seed000_square_line.yaml --transport " +
+                     transport + " --discovery server --domain 157 --out " + dir + "/" +
+                     transport,
+                 out),
+              0)
+        << out;
+    EXPECT_NE(out.find("discovery server"), std::string::npos) << out;
+    EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/" + transport + "/states.csv"))
+        << transport;
+  }
   fs::remove_all(dir);
 }
 
@@ -288,20 +294,18 @@ TEST(FormationRun, NonFiniteCommandsAreDroppedAndCounted) {
   ASSERT_GE(launcher, 0);
   long sent = 0;
   {
-    formation::dds::ParticipantOptions po;
-    po.domain_id = domain;
-    po.name = "rogue";
-    po.run_id = "rogue-probe";
-    {
-      // The run's id, as its participants announce it (a writer outside the run matches nobody).
-      formation::dds::Participant probe(po);
-      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-      while (probe.foreign_runs().empty() && std::chrono::steady_clock::now() < until) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-      ASSERT_EQ(probe.foreign_runs().size(), 1u);
-      po.run_id = *probe.foreign_runs().begin();
+    // The run holds a block of participant ids on its domain; its lock files name it. The
+    // rogue joins as a guest with an id of its own (a writer outside the run matches nobody).
+    std::vector<formation::dds::IdBlock> runs;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (runs.empty() && std::chrono::steady_clock::now() < until) {
+      runs = formation::dds::live_blocks(domain);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
+    ASSERT_EQ(runs.size(), 1u);
+    formation::dds::IdClaim own(domain, 1, runs[0].run_id, -1, false);
+    const auto po = formation::dds::guest_options(runs[0], own.block().first,
+                                                  formation::dds::Transport::kShm, "rogue");
     formation::dds::Participant rogue(po);
     formation::dds::Writer<formation::msg::CommandPubSubType> w(
         rogue, formation::dds::command_topic(0), formation::dds::realtime_qos(0.03, 0.5));
