@@ -28,7 +28,7 @@ struct RunOptions {
 };
 
 /// From this many robots `--discovery auto` uses a discovery server (docs/performance.md).
-inline constexpr int kServerFromRobots = 30;
+inline constexpr int kServerFromRobots = 15;
 
 int run_distributed(const RunOptions& options);
 

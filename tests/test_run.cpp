@@ -401,6 +401,31 @@ TEST(FormationRun, TwentyAgentsFortyTwoProcessesConverge) {
   fs::remove_all(dir);
 }
 
+// N = 50 on the wall clock at 20 Hz (102 processes, through the launcher's discovery server):
+// every process matches, the run keeps its deadlines (measured: 0.34 % misses, all in the
+// first second) and the formation converges. Bounds are generous for a loaded machine.
+TEST(FormationRun, FiftyAgentsRealtimeAtTwentyHertz) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/default.yaml --mode realtime --domain 160 --match-timeout 150 " +
+                   "--set robots.count=50 --set robots.initial='{layout: circle, radius_m: 2}' " +
+                   "--set formation.shape=polygon --set graph.topology=ring --set time.dt_s=0.05 " +
+                   "--set time.duration_s=6 --out " + dir + "/rt50",
+               out),
+            0)
+      << out;
+  EXPECT_NE(out.find("discovery server"), std::string::npos) << out;
+  const auto s = summary(dir + "/rt50");
+  EXPECT_EQ(s["steps"], 120);
+  EXPECT_EQ(s["process_counters"].size(), 102u) << s["process_counters"].dump();
+  EXPECT_LT(s["deadline_miss_ratio"].get<double>(), 0.05);
+  EXPECT_EQ(s["invalid_samples_dropped"], 0);
+  EXPECT_LT(s["final_formation_error"].get<double>(), 0.2);
+  EXPECT_TRUE(s["teardown_aborts"].empty()) << s["teardown_aborts"].dump();
+  fs::remove_all(dir);
+}
+
 // The graph as DDS sees it: on a directed graph agent j's agent_state writer matches exactly
 // the agents i with a_ij != 0 (lockstep: the monitor does not read agent_state).
 TEST(FormationRun, AgentReadersMatchExactlyTheInNeighbours) {
