@@ -214,10 +214,8 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
       auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
       // Room for the bursts of lockstep (the leader's window, the monitor's many readers): a
       // full segment or port queue drops datagrams that reliability must then repair.
-      // A discovery server sends every client the discovery data of all the others: its
-      // bursts need a segment that grows with the run.
-      const bool server = o.participant_id >= 0 && o.server_id == o.participant_id;
-      shm->segment_size(server ? std::max(1, o.peer_count / 8) * 1024 * 1024 : 1024 * 1024);
+      // (A larger segment for the discovery server, 13 MiB at N = 50, matched no sooner.)
+      shm->segment_size(1024 * 1024);
       shm->port_queue_capacity(4096);
       shm->maxInitialPeersRange = static_cast<uint32_t>(o.max_participants);
       qos.transport().user_transports.push_back(shm);
