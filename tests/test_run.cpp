@@ -538,17 +538,8 @@ TEST(FormationRun, TwoRunsOnOneDomainAreIsolated) {
                                     " --quiet --set time.duration_s=30 --domain " + domain +
                                     " --out " + dir + "/" + name + " > " + dir + "/" + name +
                                     ".txt 2>&1"));
-    if (r > 0) continue;
-    // The second starts once the first is recording (bounded wait): two launchers creating
-    // their shared-memory ports on one domain in the same instant can break one of them in
-    // Fast DDS 2.9.1 (docs/performance.md, "Two runs on one domain").
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (std::chrono::steady_clock::now() < until) {
-      std::error_code ec;
-      if (fs::exists(dir + "/r0/metrics.csv") && fs::file_size(dir + "/r0/metrics.csv", ec) > 2000)
-        break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
+    // Both at once: each claims its own block of participant ids on the domain (dds/ids.hpp),
+    // so their shared-memory ports never meet.
   }
   for (std::size_t r = 0; r < configs.size(); ++r) {
     int status = 0;
