@@ -37,7 +37,7 @@ AgentIo::AgentIo(process::Node& n) : node(n), sc(n.scenario()), id(n.options().i
     }
   }
   const dds::EndpointQos qos =
-      node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
+      node.lockstep() ? node.lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
   const int state_dim = plant_model->state_dim();
   leader_reader = std::make_unique<dds::Reader<msg::LeaderStatePubSubType>>(
       node.participant(), dds::leader_topic(), qos,

@@ -180,6 +180,11 @@ class BareProcess {
  protected:
   Participant& participant() { return *participant_; }
   const Options& options() const { return options_; }
+  /// The project's lockstep QoS at this N (the same heartbeat period as the processes).
+  formation::dds::EndpointQos qos() const {
+    return formation::dds::lockstep_qos(
+        1, formation::process::lockstep::heartbeat_period_s(options_.robots));
+  }
   std::mutex& mutex() { return mutex_; }
   bool stopping() const { return stop_.load() || g_signal != 0; }
 
@@ -321,7 +326,7 @@ class BareLeader : public BareProcess {
 
   int run() override {
     Writer<msg::LeaderStatePubSubType> writer(participant(), formation::dds::leader_topic(),
-                                              formation::dds::lockstep_qos());
+                                              qos());
     History<msg::LeaderStatePubSubType> history(writer, kLeaderWindow + kProgressEvery);
     const int readers = options().robots + 1;  // every agent and the monitor
     if (!await_start([&] { return writer.matched() >= readers; },
@@ -370,7 +375,7 @@ class BarePlant : public BareProcess {
 
   int run() override {
     const int id = options().id;
-    const auto qos = formation::dds::lockstep_qos();
+    const auto qos = this->qos();
     StepBox<msg::Command> commands;
     Writer<msg::PlantStatePubSubType> writer(participant(), formation::dds::plant_state_topic(id),
                                              qos);
@@ -435,7 +440,7 @@ class BareAgent : public BareProcess {
   int run() override {
     namespace topics = formation::dds;
     const int id = options().id;
-    const auto qos = formation::dds::lockstep_qos();
+    const auto qos = this->qos();
     const std::vector<int> neighbours = ring_neighbours(id, options().robots);
     StepBox<msg::LeaderState> leader_box;
     StepBox<msg::PlantState> plant_box;
@@ -581,7 +586,7 @@ class BareMonitor : public BareProcess {
     namespace topics = formation::dds;
     const double t_process = steady_now_s();
     const int n = options().robots;
-    const auto qos = formation::dds::lockstep_qos();
+    const auto qos = this->qos();
     StepBox<msg::LeaderState> leader_box;
     std::vector<StepBox<msg::Command>> command_box(static_cast<std::size_t>(n));
     long long used_through = -1;

@@ -52,9 +52,10 @@ void apply_common(Qos& qos, const EndpointQos& q) {
 
 }  // namespace
 
-EndpointQos lockstep_qos(int max_instances) {
+EndpointQos lockstep_qos(int max_instances, double heartbeat_s) {
   EndpointQos q;
   q.max_instances = max_instances;
+  q.heartbeat_s = heartbeat_s;
   return q;
 }
 
@@ -83,7 +84,7 @@ fdds::DataWriterQos writer_qos(const EndpointQos& q) {
     qos.reliability().max_blocking_time = duration(q.max_blocking_s);
     // Fast DDS defaults to a 3 s heartbeat: a lost datagram (udp) would stall lockstep that
     // long before it is repaired.
-    qos.reliable_writer_qos().times.heartbeatPeriod = duration(0.1);
+    qos.reliable_writer_qos().times.heartbeatPeriod = duration(q.heartbeat_s);
   }
   // Publish from the calling thread: one hand-off fewer per sample.
   qos.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;

@@ -35,10 +35,12 @@ struct EndpointQos {
   double liveliness_lease_s = 0.0;    // 0: infinite (automatic liveliness)
   int max_instances = 1;              // keyed readers default to 10 in Fast DDS 2.9: set it
   double max_blocking_s = 30.0;       // reliable writers block this long on a full history
+  double heartbeat_s = 0.1;           // reliable writers' heartbeat period
 };
 
-/// Lockstep data: reliable, keep all, volatile.
-EndpointQos lockstep_qos(int max_instances = 1);
+/// Lockstep data: reliable, keep all, volatile; heartbeat every heartbeat_s (the protocol's
+/// choice: process/lockstep.hpp heartbeat_period_s).
+EndpointQos lockstep_qos(int max_instances = 1, double heartbeat_s = 0.1);
 /// Realtime state: best effort, keep last 1, deadline, liveliness lease.
 EndpointQos realtime_qos(double deadline_s, double liveliness_lease_s, int max_instances = 1);
 /// Control and status: reliable, keep all, transient local (late joiners still get them).

@@ -110,7 +110,12 @@ int run_fault(const FaultOptions& o) {
   dds::Participant participant(po);
   dds::Writer<msg::ControlPubSubType> writer(participant, dds::control_topic(),
                                              dds::control_qos(2048));
-  // Every process of a run reads the control topic: wait for them to match (bounded).
+  // Every process of a run reads the control topic: wait for them to match (bounded). On
+  // shm/udp the run's block says how many there are (all its ids but the launcher's); the
+  // command must not go out before the last of them matched, since this writer is gone soon
+  // after and a late reader would never get it. (A process that died keeps that count from
+  // being reached: the command then goes to the others at the timeout.)
+  const int expected = own_id ? po.peer_count - 1 : 0;
   int matched = 0;
   auto settle = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() < deadline) {
@@ -118,10 +123,18 @@ int run_fault(const FaultOptions& o) {
       matched = writer.matched();
       settle = std::chrono::steady_clock::now();
     }
-    // Matched and no new reader for 300 ms: discovery has settled.
-    if (matched > 0 && std::chrono::steady_clock::now() - settle > std::chrono::milliseconds(300))
+    if (expected > 0 && matched >= expected) break;
+    // lan: matched and no new reader for 300 ms, discovery has settled.
+    if (expected == 0 && matched > 0 &&
+        std::chrono::steady_clock::now() - settle > std::chrono::milliseconds(300))
       break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (expected > 0 && matched < expected && matched > 0) {
+    std::fprintf(stderr,
+                 "formation fault: only %d of the run's %d processes matched within %.0f s; "
+                 "sending to those\n",
+                 matched, expected, o.timeout_s);
   }
   if (matched == 0) {
     std::fprintf(stderr, "formation fault: no process of run %s on domain %d (%s) within %.0f s\n",

@@ -30,7 +30,7 @@ class Leader {
         trajectory_(scenario::make_trajectory(sc_.leader)),
         heading_(sc_.leader.initial_heading_rad),
         writer_(node.participant(), dds::leader_topic(),
-                node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5)) {
+                node.lockstep() ? node.lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5)) {
     if (node.lockstep())
       channel_ = std::make_unique<process::ResendChannel>(node, std::vector<std::string>{});
   }

@@ -56,7 +56,7 @@ class Monitor {
       info_.state_names.push_back(plant_models_.back()->state_names());
     }
     const dds::EndpointQos qos =
-        node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5);
+        node.lockstep() ? node.lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5);
     leader_reader_ = std::make_unique<dds::Reader<msg::LeaderStatePubSubType>>(
         node.participant(), dds::leader_topic(), qos,
         [this](const msg::LeaderState& m, const auto&) { store(leader_, m, dds::is_valid(m)); });

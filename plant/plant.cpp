@@ -43,7 +43,7 @@ class PlantIo {
         x(plant->initial_state(sc.initial_poses.at(id))),
         input_dim(plant->input_dim()) {
     const dds::EndpointQos qos =
-        node.lockstep() ? dds::lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
+        node.lockstep() ? node.lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
     writer = std::make_unique<dds::Writer<msg::PlantStatePubSubType>>(
         node.participant(), dds::plant_state_topic(id), qos);
     reader = std::make_unique<dds::Reader<msg::CommandPubSubType>>(

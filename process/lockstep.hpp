@@ -21,16 +21,34 @@ static_assert(kResendHistory >= static_cast<std::size_t>(kLeaderWindow + kProgre
 static_assert(kProgressEvery <= kLeaderWindow,
               "the leader would stall between two progress reports");
 /// Recovery of a sample the middleware lost (docs/lockstep-protocol.md "Recovery"):
-///  - a process whose inputs for a step are kRequestAfterS late asks their writers for exactly
-///    those samples (a resend request on formation/control), and again every kRequestAfterS;
+///  - a process whose inputs for a step are kRequestAfterS late (longer in a slow run, below)
+///    asks their writers for exactly those samples (a request on formation/resend/<writer>),
+///    and again as often;
 ///    a writer answers from its history;
-///  - every kResendAfterS of waiting it re-sends its whole history (the fallback, for a lost
-///    request or a sample nobody knows is missing).
+///  - every kResendAfterS / kRequestAfterS requests it re-sends its whole history (after 1 s
+///    of waiting at the shortest delay; the fallback, for a lost request or a sample nobody
+///    knows is missing).
 /// Fast DDS reliability repairs a dropped datagram within one heartbeat period; what the
 /// requests recover is a sample reliability considers delivered but the reader never saw.
 inline constexpr double kRequestAfterS = 0.05;
+/// ... or, when steps are slow (a large run), kRequestAfterWaits times the mean time this
+/// process waits for a step's inputs, at most kRequestAfterMaxS: an input that arrives in a
+/// normal step's time is not lost, and asking for it only loads the machine further.
+inline constexpr double kRequestAfterWaits = 4.0;
+inline constexpr double kRequestAfterMaxS = 0.25;
+static_assert(kRequestAfterMaxS >= kRequestAfterS, "the adaptive delay only lengthens it");
 inline constexpr double kResendAfterS = 1.0;
 inline constexpr double kHeartbeatPeriodS = 0.1;
+/// The reliable writers' heartbeat period of a run of `robots`: kHeartbeatPeriodS up to
+/// kHeartbeatRobots robots, then growing with N to kHeartbeatRobots x kHeartbeatPeriodS at ten
+/// times that. Heartbeats and their acknowledgements grow with writers x readers / period: at
+/// N = 50 with 100 ms they outnumbered the data samples and halved the steps/s (26 against
+/// 41-50 with 0.5-1 s, docs/performance.md). Recovery does not wait for them (the requests).
+inline constexpr int kHeartbeatRobots = 10;
+inline double heartbeat_period_s(int robots) {
+  const double scale = static_cast<double>(robots) / kHeartbeatRobots;
+  return kHeartbeatPeriodS * (scale < 1.0 ? 1.0 : scale > 10.0 ? 10.0 : scale);
+}
 static_assert(kResendAfterS >= 10 * kRequestAfterS,
               "the blanket re-send is the fallback, not the rule");
 

@@ -1,9 +1,12 @@
 #include "process/node.hpp"
 
+#include "process/lockstep.hpp"
+
 #include <malloc.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <ctime>
@@ -217,12 +220,15 @@ bool Node::wait_until(const std::function<bool()>& pred, double timeout_s) {
 bool Node::wait_until(const std::function<bool()>& pred, double timeout_s,
                       const std::function<void()>& resend, double resend_every_s) {
   using Clock = std::chrono::steady_clock;
-  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
-  const auto every =
-      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(resend_every_s));
-  auto next_resend = Clock::now() + every;
+  const auto start = Clock::now();
+  const auto deadline = start + std::chrono::duration<double>(timeout_s);
+  const auto every = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(resend ? request_delay_s(resend_every_s) : resend_every_s));
+  auto next_resend = start + every;
   std::unique_lock<std::mutex> lock(mutex_);
+  bool waited = false;
   while (!pred()) {
+    waited = true;
     if (stop_ || signal_received()) return false;
     const auto now = Clock::now();
     if (now >= deadline) return false;
@@ -235,7 +241,21 @@ bool Node::wait_until(const std::function<bool()>& pred, double timeout_s,
     }
     cv_.wait_for(lock, std::chrono::milliseconds(20));
   }
+  if (resend && waited) {
+    // Only waits that blocked: an input already there says nothing about the step time.
+    const double w = std::chrono::duration<double>(Clock::now() - start).count();
+    mean_wait_s_ = mean_wait_s_ == 0.0 ? w : 0.95 * mean_wait_s_ + 0.05 * w;
+  }
   return true;
+}
+
+dds::EndpointQos Node::lockstep_qos() const {
+  return dds::lockstep_qos(1, lockstep::heartbeat_period_s(static_cast<int>(scenario_.robot_count)));
+}
+
+double Node::request_delay_s(double min_s) const {
+  return std::clamp(lockstep::kRequestAfterWaits * mean_wait_s_, min_s,
+                    std::max(min_s, lockstep::kRequestAfterMaxS));
 }
 
 bool Node::await_start(const std::function<bool()>& matched,

@@ -90,6 +90,8 @@ class Node {
   const NodeOptions& options() const { return options_; }
   TimeMode mode() const { return mode_; }
   bool lockstep() const { return mode_ == TimeMode::kLockstep; }
+  /// Lockstep data QoS for this run (heartbeat period from lockstep::heartbeat_period_s).
+  dds::EndpointQos lockstep_qos() const;
   dds::Participant& participant() { return *participant_; }
 
   /// Publishes this process's status.
@@ -101,9 +103,13 @@ class Node {
   /// every 20 ms), a stop is requested, or timeout_s passes. Returns pred().
   bool wait_until(const std::function<bool()>& pred, double timeout_s);
   /// The same; while pred() is false, calls resend() (without the mutex held) every
-  /// resend_every_s (see lockstep::kResendAfterS).
+  /// request_delay_s(resend_every_s) (see lockstep::kRequestAfterS).
   bool wait_until(const std::function<bool()>& pred, double timeout_s,
                   const std::function<void()>& resend, double resend_every_s);
+  /// The delay before the first and between later resend() calls of a wait: at least
+  /// min_s, else lockstep::kRequestAfterWaits times the mean of this process's past waits
+  /// (exponential average), at most lockstep::kRequestAfterMaxS.
+  double request_delay_s(double min_s) const;
   std::mutex& mutex() { return mutex_; }
   /// Call after storing a sample (with the mutex released).
   void notify() { cv_.notify_all(); }
@@ -160,6 +166,7 @@ class Node {
   std::atomic<bool> stop_{false};
   double start_time_s_ = 0.0;
   double last_counters_s_ = 0.0;
+  double mean_wait_s_ = 0.0;  // of the waits with a resend callback that ended in pred()
   std::vector<std::string> faults_;
   std::map<std::string, long long> progress_;
   std::map<std::string, Report> reports_;
