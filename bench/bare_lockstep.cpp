@@ -45,6 +45,7 @@
 #include "dds/participant.hpp"
 #include "dds/topics.hpp"
 #include "formationPubSubTypes.h"
+#include "launcher/run.hpp"  // kServerFromRobots (a constant; nothing is linked)
 #include "process/lockstep.hpp"
 
 namespace {
@@ -97,7 +98,45 @@ struct Options {
   double timeout_s = 60.0;
   double launch_time_s = -1.0;  // steady clock of the launch (the driver's), for matched_s
   std::string run_id;           // the run's partition: never matches another run on the domain
+  std::string discovery = "auto";  // as formation run: simple | server | auto
 };
+
+/// Participant ids as `formation run` gives them (0 ... 2 N + 2 on the bench domain, which
+/// nothing else uses): the discovery server process (when there is one; it stands for the
+/// launcher), the monitor, the leader, then plant i and agent i at 3 + 2 i and 4 + 2 i.
+int participant_id(const Options& o) {
+  if (o.role == "server") return 0;
+  if (o.role == "monitor") return 1;
+  if (o.role == "leader") return 2;
+  return (o.role == "plant" ? 3 : 4) + 2 * o.id;
+}
+
+bool uses_server(const Options& o) {
+  return o.discovery == "server" ||
+         (o.discovery == "auto" && o.robots >= formation::cli::kServerFromRobots);
+}
+
+formation::dds::ParticipantOptions participant_options(const Options& o, const std::string& name) {
+  formation::dds::ParticipantOptions po;
+  po.domain_id = o.domain;
+  po.transport = formation::dds::parse_transport(o.transport);
+  po.name = "bare-" + name;
+  po.max_participants = 2 * o.robots + 4;
+  po.run_id = o.run_id;
+  // The same discovery as the project's run at this N (launcher/run.hpp kServerFromRobots).
+  po.participant_id = participant_id(o);
+  po.peer_first = 0;
+  po.peer_count = 2 * o.robots + 3;
+  po.server_id = uses_server(o) ? 0 : -1;
+  return po;
+}
+
+/// The discovery server alone, as in the launcher: a participant that serves until SIGTERM.
+int serve_discovery(const Options& o) {
+  formation::dds::Participant server(participant_options(o, "server"));
+  while (g_signal == 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  return kExitOk;
+}
 
 /// Ring in-neighbours of robot i (without i itself; one entry for N = 2, none for N = 1).
 std::vector<int> ring_neighbours(int i, int n) {
@@ -153,13 +192,7 @@ class BareProcess {
  public:
   BareProcess(const Options& o, std::string name, std::uint32_t robot_id)
       : options_(o), name_(std::move(name)), robot_id_(robot_id) {
-    formation::dds::ParticipantOptions po;
-    po.domain_id = o.domain;
-    po.transport = formation::dds::parse_transport(o.transport);
-    po.name = "bare-" + name_;
-    po.max_participants = 2 * o.robots + 4;
-    po.run_id = o.run_id;
-    participant_ = std::make_unique<Participant>(po);
+    participant_ = std::make_unique<Participant>(participant_options(o, name_));
     const int processes = 2 * o.robots + 8;
     status_writer_ = std::make_unique<Writer<msg::StatusPubSubType>>(
         *participant_, formation::dds::status_topic(), formation::dds::control_qos(processes));
@@ -231,7 +264,7 @@ class BareProcess {
                       describe());
         return false;
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));  // as process/node.cpp
     }
     report(kStatusReady, 0);
     if (!wait_until([this] { return started_; })) {
@@ -630,7 +663,7 @@ class BareMonitor : public BareProcess {
                       s);
         return kExitTimeout;
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));  // as process/node.cpp
     }
     const std::size_t others = static_cast<std::size_t>(2 * n + 1);
     if (!wait_until([&] { return ready_.size() >= others; })) {
@@ -766,7 +799,7 @@ int main(int argc, char** argv) {
   Options o;
   app.add_option("--role", o.role, "Process role")
       ->required()
-      ->check(CLI::IsMember({"leader", "plant", "agent", "monitor"}));
+      ->check(CLI::IsMember({"leader", "plant", "agent", "monitor", "server"}));
   app.add_option("--id", o.id, "Robot index (plant, agent)")->check(CLI::NonNegativeNumber);
   app.add_option("--robots", o.robots, "Robots N")->required()->check(CLI::Range(1, 1000));
   app.add_option("--domain", o.domain, "DDS domain id (100-140, the bench range)")
@@ -782,6 +815,10 @@ int main(int argc, char** argv) {
   app.add_option("--launch-time", o.launch_time_s,
                  "Steady-clock time of the launch (s), for matched_s");
   app.add_option("--run-id", o.run_id, "Run identity (DDS partition; default bare-<domain>)");
+  app.add_option("--discovery", o.discovery,
+                 "simple | server (through the --role server process) | auto (server from " +
+                     std::to_string(formation::cli::kServerFromRobots) + " robots, as formation run)")
+      ->check(CLI::IsMember({"auto", "simple", "server"}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -797,6 +834,7 @@ int main(int argc, char** argv) {
       o.role == "plant" || o.role == "agent" ? o.role + std::to_string(o.id) : o.role;
   setup_process(name);
   try {
+    if (o.role == "server") return serve_discovery(o);
     std::unique_ptr<BareProcess> process;
     if (o.role == "leader") {
       process = std::make_unique<BareLeader>(o);

@@ -24,6 +24,7 @@ import random
 import resource
 import shutil
 import signal
+import re
 import statistics
 import subprocess
 import sys
@@ -34,6 +35,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 BARE = ROOT / "build" / "bin" / "formation-bare"
 DOMAIN_RANGE = range(100, 141)  # the bench range, 100-140 inclusive
+# From this N the runs discover through a discovery server (one truth: launcher/run.hpp).
+SERVER_FROM_ROBOTS = int(re.search(r"kServerFromRobots = (\d+);",
+                                   (ROOT / "launcher" / "run.hpp").read_text()).group(1))
 ABORT_MARKS = ("Assertion", "terminate called", "Aborted")
 
 
@@ -143,12 +147,15 @@ def _describe(code: int | None) -> str:
 
 
 def run_bare(robots: int, steps: int = 3000, domain: int | None = None, transport: str = "shm",
-             timeout_s: float = 120.0, process_timeout_s: float = 60.0, keep_logs: bool = False) -> dict:
+             timeout_s: float = 120.0, process_timeout_s: float | None = None,
+             keep_logs: bool = False) -> dict:
     """One bare run. Returns the monitor's JSON fields plus cpu_s, command_wall_s, domain,
     resend_lines, abort_lines, teardown_failures (processes that failed after the monitor had
     printed its result, e.g. Fast DDS 2.9.1 aborting at teardown: the numbers stand; their logs
     are kept) and log_dir (None unless kept). Raises BareFailed when there is no result."""
     ensure_built()
+    if process_timeout_s is None:
+        process_timeout_s = max(60.0, 3.0 * robots)  # matching takes 20-30 s at N = 50
     if domain is None:
         domain = random.choice(DOMAIN_RANGE)
     if domain not in DOMAIN_RANGE:
@@ -158,12 +165,16 @@ def run_bare(robots: int, steps: int = 3000, domain: int | None = None, transpor
               "--transport", transport, "--timeout", f"{process_timeout_s:g}",
               "--run-id", f"bare-{os.getpid()}-{domain}-{int(time.time())}"]
     roles = [("leader", None)] + [(r, i) for i in range(robots) for r in ("plant", "agent")] + [("monitor", None)]
+    if robots >= SERVER_FROM_ROBOTS:  # the discovery server process first, as the launcher's
+        roles.insert(0, ("server", None))
     cpu0 = _children_cpu_s()
     launch = time.monotonic()  # CLOCK_MONOTONIC, the clock the processes read
     procs: list[tuple[str, subprocess.Popen, Path]] = []
     monitor_out = log_dir / "monitor.stdout"
     try:
-        for role, i in roles:
+        for spawned, (role, i) in enumerate(roles):
+            if spawned and spawned % 16 == 0:
+                time.sleep(0.05)  # in groups of 16, 50 ms apart, as the launcher spawns
             name = role if i is None else f"{role}{i}"
             cmd = [str(BARE), "--role", role] + ([] if i is None else ["--id", str(i)]) + common
             if role == "monitor":
@@ -180,8 +191,8 @@ def run_bare(robots: int, steps: int = 3000, domain: int | None = None, transpor
             # after that: a process that fails once the result is out fails in its teardown.
             if monitor_done_at is None and _has_result(monitor_out):
                 monitor_done_at = time.monotonic()
-            codes = [p.poll() for _, p, _ in procs]
-            early = [n for (n, p, _), c in zip(procs, codes) if c not in (None, 0) and monitor_done_at is None]
+            codes = [p.poll() for n, p, _ in procs if n != "server"]
+            early = [n for (n, p, _) in procs if p.poll() not in (None, 0) and monitor_done_at is None]
             if early and not _has_result(monitor_out):  # (re-read: it may have come meanwhile)
                 failed = early
                 break
@@ -192,7 +203,7 @@ def run_bare(robots: int, steps: int = 3000, domain: int | None = None, transpor
             now = time.monotonic()
             # After the monitor's result the others end within a second; give them 15 s.
             if now > deadline or (monitor_done_at is not None and now - monitor_done_at > 15.0):
-                failed = [n for (n, p, _) in procs if p.poll() is None]
+                failed = [n for (n, p, _) in procs if p.poll() is None and n != "server"]
                 break
             time.sleep(0.02)
     finally:
