@@ -96,8 +96,8 @@ struct Options {
   long steps = 3000;
   std::string transport = "shm";
   double timeout_s = 60.0;
-  double launch_time_s = -1.0;  // steady clock of the launch (the driver's), for matched_s
-  std::string run_id;           // the run's partition: never matches another run on the domain
+  double launch_time_s = -1.0;     // steady clock of the launch (the driver's), for matched_s
+  std::string run_id;              // the run's partition: never matches another run on the domain
   std::string discovery = "auto";  // as formation run: simple | server | auto
 };
 
@@ -358,8 +358,7 @@ class BareLeader : public BareProcess {
   explicit BareLeader(const Options& o) : BareProcess(o, "leader", formation::dds::kLeaderId) {}
 
   int run() override {
-    Writer<msg::LeaderStatePubSubType> writer(participant(), formation::dds::leader_topic(),
-                                              qos());
+    Writer<msg::LeaderStatePubSubType> writer(participant(), formation::dds::leader_topic(), qos());
     History<msg::LeaderStatePubSubType> history(writer, kLeaderWindow + kProgressEvery);
     const int readers = options().robots + 1;  // every agent and the monitor
     if (!await_start([&] { return writer.matched() >= readers; },
@@ -817,7 +816,8 @@ int main(int argc, char** argv) {
   app.add_option("--run-id", o.run_id, "Run identity (DDS partition; default bare-<domain>)");
   app.add_option("--discovery", o.discovery,
                  "simple | server (through the --role server process) | auto (server from " +
-                     std::to_string(formation::cli::kServerFromRobots) + " robots, as formation run)")
+                     std::to_string(formation::cli::kServerFromRobots) +
+                     " robots, as formation run)")
       ->check(CLI::IsMember({"auto", "simple", "server"}));
   try {
     app.parse(argc, argv);

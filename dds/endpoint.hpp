@@ -3,6 +3,10 @@
 /// and hands it to a callback that stores it in the process's mailbox (STYLE 6); all control
 /// runs in the process loop.
 
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
 #include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -11,15 +15,10 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
-
-#include <spdlog/spdlog.h>
-
-#include <atomic>
-#include <chrono>
-#include <thread>
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "dds/participant.hpp"
 
@@ -28,14 +27,14 @@ namespace formation::dds {
 /// QoS of one endpoint, the same for its writer and readers.
 struct EndpointQos {
   bool reliable = true;
-  bool keep_all = true;   // false: keep last `depth`
+  bool keep_all = true;  // false: keep last `depth`
   int depth = 1;
   bool transient_local = false;
-  double deadline_s = 0.0;            // 0: none
-  double liveliness_lease_s = 0.0;    // 0: infinite (automatic liveliness)
-  int max_instances = 1;              // keyed readers default to 10 in Fast DDS 2.9: set it
-  double max_blocking_s = 30.0;       // reliable writers block this long on a full history
-  double heartbeat_s = 0.1;           // reliable writers' heartbeat period
+  double deadline_s = 0.0;          // 0: none
+  double liveliness_lease_s = 0.0;  // 0: infinite (automatic liveliness)
+  int max_instances = 1;            // keyed readers default to 10 in Fast DDS 2.9: set it
+  double max_blocking_s = 30.0;     // reliable writers block this long on a full history
+  double heartbeat_s = 0.1;         // reliable writers' heartbeat period
 };
 
 /// Lockstep data: reliable, keep all, volatile; heartbeat every heartbeat_s (the protocol's
@@ -67,7 +66,8 @@ class Writer {
  public:
   using Msg = typename PubSubType::type;
 
-  Writer(Participant& p, const std::string& topic, const EndpointQos& q) : publisher_(p.publisher()) {
+  Writer(Participant& p, const std::string& topic, const EndpointQos& q)
+      : publisher_(p.publisher()) {
     writer_ = publisher_->create_datawriter(p.topic<PubSubType>(topic), writer_qos(q), &listener_);
     if (writer_ == nullptr) throw std::runtime_error("cannot create DDS writer on " + topic);
     topic_ = topic;
@@ -106,7 +106,7 @@ class Writer {
 struct ReaderStatus {
   std::atomic<int> matched{0};
   std::atomic<int> alive_writers{0};
-  std::atomic<long> liveliness_lost{0};   // writers that stopped asserting liveliness
+  std::atomic<long> liveliness_lost{0};  // writers that stopped asserting liveliness
   std::atomic<long> deadline_missed{0};
 };
 
@@ -142,8 +142,9 @@ class Reader {
         if (info.valid_data) cb_(sample_, info);
       }
     }
-    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
-                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+    void on_subscription_matched(
+        eprosima::fastdds::dds::DataReader*,
+        const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
       status_.matched.store(s.current_count);
     }
     void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,

@@ -47,7 +47,8 @@ int try_lock(const std::string& path) {
       close(fd);
       return -1;
     }
-    struct stat held{}, named{};
+    struct stat held {
+    }, named{};
     if (fstat(fd, &held) == 0 && stat(path.c_str(), &named) == 0 && held.st_ino == named.st_ino) {
       return fd;
     }

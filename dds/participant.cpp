@@ -1,24 +1,24 @@
 #include "dds/participant.hpp"
 
-#include "dds/ids.hpp"
-
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPFinder.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/utils/md5.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
-#include <algorithm>
-#include <cstdio>
 #include <functional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+
+#include "dds/ids.hpp"
 
 namespace formation::dds {
 
@@ -77,8 +77,9 @@ std::string discovery_server_prefix(const std::string& run_id) {
   std::string hex = run_id;
   if (hex.size() != 12 || hex.find_first_not_of("0123456789abcdef") != std::string::npos) {
     char text[17];
-    std::snprintf(text, sizeof text, "%012llx",
-                  static_cast<unsigned long long>(std::hash<std::string>{}(run_id) & 0xffffffffffffULL));
+    std::snprintf(
+        text, sizeof text, "%012llx",
+        static_cast<unsigned long long>(std::hash<std::string>{}(run_id)&0xffffffffffffULL));
     hex = text;
   }
   std::string out = "44.53";

@@ -73,8 +73,8 @@ int run_fault(const FaultOptions& o) {
       for (const auto& r : runs) list += " " + r.run_id;
       std::fprintf(stderr, "formation fault: %s on domain %d (%s) within %.0f s%s%s\n",
                    runs.empty() ? "no run found" : "several runs found", o.domain,
-                   o.transport.c_str(), o.timeout_s, runs.empty() ? "" : "; give --run-id:",
-                   list.c_str());
+                   o.transport.c_str(), o.timeout_s,
+                   runs.empty() ? "" : "; give --run-id:", list.c_str());
       return runs.empty() ? kExitFailure : kExitBadInput;
     }
     own_id = std::make_unique<dds::IdClaim>(o.domain, 1, runs[0].run_id, -1,

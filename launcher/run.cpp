@@ -153,17 +153,17 @@ int run_distributed(const RunOptions& o) {
     }
   }
   if (o.discovery != "auto" && o.transport == "lan") {
-    std::fprintf(stderr, "formation run: --discovery is for shm and udp (lan: discovery is "
-                         "multicast on the interface)\n");
+    std::fprintf(stderr,
+                 "formation run: --discovery is for shm and udp (lan: discovery is "
+                 "multicast on the interface)\n");
     return kExitBadInput;
   }
   const int domain = o.domain >= 0 ? o.domain : dds::random_domain_id(2 * n + 3);
   const int participants = 2 * n + 3;  // the processes and the launcher
   const std::string run_id = make_run_id();
   // shm and udp: a block of participant ids of its own on the domain (dds/ids.hpp).
-  const bool server =
-      o.transport != "lan" && (o.discovery == "server" ||
-                               (o.discovery == "auto" && n >= kServerFromRobots));
+  const bool server = o.transport != "lan" && (o.discovery == "server" ||
+                                               (o.discovery == "auto" && n >= kServerFromRobots));
   std::unique_ptr<dds::IdClaim> claim;
   if (o.transport != "lan") {
     try {
@@ -191,9 +191,10 @@ int run_distributed(const RunOptions& o) {
   }
 
   process::install_signal_handlers();
-  const long port_lo = ids ? dds::metatraffic_port(domain, ids->first) : dds::kPortBase + dds::kDomainGain * domain;
-  const long port_hi = ids ? dds::user_port(domain, ids->first + ids->count - 1)
-                           : port_lo + dds::kDomainGain - 1;
+  const long port_lo =
+      ids ? dds::metatraffic_port(domain, ids->first) : dds::kPortBase + dds::kDomainGain * domain;
+  const long port_hi =
+      ids ? dds::user_port(domain, ids->first + ids->count - 1) : port_lo + dds::kDomainGain - 1;
   Supervisor supervisor(dir / "logs", port_lo, port_hi, o.quiet ? "" : "monitor");
   // A crashed earlier run on this domain can leave a locked discovery port behind, after
   // which nobody discovers anybody: clear what no live process uses and nobody touched for a
@@ -246,8 +247,7 @@ int run_distributed(const RunOptions& o) {
 
   // Spawned in groups of 16, 50 ms apart: participants announce themselves in waves rather
   // than all at once.
-  if (!supervisor.spawn_all(make_children(o, sc, resolved, dir, domain, run_id, ids), 16,
-                            0.05)) {
+  if (!supervisor.spawn_all(make_children(o, sc, resolved, dir, domain, run_id, ids), 16, 0.05)) {
     std::fprintf(stderr, "formation run: cannot fork: %s\n", std::strerror(errno));
     return kExitFailure;
   }
@@ -258,9 +258,10 @@ int run_distributed(const RunOptions& o) {
         processes, n, n, o.mode.c_str(), o.transport.c_str(), domain, run_id.c_str(),
         server ? ", discovery server" : "");
     if (ids != nullptr && (ids->first + ids->count > dds::kIdsPerDomain)) {
-      std::printf("formation run: participant ids %d-%d: ports %ld-%ld, past domain %d's range "
-                  "(a run on domain %d would find them taken)\n",
-                  ids->first, ids->first + ids->count - 1, port_lo, port_hi, domain, domain + 1);
+      std::printf(
+          "formation run: participant ids %d-%d: ports %ld-%ld, past domain %d's range "
+          "(a run on domain %d would find them taken)\n",
+          ids->first, ids->first + ids->count - 1, port_lo, port_hi, domain, domain + 1);
     }
     std::fflush(stdout);
   }

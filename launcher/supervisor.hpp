@@ -30,8 +30,7 @@ class Supervisor {
   /// log_dir: RUN_DIR/logs (child <name> logs to <name>.log); keep_stdout_of: the child whose
   /// stdout stays on the terminal (the monitor's progress lines), empty for none.
   /// ports: the range [lo, hi] of the run's Fast DDS ports (its shared-memory files).
-  Supervisor(std::filesystem::path log_dir, long port_lo, long port_hi,
-             std::string keep_stdout_of);
+  Supervisor(std::filesystem::path log_dir, long port_lo, long port_hi, std::string keep_stdout_of);
   ~Supervisor();  // SIGKILLs and reaps whatever still runs
   Supervisor(const Supervisor&) = delete;
   Supervisor& operator=(const Supervisor&) = delete;

@@ -1,7 +1,5 @@
 #include "process/node.hpp"
 
-#include "process/lockstep.hpp"
-
 #include <malloc.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
@@ -16,6 +14,7 @@
 #include <thread>
 
 #include "dds/topics.hpp"
+#include "process/lockstep.hpp"
 
 namespace formation::process {
 
@@ -250,7 +249,8 @@ bool Node::wait_until(const std::function<bool()>& pred, double timeout_s,
 }
 
 dds::EndpointQos Node::lockstep_qos() const {
-  return dds::lockstep_qos(1, lockstep::heartbeat_period_s(static_cast<int>(scenario_.robot_count)));
+  return dds::lockstep_qos(1,
+                           lockstep::heartbeat_period_s(static_cast<int>(scenario_.robot_count)));
 }
 
 double Node::request_delay_s(double min_s) const {

@@ -50,11 +50,11 @@ struct NodeOptions {
   std::string run_id;  // the run's identity (partition, user data); the launcher makes one
   std::string mode = "lockstep";
   std::string transport = "shm";
-  std::string interface;  // lan only
+  std::string interface;         // lan only
   std::string discovery_server;  // lan only: ip:port
-  int participant_id = -1;        // the launcher's choice (dds/ids.hpp); -1: Fast DDS picks
-  std::string peers;              // FIRST:COUNT, the run's participant ids
-  int server_id = -1;             // the run's discovery server (a participant id); -1: none
+  int participant_id = -1;       // the launcher's choice (dds/ids.hpp); -1: Fast DDS picks
+  std::string peers;             // FIRST:COUNT, the run's participant ids
+  int server_id = -1;            // the run's discovery server (a participant id); -1: none
   std::vector<std::string> overrides;
   std::string run_dir;       // monitor: where to write; others: where to write their stats
   int max_participants = 0;  // 0: 2 N + 4

@@ -1,8 +1,7 @@
 // The transport profiles are loopback-only: proved on the sockets this process really opens.
 
-#include <gtest/gtest.h>
-
 #include <dirent.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -111,7 +110,8 @@ TEST(LoopbackOnly, SharedMemoryProfileOpensNoSocket) {
   std::vector<BoundSocket> sockets;
   ASSERT_TRUE(exchange(Transport::kShm, 201, sockets)) << "the sample did not arrive over shm";
   EXPECT_TRUE(sockets.empty()) << "shm profile opened " << sockets.size() << " sockets, e.g. "
-                               << (sockets.empty() ? "" : sockets[0].table + " " + sockets[0].local);
+                               << (sockets.empty() ? ""
+                                                   : sockets[0].table + " " + sockets[0].local);
   EXPECT_EQ(igmp_groups(), groups_before) << "a multicast group was joined";
 }
 
@@ -168,7 +168,8 @@ TEST(ParticipantIds, BlockPastPort65535IsRefusedWithTheReason) {
     IdClaim too_many(232, 64, "dddddddddddd", -1, false);
     FAIL() << "64 ids fit domain 232";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("would need port 65537 (> 65535)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("would need port 65537 (> 65535)"), std::string::npos)
+        << e.what();
   }
   EXPECT_EQ(metatraffic_port(1, 120), 7410 + 250 + 240);
   EXPECT_EQ(metatraffic_port(1, 125), metatraffic_port(2, 0));  // why locks are per port

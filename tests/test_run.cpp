@@ -268,11 +268,11 @@ TEST(FormationRun, LockstepWithDiscoveryServerEqualsSimOverShmAndUdp) {
             0)
       << out;
   for (const std::string transport : {"udp", "shm"}) {
-    ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/seed000_square_line.yaml --transport " +
-                     transport + " --discovery server --domain 157 --out " + dir + "/" +
-                     transport,
-                 out),
-              0)
+    ASSERT_EQ(
+        sh(kBin + "/formation run " + kSrc + "/configs/seed000_square_line.yaml --transport " +
+               transport + " --discovery server --domain 157 --out " + dir + "/" + transport,
+           out),
+        0)
         << out;
     EXPECT_NE(out.find("discovery server"), std::string::npos) << out;
     EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/" + transport + "/states.csv"))
@@ -644,6 +644,26 @@ TEST(FormationRun, BadScenarioExitsTwoBeforeLaunching) {
             2);
   EXPECT_NE(out.find("consensus.kp"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir + "/bad"));
+  fs::remove_all(dir);
+}
+
+// A run whose participant ids would need ports above 65535 on its domain is refused before
+// anything starts: 40 robots are 83 participants, and domain 232 holds ids 0-62.
+TEST(FormationRun, RunThatDoesNotFitItsDomainIsRefusedBeforeLaunching) {
+  const std::string dir = temp_dir();
+  std::string out;
+  EXPECT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/default.yaml --domain 232 --set robots.count=40 --set "
+                   "robots.initial='{layout: circle, radius_m: 2}' --set formation.shape=polygon "
+                   "--set graph.topology=ring --out " +
+                   dir + "/big",
+               out),
+            2);
+  EXPECT_NE(out.find("83 participants do not fit domain 232: participant id 82 would need port "
+                     "65575 (> 65535); use a lower --domain"),
+            std::string::npos)
+      << out;
+  EXPECT_FALSE(fs::exists(dir + "/big"));
   fs::remove_all(dir);
 }
 
