@@ -120,10 +120,10 @@ class RealtimeAgent {
     PlantInput input = PlantInput::Zero(io_.plant_model->input_dim());
     if (!halt) {
       command = agent_->consensus_command(shared_, terms);
-      // Over the time since the previous step: a catch-up skips steps, and the tracker and the
-      // virtual reference must not fall behind the wall clock.
+      // Over the time since the previous step (a catch-up skips steps), but over at most
+      // kMaxCatchUpSteps periods: a long open-loop step diverges (realtime_policy.hpp).
       const double elapsed_s =
-          static_cast<double>(previous_k_ >= 0 ? k - previous_k_ : 1) * sc_.dt_s;
+          realtime_step_elapsed_s(previous_k_ >= 0 ? k - previous_k_ : 1, sc_.dt_s);
       input = agent_->plant_input(t, elapsed_s, x, output, command);
       if (!input.allFinite()) {
         input.setZero();  // never send a non-finite input

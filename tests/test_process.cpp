@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/control/realtime_policy.hpp"
 #include "dds/mailbox.hpp"
 #include "process/counters.hpp"
@@ -70,6 +72,27 @@ TEST(RealtimePolicy, PolicyNamesAndCommandStaleness) {
   EXPECT_FALSE(command_is_stale(false, 10.0, 0.05));  // before the first command: stands still
   EXPECT_TRUE(command_is_stale(true, 0.06, 0.05));
   EXPECT_FALSE(command_is_stale(true, 0.04, 0.05));
+}
+
+// A catch-up advances the virtual reference over at most kMaxCatchUpSteps periods. The
+// reference of eq. (30) under the PD consensus command (kp = 1, kv = 2, held over the step)
+// pinned to a leader at 0: stepped over the whole gap of an agent that is 30 steps late at
+// 20 Hz every step (1.5 s), it diverges; over the capped step it converges.
+TEST(RealtimePolicy, CatchUpStepIsCappedSoTheReferenceStaysStable) {
+  EXPECT_DOUBLE_EQ(realtime_step_elapsed_s(1, 0.05), 0.05);
+  EXPECT_DOUBLE_EQ(realtime_step_elapsed_s(0, 0.05), 0.05);
+  EXPECT_DOUBLE_EQ(realtime_step_elapsed_s(30, 0.05), kMaxCatchUpSteps * 0.05);
+  auto final_distance = [](double dt) {
+    double p = 1.0, v = 0.0;
+    for (int i = 0; i < 200; ++i) {
+      const double u = -1.0 * p - 2.0 * v;
+      p += v * dt + 0.5 * u * dt * dt;
+      v += u * dt;
+    }
+    return std::abs(p);
+  };
+  EXPECT_GT(final_distance(30 * 0.05), 1e6);
+  EXPECT_LT(final_distance(realtime_step_elapsed_s(30, 0.05)), 1e-3);
 }
 
 TEST(Mailbox, LockstepTakesByStepAndIgnoresResendsOfUsedSteps) {

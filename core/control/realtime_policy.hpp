@@ -44,4 +44,18 @@ inline bool command_is_stale(bool any_command, double command_age_s, double stal
   return any_command && command_age_s > stale_timeout_s;
 }
 
+/// A realtime agent that skipped steps (it catches up with its plant's newest state) advances
+/// its tracker and virtual reference over at most kMaxCatchUpSteps periods, not over the whole
+/// gap. Over a long gap the held consensus command integrates open loop: the sampled PD loop
+/// of eq. (30) with kp = 1, kv = 2 loses stability from a step of about 1 s, and an overloaded
+/// N = 50 run at 20 Hz diverged to 1e107 m that way. The reference then lags the wall clock by
+/// the rest of the gap, and the pinning to the leader pulls it back.
+inline constexpr long kMaxCatchUpSteps = 2;
+inline double realtime_step_elapsed_s(long skipped_steps, double dt_s) {
+  const long steps = skipped_steps < 1                  ? 1
+                     : skipped_steps > kMaxCatchUpSteps ? kMaxCatchUpSteps
+                                                        : skipped_steps;
+  return static_cast<double>(steps) * dt_s;
+}
+
 }  // namespace formation
