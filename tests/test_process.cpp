@@ -139,6 +139,15 @@ struct CountingWriter {
   }
 };
 
+TEST(LockstepConstants, HeartbeatPeriodGrowsWithTheRunFromTenRobots) {
+  EXPECT_DOUBLE_EQ(process::lockstep::heartbeat_period_s(1), process::lockstep::kHeartbeatPeriodS);
+  EXPECT_DOUBLE_EQ(process::lockstep::heartbeat_period_s(10), 0.1);
+  EXPECT_DOUBLE_EQ(process::lockstep::heartbeat_period_s(20), 0.2);
+  EXPECT_DOUBLE_EQ(process::lockstep::heartbeat_period_s(50), 0.5);
+  EXPECT_DOUBLE_EQ(process::lockstep::heartbeat_period_s(100), 1.0);
+  EXPECT_DOUBLE_EQ(process::lockstep::heartbeat_period_s(1000), 1.0);
+}
+
 TEST(LockstepHistory, KeepsTheLastStepsAndResendsTheChosenOnes) {
   process::lockstep::History<Msg> h;
   const long long n = static_cast<long long>(process::lockstep::kResendHistory) + 10;
