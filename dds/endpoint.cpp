@@ -52,6 +52,31 @@ void apply_common(Qos& qos, const EndpointQos& q) {
 
 }  // namespace
 
+MatchEvents& MatchEvents::instance() {
+  static MatchEvents events;
+  return events;
+}
+
+void MatchEvents::bump() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++count_;
+  }
+  cv_.notify_all();
+}
+
+std::uint64_t MatchEvents::count() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return count_;
+}
+
+std::uint64_t MatchEvents::wait_change(std::uint64_t seen,
+                                       std::chrono::steady_clock::time_point until) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait_until(lock, until, [&] { return count_ != seen; });
+  return count_;
+}
+
 EndpointQos lockstep_qos(int max_instances, double heartbeat_s) {
   EndpointQos q;
   q.max_instances = max_instances;

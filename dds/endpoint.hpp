@@ -7,6 +7,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <cstdint>
 #include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -16,6 +18,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <functional>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -48,12 +51,31 @@ EndpointQos control_qos(int max_instances);
 eprosima::fastdds::dds::DataWriterQos writer_qos(const EndpointQos& q);
 eprosima::fastdds::dds::DataReaderQos reader_qos(const EndpointQos& q);
 
+/// One counter for the whole process, bumped after every match or unmatch of any of its
+/// endpoints: a process waiting for its peers sleeps until discovery changes something
+/// instead of polling. (On this 2-core VM a wake-up costs about 0.25 ms; 200 processes polling
+/// every 50 ms took a third of the machine from discovery.)
+class MatchEvents {
+ public:
+  static MatchEvents& instance();
+  void bump();
+  std::uint64_t count() const;
+  /// Waits until count() differs from `seen` or `until` passes; returns count().
+  std::uint64_t wait_change(std::uint64_t seen, std::chrono::steady_clock::time_point until);
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::uint64_t count_ = 0;
+};
+
 /// Counts matched readers.
 class MatchCounter : public eprosima::fastdds::dds::DataWriterListener {
  public:
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
     matched_.store(s.current_count);
+    MatchEvents::instance().bump();
   }
   int matched() const { return matched_.load(); }
 
@@ -146,6 +168,7 @@ class Reader {
         eprosima::fastdds::dds::DataReader*,
         const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
       status_.matched.store(s.current_count);
+      MatchEvents::instance().bump();
     }
     void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {

@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -24,6 +25,54 @@ long metatraffic_port(int domain, int participant_id) {
 
 long user_port(int domain, int participant_id) {
   return kPortBase + kDomainGain * domain + 11 + kParticipantGain * participant_id;
+}
+
+std::vector<int> parse_id_list(const std::string& text) {
+  std::vector<int> ids;
+  if (text.empty() || text.back() == ',') {
+    throw std::invalid_argument("participant ids must look like 0-2,7, got '" + text + "'");
+  }
+  std::stringstream in(text);
+  std::string part;
+  while (std::getline(in, part, ',')) {
+    const auto dash = part.find('-');
+    std::size_t used_a = 0, used_b = 0;
+    int a = -1, b = -1;
+    try {
+      a = std::stoi(part.substr(0, dash), &used_a);
+      b = dash == std::string::npos ? a : std::stoi(part.substr(dash + 1), &used_b);
+    } catch (const std::exception&) {
+      used_a = 0;
+    }
+    const bool whole = used_a == (dash == std::string::npos ? part.size() : dash) &&
+                       (dash == std::string::npos || used_b == part.size() - dash - 1);
+    if (!whole || a < 0 || b < a) {
+      throw std::invalid_argument("participant ids must look like 0-2,7 (ranges of ids >= 0), got '" +
+                                  part + "' in '" + text + "'");
+    }
+    for (int id = a; id <= b; ++id) ids.push_back(id);
+  }
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  return ids;
+}
+
+std::string format_id_list(std::vector<int> ids) {
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  std::string out;
+  for (std::size_t i = 0; i < ids.size();) {
+    std::size_t j = i;
+    while (j + 1 < ids.size() && ids[j + 1] == ids[j] + 1) ++j;
+    if (!out.empty()) out += ',';
+    out += std::to_string(ids[i]);
+    if (j > i) {
+      out += '-';
+      out += std::to_string(ids[j]);
+    }
+    i = j + 1;
+  }
+  return out;
 }
 
 namespace {

@@ -53,6 +53,11 @@ class IdClaim {
   std::vector<std::string> paths_;
 };
 
+/// "0-2,7,9-11": ids as a sorted list of ranges (duplicates dropped). Throws
+/// std::invalid_argument for anything else, naming the bad part.
+std::vector<int> parse_id_list(const std::string& text);
+std::string format_id_list(std::vector<int> ids);
+
 /// The live runs' blocks on `domain` other than `own_run_id` (lock files held by a process).
 std::vector<IdBlock> live_blocks(int domain, const std::string& own_run_id = "");
 

@@ -172,8 +172,17 @@ void configure_local(fdds::DomainParticipantQos& qos, const ParticipantOptions& 
     builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
     builtin.discovery_config.m_DiscoveryServers.push_back(remote);
   } else {
-    for (int id = o.peer_first; id < o.peer_first + o.peer_count; ++id) {
+    std::vector<int> peers = o.discovery_peers;
+    if (peers.empty()) {
+      for (int id = o.peer_first; id < o.peer_first + o.peer_count; ++id) peers.push_back(id);
+    }
+    for (int id : peers) {
       if (id == o.participant_id) continue;
+      if (id < o.peer_first || id >= o.peer_first + o.peer_count) {
+        throw std::invalid_argument("discovery peer " + std::to_string(id) +
+                                    " is outside the run's ids " + std::to_string(o.peer_first) +
+                                    "+" + std::to_string(o.peer_count));
+      }
       builtin.initialPeersList.push_back(
           local_locator(o.transport, metatraffic_port(o.domain_id, id)));
     }

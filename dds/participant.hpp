@@ -21,6 +21,7 @@
 #include <mutex>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "dds/ids.hpp"
 
@@ -48,6 +49,11 @@ struct ParticipantOptions {
   int participant_id = -1;
   int peer_first = 0;
   int peer_count = 0;
+  /// Simple discovery with an id: the ids (in the block) this participant announces itself to;
+  /// empty: every other id of the block. A run gives each process the ids it shares a topic
+  /// with, so discovery grows with the graph's edges instead of N^2. An announcement makes the
+  /// receiver announce itself back, so each pair needs to be listed on one side only.
+  std::vector<int> discovery_peers;
   /// The participant id of the run's discovery server (in the block); -1: simple discovery,
   /// every participant announces itself to every other.
   int server_id = -1;

@@ -57,7 +57,8 @@ int main(int argc, char** argv) {
                       "Override a scenario key: key.path=value (repeatable)");
   run_cmd
       ->add_option("--discovery", run.discovery,
-                   "shm/udp: simple (every process announces itself to every other) | server (a "
+                   "shm/udp: simple (each process announces itself to the processes it shares a "
+                   "topic with) | server (a "
                    "Fast DDS discovery server in the launcher) | auto (server from " +
                        std::to_string(cli::kServerFromRobots) + " robots, the default)")
       ->check(CLI::IsMember({"auto", "simple", "server"}));

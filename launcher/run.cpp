@@ -60,6 +60,31 @@ int id_offset(const std::string& name) {
   return 4 + 2 * std::stoi(name.substr(5));  // agent<i>
 }
 
+/// The block offsets a process shares a topic with, so simple discovery announces it to these
+/// only (dds::ParticipantOptions::discovery_peers): the launcher, the monitor and the leader
+/// talk to every process; plant i to agent i; agent i to plant i and to the agents it reads
+/// (in-neighbours) or that read it (out-neighbours). A ring of 100 robots then has about 800
+/// announcing pairs instead of 20 000.
+std::vector<int> discovery_offsets(const std::string& name, const scenario::Scenario& sc) {
+  const int n = static_cast<int>(sc.robot_count);
+  std::vector<int> out{0, 1, 2};
+  const int offset = id_offset(name);
+  if (offset < 3) {
+    for (int k = 3; k < 3 + 2 * n; ++k) out.push_back(k);
+  } else if (offset % 2 == 1) {
+    out.push_back(offset + 1);  // plant i: agent i
+  } else {
+    const int i = (offset - 4) / 2;
+    out.push_back(offset - 1);  // agent i: plant i
+    for (int j = 0; j < n; ++j) {
+      if (j != i && (sc.adjacency(i, j) != 0.0 || sc.adjacency(j, i) != 0.0)) {
+        out.push_back(4 + 2 * j);
+      }
+    }
+  }
+  return out;
+}
+
 std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& sc,
                                  const fs::path& resolved, const fs::path& dir, int domain,
                                  const std::string& run_id, const dds::IdBlock* ids) {
@@ -113,6 +138,11 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
     for (auto& c : children) {
       c.args.insert(c.args.end(),
                     {"--participant-id", std::to_string(ids->first + id_offset(c.name))});
+      if (ids->server < 0) {
+        std::vector<int> peers = discovery_offsets(c.name, sc);
+        for (int& p : peers) p += ids->first;
+        c.args.insert(c.args.end(), {"--discovery-peers", dds::format_id_list(peers)});
+      }
     }
   }
   return children;

@@ -16,8 +16,9 @@ struct RunOptions {
   std::string interface;
   int domain = -1;  // -1: random
   std::vector<std::string> overrides;
-  /// shm/udp: "simple" (every participant announces itself to every other), "server" (through
-  /// a Fast DDS discovery server in the launcher) or "auto" (server from kServerFromRobots).
+  /// shm/udp: "simple" (each process announces itself to the processes it shares a topic
+  /// with), "server" (through a Fast DDS discovery server in the launcher) or "auto" (server
+  /// from kServerFromRobots).
   std::string discovery = "auto";
   bool quiet = false;
   bool plot = false;
@@ -27,8 +28,10 @@ struct RunOptions {
   std::string test_lose_state;  // "I:K": agent I skips writing its state of step K once
 };
 
-/// From this many robots `--discovery auto` uses a discovery server (docs/performance.md).
-inline constexpr int kServerFromRobots = 15;
+/// From this many robots `--discovery auto` uses a discovery server (docs/performance.md,
+/// "Discovery at scale"): below it, simple discovery limited to the graph matches as fast or
+/// faster; at 100 robots it left processes unmatched where the server did not.
+inline constexpr int kServerFromRobots = 50;
 
 int run_distributed(const RunOptions& options);
 

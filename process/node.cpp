@@ -71,6 +71,9 @@ void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--peers", o.peers,
                  "shm/udp: FIRST:COUNT, the run's participant ids (unicast discovery to these)");
+  app.add_option("--discovery-peers", o.discovery_peers,
+                 "shm/udp, simple discovery: the participant ids to announce this process to, "
+                 "e.g. 0-2,7 (default: the whole block of --peers)");
   app.add_option("--server-id", o.server_id,
                  "shm/udp: participant id of the run's discovery server (default: none)")
       ->check(CLI::NonNegativeNumber);
@@ -137,6 +140,9 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
     }
     po.peer_first = std::stoi(options.peers.substr(0, colon));
     po.peer_count = std::stoi(options.peers.substr(colon + 1));
+  }
+  if (!options.discovery_peers.empty()) {
+    po.discovery_peers = dds::parse_id_list(options.discovery_peers);
   }
   po.run_id = options.run_id;
   participant_ = std::make_unique<dds::Participant>(po);
@@ -258,12 +264,18 @@ double Node::request_delay_s(double min_s) const {
                     std::max(min_s, lockstep::kRequestAfterMaxS));
 }
 
+namespace {
+constexpr std::chrono::milliseconds kMatchWaitSlice{250};
+}  // namespace
+
 bool Node::await_start(const std::function<bool()>& matched,
                        const std::function<std::string()>& describe_missing) {
   const double t0 = steady_now_s();
-  // Matches are counted by the listeners outside the node mutex: poll them.
+  // Matches are counted by the listeners outside the node mutex; each one bumps MatchEvents.
+  // Sleep until one does (or a quarter second passes: a stop signal cannot notify).
+  auto& events = dds::MatchEvents::instance();
   double next_note = t0 + 5.0;
-  while (!matched()) {
+  for (std::uint64_t seen = events.count(); !matched();) {
     if (stop_requested()) return false;
     if (steady_now_s() >= next_note) {
       next_note += 5.0;
@@ -274,9 +286,7 @@ bool Node::await_start(const std::function<bool()>& matched,
                     describe_missing());
       return false;
     }
-    // Not faster: a hundred processes polling every few milliseconds take a core from the
-    // discovery they are waiting for.
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    seen = events.wait_change(seen, std::chrono::steady_clock::now() + kMatchWaitSlice);
   }
   spdlog::info("all expected peers matched after {:.3f} s", steady_now_s() - t0);
   report(StatusState::kReady, 0);

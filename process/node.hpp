@@ -54,6 +54,7 @@ struct NodeOptions {
   std::string discovery_server;  // lan only: ip:port
   int participant_id = -1;       // the launcher's choice (dds/ids.hpp); -1: Fast DDS picks
   std::string peers;             // FIRST:COUNT, the run's participant ids
+  std::string discovery_peers;   // "0-2,7": the ids to announce to; empty: the whole block
   int server_id = -1;            // the run's discovery server (a participant id); -1: none
   std::vector<std::string> overrides;
   std::string run_dir;       // monitor: where to write; others: where to write their stats

@@ -196,6 +196,34 @@ TEST(ParticipantIds, ExplicitIdsDiscoverByUnicastToTheBlockOnly) {
   EXPECT_THROW(participant_qos(o), std::invalid_argument);
 }
 
+TEST(ParticipantIds, IdListsRoundTripAndBadOnesAreRefused) {
+  EXPECT_EQ(parse_id_list("0-2,7,9-11"), (std::vector<int>{0, 1, 2, 7, 9, 10, 11}));
+  EXPECT_EQ(parse_id_list("7,3,3,4"), (std::vector<int>{3, 4, 7}));
+  EXPECT_EQ(format_id_list({11, 0, 2, 1, 7, 10, 9, 7}), "0-2,7,9-11");
+  EXPECT_EQ(format_id_list({5}), "5");
+  EXPECT_EQ(parse_id_list(format_id_list({4, 5, 6, 40, 41, 99})),
+            (std::vector<int>{4, 5, 6, 40, 41, 99}));
+  for (const char* bad : {"", "a", "3-", "-3", "5-2", "1,,2", "1,", "1-2-3", "2x"}) {
+    EXPECT_THROW(parse_id_list(bad), std::invalid_argument) << bad;
+  }
+}
+
+TEST(ParticipantIds, DiscoveryPeersNarrowTheAnnouncementsWithinTheBlock) {
+  ParticipantOptions o;
+  o.domain_id = 3;
+  o.participant_id = 7;
+  o.peer_first = 5;
+  o.peer_count = 6;
+  o.discovery_peers = {5, 7, 10};  // its own id is skipped
+  const auto qos = participant_qos(o);
+  std::vector<std::uint32_t> ports;
+  for (const auto& l : qos.wire_protocol().builtin.initialPeersList) ports.push_back(l.port);
+  const std::uint32_t base = 7400 + 250 * 3 + 10;
+  EXPECT_EQ(ports, (std::vector<std::uint32_t>{base + 10, base + 20}));
+  o.discovery_peers = {5, 11};  // 11 is past the block 5-10
+  EXPECT_THROW(participant_qos(o), std::invalid_argument);
+}
+
 TEST(Participant, RejectsDomainOutOfRange) {
   ParticipantOptions o;
   o.domain_id = 233;
