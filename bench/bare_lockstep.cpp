@@ -63,6 +63,8 @@ constexpr long long kLeaderWindow = formation::process::lockstep::kLeaderWindow;
 constexpr long long kProgressEvery = formation::process::lockstep::kProgressEvery;
 constexpr std::size_t kResendHistory = formation::process::lockstep::kResendHistory;
 constexpr double kDtS = 0.01;  // simulated step (only written into t_s)
+// Match waits sleep on dds::MatchEvents this long at most (as process/node.cpp).
+constexpr std::chrono::milliseconds kMatchWaitSlice{250};
 constexpr double kResendAfterS = formation::process::lockstep::kResendAfterS;
 constexpr long long kFinished =
     std::numeric_limits<long long>::max();  // working step after the last
@@ -116,6 +118,13 @@ bool uses_server(const Options& o) {
          (o.discovery == "auto" && o.robots >= formation::cli::kServerFromRobots);
 }
 
+/// Ring in-neighbours of robot i (without i itself; one entry for N = 2, none for N = 1).
+std::vector<int> ring_neighbours(int i, int n) {
+  std::set<int> s{(i + n - 1) % n, (i + 1) % n};
+  s.erase(i);
+  return {s.begin(), s.end()};
+}
+
 formation::dds::ParticipantOptions participant_options(const Options& o, const std::string& name) {
   formation::dds::ParticipantOptions po;
   po.domain_id = o.domain;
@@ -128,6 +137,17 @@ formation::dds::ParticipantOptions participant_options(const Options& o, const s
   po.peer_first = 0;
   po.peer_count = 2 * o.robots + 3;
   po.server_id = uses_server(o) ? 0 : -1;
+  if (!uses_server(o) && (o.role == "plant" || o.role == "agent")) {
+    // As the launcher's --discovery-peers: the hubs (ids 0-2), and plant i <-> agent i, agent i
+    // <-> its ring neighbours; the hubs announce themselves to every id of the block.
+    po.discovery_peers = {0, 1, 2};
+    if (o.role == "plant") {
+      po.discovery_peers.push_back(4 + 2 * o.id);
+    } else {
+      po.discovery_peers.push_back(3 + 2 * o.id);
+      for (int j : ring_neighbours(o.id, o.robots)) po.discovery_peers.push_back(4 + 2 * j);
+    }
+  }
   return po;
 }
 
@@ -138,12 +158,6 @@ int serve_discovery(const Options& o) {
   return kExitOk;
 }
 
-/// Ring in-neighbours of robot i (without i itself; one entry for N = 2, none for N = 1).
-std::vector<int> ring_neighbours(int i, int n) {
-  std::set<int> s{(i + n - 1) % n, (i + 1) % n};
-  s.erase(i);
-  return {s.begin(), s.end()};
-}
 
 /// Outputs of the last kResendHistory steps, re-published while the process waits: a reliable
 /// sample lost for good (seen on Fast DDS 2.9.1 shared memory) would stall the run otherwise.
@@ -257,14 +271,15 @@ class BareProcess {
   bool await_start(const std::function<bool()>& matched,
                    const std::function<std::string()>& describe) {
     const double t0 = steady_now_s();
-    while (!matched()) {
+    auto& events = formation::dds::MatchEvents::instance();  // as process/node.cpp
+    for (std::uint64_t seen = events.count(); !matched();) {
       if (stopping()) return false;
       if (steady_now_s() - t0 > options_.timeout_s) {
         spdlog::error("timed out after {:.0f} s waiting for peers: {}", options_.timeout_s,
                       describe());
         return false;
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));  // as process/node.cpp
+      seen = events.wait_change(seen, std::chrono::steady_clock::now() + kMatchWaitSlice);
     }
     report(kStatusReady, 0);
     if (!wait_until([this] { return started_; })) {
@@ -650,6 +665,8 @@ class BareMonitor : public BareProcess {
 
     // The barrier: own endpoints matched, then the readies of the 2N+1 others, then start.
     const double t_wait = steady_now_s();
+    auto& events = formation::dds::MatchEvents::instance();
+    std::uint64_t seen = events.count();
     while (!(leader_reader.matched() >= 1 &&
              std::all_of(command_readers.begin(), command_readers.end(),
                          [](const auto& r) { return r->matched() >= 1; }))) {
@@ -662,7 +679,7 @@ class BareMonitor : public BareProcess {
                       s);
         return kExitTimeout;
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));  // as process/node.cpp
+      seen = events.wait_change(seen, std::chrono::steady_clock::now() + kMatchWaitSlice);
     }
     const std::size_t others = static_cast<std::size_t>(2 * n + 1);
     if (!wait_until([&] { return ready_.size() >= others; })) {
