@@ -186,6 +186,8 @@ IdClaim::IdClaim(int domain, int count, const std::string& run_id, int server_of
   const std::string text = describe(block_);
   for (int fd : fds_) {
     if (ftruncate(fd, 0) != 0 || pwrite(fd, text.data(), text.size(), 0) < 0) {
+      // No destructor runs for a constructor that throws: release the claim here.
+      for (std::size_t i = 0; i < fds_.size(); ++i) release(fds_[i], paths_[i]);
       throw std::runtime_error("cannot write the participant-id lock files in /dev/shm");
     }
   }
