@@ -158,7 +158,6 @@ int serve_discovery(const Options& o) {
   return kExitOk;
 }
 
-
 /// Outputs of the last kResendHistory steps, re-published while the process waits: a reliable
 /// sample lost for good (seen on Fast DDS 2.9.1 shared memory) would stall the run otherwise.
 template <class PubSubType>

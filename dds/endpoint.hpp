@@ -53,8 +53,8 @@ eprosima::fastdds::dds::DataReaderQos reader_qos(const EndpointQos& q);
 
 /// One counter for the whole process, bumped after every match or unmatch of any of its
 /// endpoints: a process waiting for its peers sleeps until discovery changes something
-/// instead of polling. (On this 2-core VM a wake-up costs about 0.25 ms; 200 processes polling
-/// every 50 ms took a third of the machine from discovery.)
+/// instead of polling. (A plant waiting alone for its peers used 8 ms of CPU a second polling
+/// every 50 ms, and 1 ms sleeping on this; multiplied by 200 processes on 2 cores.)
 class MatchEvents {
  public:
   static MatchEvents& instance();

@@ -47,8 +47,9 @@ std::vector<int> parse_id_list(const std::string& text) {
     const bool whole = used_a == (dash == std::string::npos ? part.size() : dash) &&
                        (dash == std::string::npos || used_b == part.size() - dash - 1);
     if (!whole || a < 0 || b < a) {
-      throw std::invalid_argument("participant ids must look like 0-2,7 (ranges of ids >= 0), got '" +
-                                  part + "' in '" + text + "'");
+      throw std::invalid_argument(
+          "participant ids must look like 0-2,7 (ranges of ids >= 0), got '" + part + "' in '" +
+          text + "'");
     }
     for (int id = a; id <= b; ++id) ids.push_back(id);
   }

@@ -54,8 +54,8 @@ struct ParticipantOptions {
   /// with, so discovery grows with the graph's edges instead of N^2. An announcement makes the
   /// receiver announce itself back, so each pair needs to be listed on one side only.
   std::vector<int> discovery_peers;
-  /// The participant id of the run's discovery server (in the block); -1: simple discovery,
-  /// every participant announces itself to every other.
+  /// The participant id of the run's discovery server (in the block); -1: simple discovery
+  /// (to discovery_peers, or to every other id of the block).
   int server_id = -1;
   /// The run's identity. Every publisher and subscriber is in the partition run_partition(run_id)
   /// and the participant announces run_user_data(run_id), so two runs on one domain never match
