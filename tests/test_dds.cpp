@@ -175,19 +175,32 @@ TEST(ParticipantIds, BlockPastPort65535IsRefusedWithTheReason) {
   EXPECT_EQ(metatraffic_port(1, 125), metatraffic_port(2, 0));  // why locks are per port
 }
 
-TEST(ParticipantIds, ExplicitIdsDiscoverByUnicastToTheBlockOnly) {
+/// Participant 7 of the block 5 ... 4 + count on domain 3.
+ParticipantOptions block_member(int count) {
   ParticipantOptions o;
   o.domain_id = 3;
   o.participant_id = 7;
   o.peer_first = 5;
-  o.peer_count = 4;
+  o.peer_count = count;
+  return o;
+}
+
+/// The ports of the initial peers, relative to domain 3's metatraffic port of id 0.
+std::vector<std::uint32_t> initial_peer_offsets(const ParticipantOptions& o) {
+  const auto qos = participant_qos(o);
+  std::vector<std::uint32_t> out;
+  for (const auto& l : qos.wire_protocol().builtin.initialPeersList) {
+    out.push_back(l.port - (7400 + 250 * 3 + 10));
+  }
+  return out;
+}
+
+TEST(ParticipantIds, ExplicitIdsDiscoverByUnicastToTheBlockOnly) {
+  ParticipantOptions o = block_member(4);
   const auto qos = participant_qos(o);
   EXPECT_EQ(qos.wire_protocol().participant_id, 7);
   EXPECT_TRUE(qos.wire_protocol().builtin.metatrafficMulticastLocatorList.empty());
-  std::vector<std::uint32_t> ports;
-  for (const auto& l : qos.wire_protocol().builtin.initialPeersList) ports.push_back(l.port);
-  const std::uint32_t base = 7400 + 250 * 3 + 10;
-  EXPECT_EQ(ports, (std::vector<std::uint32_t>{base + 10, base + 12, base + 16}));
+  EXPECT_EQ(initial_peer_offsets(o), (std::vector<std::uint32_t>{10, 12, 16}));  // ids 5, 6, 8
   o.server_id = 5;
   const auto client = participant_qos(o);
   EXPECT_TRUE(client.wire_protocol().builtin.initialPeersList.empty());
@@ -209,17 +222,9 @@ TEST(ParticipantIds, IdListsRoundTripAndBadOnesAreRefused) {
 }
 
 TEST(ParticipantIds, DiscoveryPeersNarrowTheAnnouncementsWithinTheBlock) {
-  ParticipantOptions o;
-  o.domain_id = 3;
-  o.participant_id = 7;
-  o.peer_first = 5;
-  o.peer_count = 6;
+  ParticipantOptions o = block_member(6);
   o.discovery_peers = {5, 7, 10};  // its own id is skipped
-  const auto qos = participant_qos(o);
-  std::vector<std::uint32_t> ports;
-  for (const auto& l : qos.wire_protocol().builtin.initialPeersList) ports.push_back(l.port);
-  const std::uint32_t base = 7400 + 250 * 3 + 10;
-  EXPECT_EQ(ports, (std::vector<std::uint32_t>{base + 10, base + 20}));
+  EXPECT_EQ(initial_peer_offsets(o), (std::vector<std::uint32_t>{10, 20}));
   o.discovery_peers = {5, 11};  // 11 is past the block 5-10
   EXPECT_THROW(participant_qos(o), std::invalid_argument);
 }
