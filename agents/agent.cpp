@@ -39,9 +39,17 @@ AgentIo::AgentIo(process::Node& n) : node(n), sc(n.scenario()), id(n.options().i
   const dds::EndpointQos qos =
       node.lockstep() ? node.lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
   const int state_dim = plant_model->state_dim();
-  leader_reader = std::make_unique<dds::Reader<msg::LeaderStatePubSubType>>(
-      node.participant(), dds::leader_topic(), qos,
-      [this](const msg::LeaderState& s, const auto&) { store(leader, s, dds::is_valid(s), -1); });
+  if (node.lockstep()) {
+    leader_batch_reader = std::make_unique<dds::Reader<msg::LeaderBatchPubSubType>>(
+        node.participant(), dds::leader_batch_topic(), qos,
+        [this](const msg::LeaderBatch& b, const auto&) {
+          for (const msg::LeaderState& s : b.states()) store(leader, s, dds::is_valid(s), -1);
+        });
+  } else {
+    leader_reader = std::make_unique<dds::Reader<msg::LeaderStatePubSubType>>(
+        node.participant(), dds::leader_topic(), qos,
+        [this](const msg::LeaderState& s, const auto&) { store(leader, s, dds::is_valid(s), -1); });
+  }
   plant_reader = std::make_unique<dds::Reader<msg::PlantStatePubSubType>>(
       node.participant(), dds::plant_state_topic(id), qos,
       [this, state_dim](const msg::PlantState& s, const auto&) {
@@ -58,7 +66,17 @@ AgentIo::AgentIo(process::Node& n) : node(n), sc(n.scenario()), id(n.options().i
       node.participant(), dds::agent_state_topic(id), qos);
   command_writer = std::make_unique<dds::Writer<msg::CommandPubSubType>>(
       node.participant(), dds::command_topic(id), qos);
+  if (node.lockstep()) {
+    record_writer = std::make_unique<dds::Writer<msg::RecordBatchPubSubType>>(
+        node.participant(), dds::record_topic(id), qos);
+  }
 }
+
+int AgentIo::leader_writers() const {
+  return leader_reader ? leader_reader->matched() : leader_batch_reader->matched();
+}
+
+int AgentIo::command_readers() const { return node.lockstep() ? 1 : 2; }
 
 template <class Msg>
 void AgentIo::store(dds::Mailbox<Msg>& box, const Msg& m, bool valid, int k) {
@@ -95,16 +113,20 @@ void AgentIo::store(dds::Mailbox<Msg>& box, const Msg& m, bool valid, int k) {
 
 bool AgentIo::await_start() {
   auto matched = [&] {
-    if (leader_reader->matched() < 1 || plant_reader->matched() < 1) return false;
+    if (leader_writers() < 1 || plant_reader->matched() < 1) return false;
     for (const auto& r : neighbour_readers) {
       if (r->matched() < 1) return false;
     }
-    // Readers of agent_state: the out-neighbours; of command: the plant and the monitor.
-    return state_writer->matched() >= out_degree && command_writer->matched() >= 2;
+    // Readers of agent_state: the out-neighbours; of command: the plant (and in realtime the
+    // monitor); of the record batches (lockstep): the monitor.
+    return state_writer->matched() >= out_degree &&
+           command_writer->matched() >= command_readers() &&
+           (!record_writer || record_writer->matched() >= 1);
   };
   auto missing = [&] {
     std::string s;
-    if (leader_reader->matched() < 1) s += " formation/leader writer;";
+    if (leader_writers() < 1)
+      s += " " + (leader_reader ? dds::leader_topic() : dds::leader_batch_topic()) + " writer;";
     if (plant_reader->matched() < 1) s += " " + dds::plant_state_topic(id) + " writer;";
     for (std::size_t k = 0; k < neighbours.size(); ++k) {
       if (neighbour_readers[k]->matched() < 1)
@@ -114,10 +136,12 @@ bool AgentIo::await_start() {
       s += " " + dds::agent_state_topic(id) + " readers " +
            std::to_string(state_writer->matched()) + "/" + std::to_string(out_degree) + ";";
     }
-    if (command_writer->matched() < 2) {
+    if (command_writer->matched() < command_readers()) {
       s += " " + dds::command_topic(id) + " readers " + std::to_string(command_writer->matched()) +
-           "/2;";
+           "/" + std::to_string(command_readers()) + ";";
     }
+    if (record_writer && record_writer->matched() < 1)
+      s += " " + dds::record_topic(id) + " reader;";
     return "missing" + s;
   };
   if (!node.await_start(matched, missing)) return false;

@@ -1,8 +1,9 @@
 #pragma once
 /// formation-agent --id I: robot I's controller (consensus layer + tracking controller), one
-/// class per time mode over what both share (AgentIo). Reads formation/leader,
-/// formation/robot<I>/plant_state and formation/robot<J>/agent_state for its in-neighbours J
-/// only (a_IJ != 0); writes formation/robot<I>/agent_state and formation/robot<I>/command.
+/// class per time mode over what both share (AgentIo). Reads formation/leader (lockstep:
+/// formation/leader_batch), formation/robot<I>/plant_state and formation/robot<J>/agent_state
+/// for its in-neighbours J only (a_IJ != 0); writes formation/robot<I>/agent_state and
+/// formation/robot<I>/command, and in lockstep formation/robot<I>/record for the monitor.
 
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -45,11 +46,13 @@ class AgentIo {
   std::vector<Samples> neighbour_age_s;
   Samples plant_age_s;
   long invalid = 0;
-  std::unique_ptr<dds::Reader<msg::LeaderStatePubSubType>> leader_reader;
+  std::unique_ptr<dds::Reader<msg::LeaderStatePubSubType>> leader_reader;        // realtime
+  std::unique_ptr<dds::Reader<msg::LeaderBatchPubSubType>> leader_batch_reader;  // lockstep
   std::unique_ptr<dds::Reader<msg::PlantStatePubSubType>> plant_reader;
   std::vector<std::unique_ptr<dds::Reader<msg::AgentStatePubSubType>>> neighbour_readers;
   std::unique_ptr<dds::Writer<msg::AgentStatePubSubType>> state_writer;
   std::unique_ptr<dds::Writer<msg::CommandPubSubType>> command_writer;
+  std::unique_ptr<dds::Writer<msg::RecordBatchPubSubType>> record_writer;  // lockstep
   int matched_state_readers = 0;  // recorded at the start (graph-matching test)
   std::vector<int> matched_neighbour_writers;
 
@@ -57,6 +60,10 @@ class AgentIo {
   msg::Command command_msg(long k, double t, const msg::PlantState& pm, const PlantOutput& output,
                            const AgentShared& shared, const Vec2& command, const PlantInput& input,
                            bool halt) const;
+  /// The leader's writers matched (of formation/leader or, in lockstep, formation/leader_batch).
+  int leader_writers() const;
+  /// The readers command_writer waits for: the plant, and in realtime the monitor.
+  int command_readers() const;
   /// The stats file's common fields.
   nlohmann::json stats(const process::Counters& counters, const nlohmann::json& link_rows) const;
 

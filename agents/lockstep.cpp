@@ -1,5 +1,6 @@
 // The lockstep agent (docs/lockstep-protocol.md): per step k, wait for leader k and plant k,
-// share agent_state k, wait for every in-neighbour's agent_state k, compute, write command k.
+// share agent_state k, wait for every in-neighbour's agent_state k, compute, write command k;
+// at the end of each batch of steps, write the batch's record for the monitor.
 
 #include "process/lockstep.hpp"
 
@@ -34,6 +35,8 @@ class LockstepAgent {
                  io.plant_model->input_dim()),
         events_(scenario::make_link_events(sc_)),
         shares_(io.neighbours.size()),
+        record_plants_(!scenario::agents_see_truth(sc_)),
+        records_(lockstep::kResendBatches),
         channel_(io.node, owners(io)),
         lose_state_at_(lose_state_at) {}
 
@@ -108,31 +111,51 @@ class LockstepAgent {
     msg::Command cm = io_.command_msg(k, t, pm, output, shared, c.command, c.input, c.halted);
     io_.command_writer->write(cm);
     commands_.add(cm);
+    record(k, cm, pm);
     return -1;
   }
 
-  /// The inputs of step k this agent waits for and does not have: (owner, topic). First the
-  /// leader's and the plant's, then (once its own state k is out) the neighbours'.
-  std::vector<std::pair<std::string, std::string>> missing_inputs(long long k) {
-    std::vector<std::pair<std::string, std::string>> out;
+  /// Adds step k to the monitor's record batch; writes the batch after its last step.
+  void record(long k, const msg::Command& cm, const msg::PlantState& pm) {
+    if (k == lockstep::batch_start(k)) {
+      batch_.robot_id(static_cast<std::uint32_t>(io_.id));
+      batch_.step(k);
+      batch_.commands().clear();
+      batch_.plants().clear();
+    }
+    batch_.commands().push_back(cm);
+    // With a faulty leader or plant link the command's output fields are what the link
+    // delivered; the monitor records the truth.
+    if (record_plants_) batch_.plants().push_back(pm);
+    if ((k + 1) % lockstep::kBatchSteps == 0 || k == sc_.steps()) {
+      io_.record_writer->write(batch_);
+      records_.add(batch_);
+    }
+  }
+
+  /// The inputs of step k this agent waits for and does not have. First the leader's (its
+  /// batch holding k) and the plant's, then (once its own state k is out) the neighbours'.
+  std::vector<process::Wanted> missing_inputs(long long k) {
+    std::vector<process::Wanted> out;
     std::lock_guard<std::mutex> lock(node_.mutex());
     if (!waiting_for_neighbours_) {
-      if (!io_.leader.has(k)) out.emplace_back("leader", dds::leader_topic());
+      if (!io_.leader.has(k))
+        out.push_back({"leader", dds::leader_batch_topic(), lockstep::batch_start(k)});
       if (!io_.plant.has(k))
-        out.emplace_back("plant" + std::to_string(io_.id), dds::plant_state_topic(io_.id));
+        out.push_back({"plant" + std::to_string(io_.id), dds::plant_state_topic(io_.id), k});
       return out;
     }
     for (std::size_t j = 0; j < io_.neighbours.size(); ++j) {
       const int n = io_.neighbours[j];
       if (!io_.neighbour[j].has(k))
-        out.emplace_back("agent" + std::to_string(n), dds::agent_state_topic(n));
+        out.push_back({"agent" + std::to_string(n), dds::agent_state_topic(n), k});
     }
     return out;
   }
 
   std::string missing(long long k) {
     std::string s;
-    for (const auto& [owner, topic] : missing_inputs(k)) s += " " + topic;
+    for (const process::Wanted& w : missing_inputs(k)) s += " " + w.topic;
     return s;
   }
 
@@ -164,12 +187,14 @@ class LockstepAgent {
       msg::AgentState* s =
           r.topic == dds::agent_state_topic(io_.id) ? states_.find(r.step) : nullptr;
       msg::Command* c = r.topic == dds::command_topic(io_.id) ? commands_.find(r.step) : nullptr;
+      msg::RecordBatch* b = r.topic == dds::record_topic(io_.id) ? records_.find(r.step) : nullptr;
       if (s != nullptr && io_.state_writer->write(*s)) ++counters_.served;
       if (c != nullptr && io_.command_writer->write(*c)) ++counters_.served;
+      if (b != nullptr && io_.record_writer->write(*b)) ++counters_.served;
     }
     const long long k = waiting_step_;
     if (k <= sc_.steps()) {
-      for (const auto& [owner, topic] : missing_inputs(k)) channel_.request(owner, topic, k);
+      for (const process::Wanted& w : missing_inputs(k)) channel_.request(w);
       counters_.requests = channel_.asked();
     }
     if (ticker_.tick(k, static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS)))
@@ -187,6 +212,7 @@ class LockstepAgent {
     }
     states_.resend(*io_.state_writer);
     commands_.resend(*io_.command_writer);
+    records_.resend(*io_.record_writer);
   }
 
   /// Scheduled link faults at their step (as `formation sim`), then live ones from
@@ -237,6 +263,9 @@ class LockstepAgent {
   std::vector<AgentShared> shares_;
   lockstep::History<msg::AgentState> states_;
   lockstep::History<msg::Command> commands_;
+  const bool record_plants_;  // the record batches carry the true plant states
+  msg::RecordBatch batch_;    // the monitor's record of the current batch, being filled
+  lockstep::History<msg::RecordBatch> records_;
   process::Counters counters_;
   long long waiting_step_ = 0;
   bool waiting_for_neighbours_ = false;  // step part 2: this agent's state of waiting_step_ is out

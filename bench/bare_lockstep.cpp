@@ -7,13 +7,15 @@
 //   formation-bare --role leader|plant|agent|monitor [--id I] --robots N --domain D --steps S
 //                  [--transport shm|udp] [--timeout SECONDS] [--launch-time STEADY_S] [--run-id ID]
 //
-// Per step k (k = 0 .. S): the leader publishes LeaderState k at most 64 steps ahead of the
-// monitor's progress; plant i publishes PlantState k and waits for Command k; agent i waits for
-// LeaderState k and PlantState k, publishes AgentState k, waits for AgentState k of i-1 and i+1,
-// publishes Command k; the monitor waits for LeaderState k and every Command k and reports its
-// progress every 32 steps. Start barrier: every process waits until its endpoints have matched
-// and publishes "ready" on formation/status; the monitor sends start on formation/control once
-// it holds all 2N+1 readies. The monitor prints one JSON line on stdout:
+// Per step k (k = 0 .. S): the leader publishes its states in batches of --batch steps (16, as
+// formation run; 1 gives the per-step pattern of earlier sessions), a batch once its last step is
+// at most 64 steps ahead of the monitor's progress; plant i publishes PlantState k and waits for
+// Command k; agent i waits for LeaderState k and PlantState k, publishes AgentState k, waits for
+// AgentState k of i-1 and i+1, publishes Command k (read by plant i) and, at the end of a batch,
+// the batch's commands to the monitor; the monitor waits for the batches holding k and reports
+// its progress every 32 steps. Start barrier: every process waits until its endpoints have
+// matched and publishes "ready" on formation/status; the monitor sends start on formation/control
+// once it holds all 2N+1 readies. The monitor prints one JSON line on stdout:
 //   {"robots": N, "steps": S, "steps_per_s": ..., "matched_s": ..., "wall_s": ..., ...}
 // Every wait is bounded (--timeout, default 60 s); on timeout the process names what it is
 // missing and exits 3. Only dds/participant.hpp, dds/endpoint.hpp, dds/topics.hpp and the
@@ -101,6 +103,7 @@ struct Options {
   double launch_time_s = -1.0;     // steady clock of the launch (the driver's), for matched_s
   std::string run_id;              // the run's partition: never matches another run on the domain
   std::string discovery = "auto";  // as formation run: simple | server | auto
+  long long batch = formation::process::lockstep::kBatchSteps;  // steps per leader/record batch
 };
 
 /// Participant ids as `formation run` gives them (0 ... 2 N + 2 on the bench domain, which
@@ -158,6 +161,18 @@ int serve_discovery(const Options& o) {
   return kExitOk;
 }
 
+/// The last step a sample or a batch holds.
+template <class Msg>
+long long last_step(const Msg& m) {
+  return m.step();
+}
+long long last_step(const msg::LeaderBatch& b) {
+  return b.step() + static_cast<long long>(b.states().size()) - 1;
+}
+long long last_step(const msg::RecordBatch& b) {
+  return b.step() + static_cast<long long>(b.commands().size()) - 1;
+}
+
 /// Outputs of the last kResendHistory steps, re-published while the process waits: a reliable
 /// sample lost for good (seen on Fast DDS 2.9.1 shared memory) would stall the run otherwise.
 template <class PubSubType>
@@ -172,10 +187,10 @@ class History {
     if (recent_.size() > depth_) recent_.pop_front();
     return ok;
   }
-  /// Re-sends the kept samples with step > after.
+  /// Re-sends the kept samples (batches) with a step > after.
   void resend(long long after = -1) {
     for (Msg& m : recent_) {
-      if (m.step() > after) writer_.write(m);
+      if (last_step(m) > after) writer_.write(m);
     }
   }
 
@@ -372,8 +387,11 @@ class BareLeader : public BareProcess {
   explicit BareLeader(const Options& o) : BareProcess(o, "leader", formation::dds::kLeaderId) {}
 
   int run() override {
-    Writer<msg::LeaderStatePubSubType> writer(participant(), formation::dds::leader_topic(), qos());
-    History<msg::LeaderStatePubSubType> history(writer, kLeaderWindow + kProgressEvery);
+    Writer<msg::LeaderBatchPubSubType> writer(participant(), formation::dds::leader_batch_topic(),
+                                              qos());
+    const long long batch = options().batch;
+    History<msg::LeaderBatchPubSubType> history(
+        writer, static_cast<std::size_t>((kLeaderWindow + kProgressEvery) / batch + 1));
     const int readers = options().robots + 1;  // every agent and the monitor
     if (!await_start([&] { return writer.matched() >= readers; },
                      [&] {
@@ -392,23 +410,32 @@ class BareLeader : public BareProcess {
       history.resend(done);
     };
     const long steps = options().steps;
-    for (long k = 0; k <= steps; ++k) {
-      if (!wait_until([&] { return monitor_progress_ >= k - kLeaderWindow; }, resend)) {
+    msg::LeaderBatch b;
+    b.robot_id(formation::dds::kLeaderId);
+    for (long first = 0; first <= steps; first += batch) {
+      // A batch goes out once its last step is within the window of the monitor's progress.
+      const long long last = std::min<long long>(first + batch - 1, steps);
+      if (!wait_until([&] { return monitor_progress_ >= last - kLeaderWindow; }, resend)) {
         if (stopping()) return kExitOk;
         std::lock_guard<std::mutex> lock(mutex());
         spdlog::error(
-            "step {}: waiting for the monitor's progress to reach {} (it is at {}) for {:.0f} s", k,
-            k - kLeaderWindow, monitor_progress_, options().timeout_s);
+            "step {}: waiting for the monitor's progress to reach {} (it is at {}) for {:.0f} s",
+            last, last - kLeaderWindow, monitor_progress_, options().timeout_s);
         return kExitTimeout;
       }
-      msg::LeaderState m;
-      m.robot_id(formation::dds::kLeaderId);
-      m.step(k);
-      m.t_s(static_cast<double>(k) * kDtS);
-      m.sample_time_s(steady_now_s());
-      m.send_time_s(m.sample_time_s());
-      m.x_m(static_cast<double>(k));
-      if (!history.publish(m)) return kExitFailure;
+      b.step(first);
+      b.states().clear();
+      for (long long k = first; k <= last; ++k) {
+        msg::LeaderState m;
+        m.robot_id(formation::dds::kLeaderId);
+        m.step(k);
+        m.t_s(static_cast<double>(k) * kDtS);
+        m.sample_time_s(steady_now_s());
+        m.send_time_s(m.sample_time_s());
+        m.x_m(static_cast<double>(k));
+        b.states().push_back(m);
+      }
+      if (!history.publish(b)) return kExitFailure;
     }
     return finish(steps, resend);
   }
@@ -435,8 +462,7 @@ class BarePlant : public BareProcess {
                                             notify_step(c.step());
                                           });
     History<msg::PlantStatePubSubType> history(writer);
-    // Read by agent i only: the monitor takes the plant outputs from the commands, as the
-    // project's does when the leader and plant links are perfect (the default scenario).
+    // Read by agent i only: the monitor takes the plant outputs from agent i's record batches.
     if (!await_start([&] { return writer.matched() >= 1 && reader.matched() >= 1; },
                      [&] {
                        return "missing" +
@@ -492,9 +518,17 @@ class BareAgent : public BareProcess {
     StepBox<msg::PlantState> plant_box;
     std::vector<StepBox<msg::AgentState>> neighbour_box(neighbours.size());
 
-    Reader<msg::LeaderStatePubSubType> leader_reader(
-        participant(), topics::leader_topic(), qos,
-        [&](const msg::LeaderState& m, const fdds::SampleInfo&) { store(leader_box, m); });
+    Reader<msg::LeaderBatchPubSubType> leader_reader(
+        participant(), topics::leader_batch_topic(), qos,
+        [&](const msg::LeaderBatch& b, const fdds::SampleInfo&) {
+          {
+            std::lock_guard<std::mutex> lock(mutex());
+            for (const auto& m : b.states()) {
+              if (m.step() > leader_box.used_through) leader_box.by_step[m.step()] = m;
+            }
+          }
+          notify_step(b.step());
+        });
     Reader<msg::PlantStatePubSubType> plant_reader(
         participant(), topics::plant_state_topic(id), qos,
         [&](const msg::PlantState& m, const fdds::SampleInfo&) { store(plant_box, m); });
@@ -509,17 +543,23 @@ class BareAgent : public BareProcess {
     Writer<msg::AgentStatePubSubType> state_writer(participant(), topics::agent_state_topic(id),
                                                    qos);
     Writer<msg::CommandPubSubType> command_writer(participant(), topics::command_topic(id), qos);
+    Writer<msg::RecordBatchPubSubType> record_writer(participant(), topics::record_topic(id), qos);
     History<msg::AgentStatePubSubType> states(state_writer);
     History<msg::CommandPubSubType> commands(command_writer);
+    const long long batch = options().batch;
+    History<msg::RecordBatchPubSubType> records(
+        record_writer, static_cast<std::size_t>((kLeaderWindow + kProgressEvery) / batch + 1));
 
-    // Ring: the out-neighbours are the in-neighbours; command is read by the plant and the monitor.
+    // Ring: the out-neighbours are the in-neighbours; command is read by the plant, the record
+    // batches by the monitor.
     const int state_readers = static_cast<int>(neighbours.size());
     const auto matched = [&] {
       if (leader_reader.matched() < 1 || plant_reader.matched() < 1) return false;
       for (const auto& r : neighbour_readers) {
         if (r->matched() < 1) return false;
       }
-      return state_writer.matched() >= state_readers && command_writer.matched() >= 2;
+      return state_writer.matched() >= state_readers && command_writer.matched() >= 1 &&
+             record_writer.matched() >= 1;
     };
     const auto missing = [&] {
       std::string s = "missing" +
@@ -529,7 +569,8 @@ class BareAgent : public BareProcess {
         s += count_text(r->topic() + " writers", r->matched(), 1);
       return s +
              count_text(state_writer.topic() + " readers", state_writer.matched(), state_readers) +
-             count_text(command_writer.topic() + " readers", command_writer.matched(), 2);
+             count_text(command_writer.topic() + " readers", command_writer.matched(), 1) +
+             count_text(record_writer.topic() + " readers", record_writer.matched(), 1);
     };
     if (!await_start(matched, missing)) return stopping() ? kExitOk : kExitTimeout;
 
@@ -549,6 +590,7 @@ class BareAgent : public BareProcess {
           late);
       states.resend();
       commands.resend();
+      records.resend();
     };
     const long steps = options().steps;
     msg::AgentState sm;
@@ -556,6 +598,8 @@ class BareAgent : public BareProcess {
     msg::Command cm;
     cm.robot_id(static_cast<std::uint32_t>(id));
     cm.input(std::vector<double>(2, 0.0));  // a dynamic WMR's input size
+    msg::RecordBatch rb;
+    rb.robot_id(static_cast<std::uint32_t>(id));
     for (long k = 0; k <= steps; ++k) {
       set_working_step(k);
       if (!wait_until([&] { return leader_box.has(k) && plant_box.has(k); }, resend)) {
@@ -608,6 +652,14 @@ class BareAgent : public BareProcess {
       cm.x_m(pm.x_m());
       cm.send_time_s(steady_now_s());
       if (!commands.publish(cm)) return kExitFailure;
+      if (k % batch == 0) {
+        rb.step(k);
+        rb.commands().clear();
+      }
+      rb.commands().push_back(cm);
+      if ((k + 1) % batch == 0 || k == steps) {
+        if (!records.publish(rb)) return kExitFailure;
+      }
     }
     return finish(steps, resend);
   }
@@ -636,27 +688,30 @@ class BareMonitor : public BareProcess {
     StepBox<msg::LeaderState> leader_box;
     std::vector<StepBox<msg::Command>> command_box(static_cast<std::size_t>(n));
     long long used_through = -1;
-    Reader<msg::LeaderStatePubSubType> leader_reader(
-        participant(), topics::leader_topic(), qos,
-        [&](const msg::LeaderState& m, const fdds::SampleInfo&) {
+    Reader<msg::LeaderBatchPubSubType> leader_reader(
+        participant(), topics::leader_batch_topic(), qos,
+        [&](const msg::LeaderBatch& b, const fdds::SampleInfo&) {
           {
             std::lock_guard<std::mutex> lock(mutex());
-            if (m.step() <= used_through) return;
-            leader_box.by_step[m.step()] = m;
+            for (const auto& m : b.states()) {
+              if (m.step() > used_through) leader_box.by_step[m.step()] = m;
+            }
           }
-          notify_step(m.step());
+          notify_step(b.step());
         });
-    std::vector<std::unique_ptr<Reader<msg::CommandPubSubType>>> command_readers;
+    std::vector<std::unique_ptr<Reader<msg::RecordBatchPubSubType>>> command_readers;
     for (int i = 0; i < n; ++i) {
-      command_readers.push_back(std::make_unique<Reader<msg::CommandPubSubType>>(
-          participant(), topics::command_topic(i), qos,
-          [&, i](const msg::Command& m, const fdds::SampleInfo&) {
+      command_readers.push_back(std::make_unique<Reader<msg::RecordBatchPubSubType>>(
+          participant(), topics::record_topic(i), qos,
+          [&, i](const msg::RecordBatch& b, const fdds::SampleInfo&) {
             {
               std::lock_guard<std::mutex> lock(mutex());
-              if (m.step() <= used_through) return;
-              command_box[static_cast<std::size_t>(i)].by_step[m.step()] = m;
+              for (const auto& m : b.commands()) {
+                if (m.step() > used_through)
+                  command_box[static_cast<std::size_t>(i)].by_step[m.step()] = m;
+              }
             }
-            notify_step(m.step());
+            notify_step(b.step());
           }));
     }
     Writer<msg::ControlPubSubType> control(participant(), topics::control_topic(),
@@ -830,6 +885,11 @@ int main(int argc, char** argv) {
   app.add_option("--launch-time", o.launch_time_s,
                  "Steady-clock time of the launch (s), for matched_s");
   app.add_option("--run-id", o.run_id, "Run identity (DDS partition; default bare-<domain>)");
+  app.add_option("--batch", o.batch,
+                 "Steps per leader and record batch (default " +
+                     std::to_string(formation::process::lockstep::kBatchSteps) +
+                     ", as formation run; 1: a sample per step)")
+      ->check(CLI::Range(1LL, formation::process::lockstep::kBatchSteps));
   app.add_option("--discovery", o.discovery,
                  "simple | server (through the --role server process) | auto (server from " +
                      std::to_string(formation::cli::kServerFromRobots) +

@@ -148,7 +148,7 @@ def _describe(code: int | None) -> str:
 
 def run_bare(robots: int, steps: int = 3000, domain: int | None = None, transport: str = "shm",
              timeout_s: float = 120.0, process_timeout_s: float | None = None,
-             keep_logs: bool = False) -> dict:
+             keep_logs: bool = False, batch: int | None = None) -> dict:
     """One bare run. Returns the monitor's JSON fields plus cpu_s, command_wall_s, domain,
     resend_lines, abort_lines, teardown_failures (processes that failed after the monitor had
     printed its result, e.g. Fast DDS 2.9.1 aborting at teardown: the numbers stand; their logs
@@ -164,6 +164,8 @@ def run_bare(robots: int, steps: int = 3000, domain: int | None = None, transpor
     common = ["--robots", str(robots), "--domain", str(domain), "--steps", str(steps),
               "--transport", transport, "--timeout", f"{process_timeout_s:g}",
               "--run-id", f"bare-{os.getpid()}-{domain}-{int(time.time())}"]
+    if batch is not None:
+        common += ["--batch", str(batch)]
     roles = [("leader", None)] + [(r, i) for i in range(robots) for r in ("plant", "agent")] + [("monitor", None)]
     if robots >= SERVER_FROM_ROBOTS:  # the discovery server process first, as the launcher's
         roles.insert(0, ("server", None))
@@ -283,6 +285,8 @@ def main() -> int:
     ap.add_argument("--domain", type=int, help="first domain id (100-140; default random), then the next ones")
     ap.add_argument("--timeout", type=float, default=120.0, help="seconds per run before it is stopped")
     ap.add_argument("--keep-logs", action="store_true")
+    ap.add_argument("--batch", type=int, help="steps per leader and record batch (default: the "
+                    "project's, process/lockstep.hpp kBatchSteps; 1: one sample per step)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as a JSON list")
     args = ap.parse_args()
     if args.robots < 1 or args.steps < 1 or args.repeats < 1:
@@ -294,7 +298,8 @@ def main() -> int:
     for rep in range(args.repeats):
         domain = DOMAIN_RANGE[(first - DOMAIN_RANGE.start + rep) % len(DOMAIN_RANGE)]
         try:
-            r = run_bare(args.robots, args.steps, domain, args.transport, args.timeout, keep_logs=args.keep_logs)
+            r = run_bare(args.robots, args.steps, domain, args.transport, args.timeout, keep_logs=args.keep_logs,
+                         batch=args.batch)
         except BareFailed as e:
             print(str(e), file=sys.stderr, flush=True)
             failures += 1

@@ -10,6 +10,8 @@ namespace formation::dds {
 inline constexpr std::uint32_t kLeaderId = 0xFFFFFFFFu;  // robot_id of the leader and "all"
 
 inline std::string leader_topic() { return "formation/leader"; }
+/// Lockstep: the leader's states in batches (process/lockstep.hpp kBatchSteps).
+inline std::string leader_batch_topic() { return "formation/leader_batch"; }
 inline std::string control_topic() { return "formation/control"; }
 inline std::string status_topic() { return "formation/status"; }
 inline std::string robot_topic(int robot, const char* leaf) {
@@ -18,5 +20,7 @@ inline std::string robot_topic(int robot, const char* leaf) {
 inline std::string plant_state_topic(int robot) { return robot_topic(robot, "plant_state"); }
 inline std::string command_topic(int robot) { return robot_topic(robot, "command"); }
 inline std::string agent_state_topic(int robot) { return robot_topic(robot, "agent_state"); }
+/// Lockstep: agent i's record batches (commands, true plant states) for the monitor.
+inline std::string record_topic(int robot) { return robot_topic(robot, "record"); }
 
 }  // namespace formation::dds

@@ -1,8 +1,11 @@
-// formation-leader: publishes the virtual leader's state on formation/leader.
-// lockstep: every step k, at most lockstep::kLeaderWindow steps ahead of the monitor's
-// reported progress; realtime: at the control rate on the steady clock.
+// formation-leader: publishes the virtual leader's state.
+// lockstep: on formation/leader_batch, lockstep::kBatchSteps steps per sample, a batch once its
+// last step is at most lockstep::kLeaderWindow steps ahead of the monitor's reported progress;
+// realtime: every step on formation/leader, at the control rate on the steady clock.
 
 #include <spdlog/spdlog.h>
+
+#include <algorithm>
 
 #include "core/formation.hpp"
 #include "core/sim/simulator.hpp"
@@ -29,18 +32,25 @@ class Leader {
         sc_(node.scenario()),
         trajectory_(scenario::make_trajectory(sc_.leader)),
         heading_(sc_.leader.initial_heading_rad),
-        writer_(node.participant(), dds::leader_topic(),
-                node.lockstep() ? node.lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5)) {
-    if (node.lockstep())
+        history_(lockstep::kResendBatches) {
+    if (node.lockstep()) {
+      batch_writer_ = std::make_unique<dds::Writer<msg::LeaderBatchPubSubType>>(
+          node.participant(), dds::leader_batch_topic(), node.lockstep_qos());
       channel_ = std::make_unique<process::ResendChannel>(node, std::vector<std::string>{});
+    } else {
+      writer_ = std::make_unique<dds::Writer<msg::LeaderStatePubSubType>>(
+          node.participant(), dds::leader_topic(), dds::realtime_qos(3.0 * sc_.dt_s, 0.5));
+    }
   }
 
   int run() {
     const int expected = static_cast<int>(sc_.robot_count) + 1;  // every agent and the monitor
-    if (!node_.await_start([&] { return writer_.matched() >= expected; },
+    const auto matched = [&] { return writer_ ? writer_->matched() : batch_writer_->matched(); };
+    if (!node_.await_start([&] { return matched() >= expected; },
                            [&] {
-                             return "formation/leader has " + std::to_string(writer_.matched()) +
-                                    " of " + std::to_string(expected) + " readers";
+                             return (writer_ ? writer_->topic() : batch_writer_->topic()) +
+                                    " has " + std::to_string(matched()) + " of " +
+                                    std::to_string(expected) + " readers";
                            })) {
       return node_.stop_requested() ? kExitOk : kExitTimeout;
     }
@@ -48,9 +58,12 @@ class Leader {
     const long steps = sc_.steps();
     for (long k = 0; k <= steps; ++k) {
       if (node_.lockstep()) {
+        // A batch goes out once its last step is within the window of the monitor's progress.
+        const long long last = std::min<long long>(k + lockstep::kBatchSteps - 1, steps);
         waiting_step_ = k;
-        if (!node_.wait_until(
-                [&] { return node_.progress_of("monitor") >= k - lockstep::kLeaderWindow; },
+        if (k == lockstep::batch_start(k) &&
+            !node_.wait_until(
+                [&] { return node_.progress_of("monitor") >= last - lockstep::kLeaderWindow; },
                 node_.options().step_timeout_s, [this] { on_wait(); }, lockstep::kRequestAfterS)) {
           if (node_.stop_requested()) return kExitOk;
           spdlog::error("step {}: the monitor reported no progress for {:.0f} s", k,
@@ -88,8 +101,21 @@ class Leader {
     msg::LeaderState m = dds::to_msg(state, k);
     m.sample_time_s(process::steady_now_s());
     m.send_time_s(m.sample_time_s());
-    if (!writer_.write(m)) ++write_failures_;
-    if (node_.lockstep()) history_.add(m);
+    if (!node_.lockstep()) {
+      if (!writer_->write(m)) ++write_failures_;
+      return;
+    }
+    if (k == lockstep::batch_start(k)) {
+      batch_.robot_id(dds::kLeaderId);
+      batch_.step(k);
+      batch_.states().clear();
+    }
+    batch_.states().push_back(m);
+    if ((k + 1) % lockstep::kBatchSteps == 0 || k == sc_.steps()) {
+      for (auto& s : batch_.states()) s.send_time_s(process::steady_now_s());
+      if (!batch_writer_->write(batch_)) ++write_failures_;
+      history_.add(batch_);
+    }
   }
 
   /// Every kRequestAfterS of waiting: answer requests for leader states, and every
@@ -97,8 +123,8 @@ class Leader {
   /// monitor's progress all the time: the monitor re-reports it when its own inputs are late.)
   void on_wait() {
     for (const process::ResendRequest& r : channel_->take()) {
-      msg::LeaderState* m = r.topic == dds::leader_topic() ? history_.find(r.step) : nullptr;
-      if (m != nullptr && writer_.write(*m)) ++counters_.served;
+      msg::LeaderBatch* b = r.topic == dds::leader_batch_topic() ? history_.find(r.step) : nullptr;
+      if (b != nullptr && batch_writer_->write(*b)) ++counters_.served;
     }
     if (ticker_.tick(waiting_step_,
                      static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS)))
@@ -116,8 +142,8 @@ class Leader {
       spdlog::warn("step {}: no progress from the monitor for {:.1f} s (at {}): re-sending",
                    waiting_step_, lockstep::kResendAfterS, done);
     }
-    history_.resend(writer_, [done](const msg::LeaderState& m) {
-      return static_cast<long long>(m.step()) > done;
+    history_.resend(*batch_writer_, [done](const msg::LeaderBatch& b) {
+      return b.step() + static_cast<long long>(b.states().size()) - 1 > done;
     });
   }
 
@@ -125,8 +151,10 @@ class Leader {
   const scenario::Scenario& sc_;
   std::unique_ptr<Trajectory> trajectory_;
   double heading_;
-  dds::Writer<msg::LeaderStatePubSubType> writer_;
-  lockstep::History<msg::LeaderState> history_;
+  std::unique_ptr<dds::Writer<msg::LeaderStatePubSubType>> writer_;        // realtime
+  std::unique_ptr<dds::Writer<msg::LeaderBatchPubSubType>> batch_writer_;  // lockstep
+  msg::LeaderBatch batch_;                                                 // lockstep, being filled
+  lockstep::History<msg::LeaderBatch> history_;
   process::Counters counters_;
   long write_failures_ = 0;
   long long waiting_step_ = 0;

@@ -1,13 +1,15 @@
 // formation-monitor: hears the leader and every robot, computes the same metrics as
 // `formation sim` (shared code) and writes the run directory. Prints one progress line per
 // second unless --quiet, with the counters every process reports (the same numbers
-// summary.json sums at the end). lockstep: records every step once its commands (and plant
-// states) are in; realtime: samples the newest plant states, commands and leader state at the
-// control rate.
+// summary.json sums at the end). lockstep: records every step once the leader's batch and
+// every agent's record batch holding it are in; realtime: samples the newest plant states,
+// commands and leader state at the control rate.
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -41,7 +43,7 @@ class Monitor {
         n_(static_cast<int>(sc_.robot_count)),
         quiet_(quiet),
         // lockstep with perfect leader and plant links: each command carries the true plant
-        // output it was computed from, so the plant states need not be read.
+        // output it was computed from, and the record batches carry no plant states.
         from_commands_(node.lockstep() && scenario::agents_see_truth(sc_)),
         commands_(n_),
         plants_(n_) {
@@ -55,40 +57,68 @@ class Monitor {
       info_.input_names.push_back(plant_models_.back()->input_names());
       info_.state_names.push_back(plant_models_.back()->state_names());
     }
-    const dds::EndpointQos qos =
-        node.lockstep() ? node.lockstep_qos() : dds::realtime_qos(3.0 * sc_.dt_s, 0.5);
-    leader_reader_ = std::make_unique<dds::Reader<msg::LeaderStatePubSubType>>(
-        node.participant(), dds::leader_topic(), qos,
-        [this](const msg::LeaderState& m, const auto&) { store(leader_, m, dds::is_valid(m)); });
-    for (int i = 0; i < n_; ++i) {
-      const int input_dim = plant_models_[i]->input_dim();
-      const int state_dim = plant_models_[i]->state_dim();
-      command_readers_.push_back(std::make_unique<dds::Reader<msg::CommandPubSubType>>(
-          node.participant(), dds::command_topic(i), qos,
-          [this, i, input_dim](const msg::Command& m, const auto&) {
-            store(commands_[i], m, dds::is_valid(m, input_dim));
-          }));
-      if (!from_commands_) {
-        plant_readers_.push_back(std::make_unique<dds::Reader<msg::PlantStatePubSubType>>(
-            node.participant(), dds::plant_state_topic(i), qos,
-            [this, i, state_dim](const msg::PlantState& m, const auto&) {
-              store(plants_[i], m, dds::is_valid(m, state_dim));
-            }));
-      }
-    }
     if (node.lockstep()) {
-      std::vector<std::string> owners = {"leader"};
-      for (int i = 0; i < n_; ++i) {
-        owners.push_back("agent" + std::to_string(i));
-        if (!from_commands_) owners.push_back("plant" + std::to_string(i));
-      }
-      channel_ = std::make_unique<process::ResendChannel>(node, owners);
+      make_lockstep_readers();
+    } else {
+      make_realtime_readers();
     }
   }
 
   int run();
 
  private:
+  /// Lockstep: the leader's batches and every agent's record batches, unpacked into the
+  /// mailboxes by step.
+  void make_lockstep_readers() {
+    const dds::EndpointQos qos = node_.lockstep_qos();
+    leader_batch_reader_ = std::make_unique<dds::Reader<msg::LeaderBatchPubSubType>>(
+        node_.participant(), dds::leader_batch_topic(), qos,
+        [this](const msg::LeaderBatch& b, const auto&) {
+          for (const msg::LeaderState& m : b.states()) store(leader_, m, dds::is_valid(m));
+        });
+    std::vector<std::string> owners = {"leader"};
+    for (int i = 0; i < n_; ++i) {
+      const int input_dim = plant_models_[i]->input_dim();
+      const int state_dim = plant_models_[i]->state_dim();
+      record_readers_.push_back(std::make_unique<dds::Reader<msg::RecordBatchPubSubType>>(
+          node_.participant(), dds::record_topic(i), qos,
+          [this, i, input_dim, state_dim](const msg::RecordBatch& b, const auto&) {
+            {
+              std::lock_guard<std::mutex> lock(node_.mutex());
+              first_record_s_.emplace(b.step(), steady_now_s());  // kept if there already
+            }
+            for (const msg::Command& m : b.commands())
+              store(commands_[i], m, dds::is_valid(m, input_dim));
+            for (const msg::PlantState& m : b.plants())
+              store(plants_[i], m, dds::is_valid(m, state_dim));
+          }));
+      owners.push_back("agent" + std::to_string(i));
+    }
+    channel_ = std::make_unique<process::ResendChannel>(node_, owners);
+  }
+
+  /// Realtime: the newest leader state, command and plant state of every robot.
+  void make_realtime_readers() {
+    const dds::EndpointQos qos = dds::realtime_qos(3.0 * sc_.dt_s, 0.5);
+    leader_reader_ = std::make_unique<dds::Reader<msg::LeaderStatePubSubType>>(
+        node_.participant(), dds::leader_topic(), qos,
+        [this](const msg::LeaderState& m, const auto&) { store(leader_, m, dds::is_valid(m)); });
+    for (int i = 0; i < n_; ++i) {
+      const int input_dim = plant_models_[i]->input_dim();
+      const int state_dim = plant_models_[i]->state_dim();
+      command_readers_.push_back(std::make_unique<dds::Reader<msg::CommandPubSubType>>(
+          node_.participant(), dds::command_topic(i), qos,
+          [this, i, input_dim](const msg::Command& m, const auto&) {
+            store(commands_[i], m, dds::is_valid(m, input_dim));
+          }));
+      plant_readers_.push_back(std::make_unique<dds::Reader<msg::PlantStatePubSubType>>(
+          node_.participant(), dds::plant_state_topic(i), qos,
+          [this, i, state_dim](const msg::PlantState& m, const auto&) {
+            store(plants_[i], m, dds::is_valid(m, state_dim));
+          }));
+    }
+  }
+
   /// Lockstep: every sample of a step is recorded as is (like `formation sim`); realtime: the
   /// newest valid one.
   template <class Msg>
@@ -112,27 +142,26 @@ class Monitor {
   }
 
   bool await_start() {
-    auto matched = [&] {
-      if (leader_reader_->matched() < 1) return false;
-      for (const auto& r : command_readers_) {
-        if (r->matched() < 1) return false;
-      }
-      for (const auto& r : plant_readers_) {
-        if (r->matched() < 1) return false;
-      }
-      return true;
+    // The topics whose writer is not matched yet (the first one only, if first_only).
+    auto unmatched = [&](bool first_only) {
+      std::vector<std::string> topics;
+      auto check = [&](const auto& reader) {
+        if (reader && reader->matched() < 1 && !(first_only && !topics.empty()))
+          topics.push_back(reader->topic());
+      };
+      check(leader_reader_);
+      check(leader_batch_reader_);
+      for (const auto& r : command_readers_) check(r);
+      for (const auto& r : plant_readers_) check(r);
+      for (const auto& r : record_readers_) check(r);
+      return topics;
     };
     auto missing = [&] {
       std::string s = "missing writers:";
-      if (leader_reader_->matched() < 1) s += " formation/leader";
-      for (int i = 0; i < n_; ++i) {
-        if (command_readers_[i]->matched() < 1) s += " " + dds::command_topic(i);
-        if (!from_commands_ && plant_readers_[i]->matched() < 1)
-          s += " " + dds::plant_state_topic(i);
-      }
+      for (const std::string& t : unmatched(false)) s += " " + t;
       return s;
     };
-    return node_.await_start(matched, missing);
+    return node_.await_start([&] { return unmatched(true).empty(); }, missing);
   }
 
   /// Lockstep: fills rec_ with step k once every input of it is in. False: timed out/stopped.
@@ -143,8 +172,10 @@ class Monitor {
           for (const auto& c : commands_) {
             if (!c.has(k)) return false;
           }
-          for (std::size_t i = 0; i < plant_readers_.size(); ++i) {
-            if (!plants_[i].has(k)) return false;
+          if (!from_commands_) {
+            for (const auto& p : plants_) {
+              if (!p.has(k)) return false;
+            }
           }
           return true;
         },
@@ -153,8 +184,11 @@ class Monitor {
     std::lock_guard<std::mutex> lock(node_.mutex());
     rec_.leader = dds::from_msg(leader_.take(k));
     progress_resent_ = false;
+    first_record_s_.erase(first_record_s_.begin(), first_record_s_.lower_bound(k));
+    step_done_s_ = 0.0;
     for (int i = 0; i < n_; ++i) {
       const msg::Command c = commands_[i].take(k);
+      step_done_s_ = std::max(step_done_s_, c.send_time_s());
       RobotRecord& r = rec_.robots[i];
       // The truth: the plant's own state and the desired state from the leader's.
       if (from_commands_) {
@@ -170,7 +204,9 @@ class Monitor {
   }
 
   /// Every kRequestAfterS of waiting for step k: answer the leader's requests for progress, ask
-  /// for the missing inputs of step k, and every kResendAfterS re-send the last progress.
+  /// for the missing batches holding step k, and every kResendAfterS re-send the last progress.
+  /// A batch is asked for only once some agent's record batch of the same steps has been in for
+  /// the request delay: before that, nobody has finished those steps and nothing is lost.
   void on_wait(long long k) {
     (void)channel_->take();  // nobody asks the monitor for anything
     if (!progress_resent_ && last_report_ >= 0) {
@@ -179,19 +215,21 @@ class Monitor {
       progress_resent_ = true;
       ++counters_.served;
     }
-    std::vector<std::pair<std::string, std::string>> missing;  // (owner, topic)
+    std::vector<process::Wanted> missing;
+    const long long b = lockstep::batch_start(k);
     {
       std::lock_guard<std::mutex> lock(node_.mutex());
-      if (!leader_.has(k)) missing.emplace_back("leader", dds::leader_topic());
-      for (int i = 0; i < n_; ++i) {
-        if (!commands_[i].has(k))
-          missing.emplace_back("agent" + std::to_string(i), dds::command_topic(i));
-        if (!from_commands_ && !plants_[i].has(k)) {
-          missing.emplace_back("plant" + std::to_string(i), dds::plant_state_topic(i));
+      auto seen = first_record_s_.find(b);
+      if (seen != first_record_s_.end() &&
+          steady_now_s() - seen->second >= node_.request_delay_s(lockstep::kRequestAfterS)) {
+        if (!leader_.has(k)) missing.push_back({"leader", dds::leader_batch_topic(), b});
+        for (int i = 0; i < n_; ++i) {
+          if (!commands_[i].has(k) || (!from_commands_ && !plants_[i].has(k)))
+            missing.push_back({"agent" + std::to_string(i), dds::record_topic(i), b});
         }
       }
     }
-    for (const auto& [owner, topic] : missing) channel_->request(owner, topic, k);
+    for (const process::Wanted& w : missing) channel_->request(w);
     counters_.requests = channel_->asked();
     if (ticker_.tick(k, static_cast<int>(lockstep::kResendAfterS / lockstep::kRequestAfterS)) &&
         last_report_ >= 0) {
@@ -291,9 +329,13 @@ class Monitor {
   dds::Mailbox<msg::LeaderState> leader_;
   std::vector<dds::Mailbox<msg::Command>> commands_;
   std::vector<dds::Mailbox<msg::PlantState>> plants_;
-  std::unique_ptr<dds::Reader<msg::LeaderStatePubSubType>> leader_reader_;
-  std::vector<std::unique_ptr<dds::Reader<msg::CommandPubSubType>>> command_readers_;
-  std::vector<std::unique_ptr<dds::Reader<msg::PlantStatePubSubType>>> plant_readers_;
+  std::unique_ptr<dds::Reader<msg::LeaderStatePubSubType>> leader_reader_;              // realtime
+  std::vector<std::unique_ptr<dds::Reader<msg::CommandPubSubType>>> command_readers_;   // realtime
+  std::vector<std::unique_ptr<dds::Reader<msg::PlantStatePubSubType>>> plant_readers_;  // realtime
+  std::unique_ptr<dds::Reader<msg::LeaderBatchPubSubType>> leader_batch_reader_;        // lockstep
+  std::vector<std::unique_ptr<dds::Reader<msg::RecordBatchPubSubType>>> record_readers_;
+  std::map<long long, double> first_record_s_;  // lockstep: batch start -> first record's arrival
+  double step_done_s_ = 0.0;  // lockstep: when the last command of the step was written
   StepRecord rec_;
   process::Counters counters_;
   long invalid_ = 0;
@@ -338,8 +380,10 @@ int Monitor::run() {
                       node_.options().step_timeout_s);
         return kExitTimeout;
       }
-      // The wall time of step k after step k - 1 (step 0 waits for the start: not a step).
-      const double now = steady_now_s();
+      // The wall time of step k after step k - 1 (step 0 waits for the start: not a step): from
+      // when the last command of each step was written (the steady clock of one host; the
+      // monitor receives the steps in batches).
+      const double now = step_done_s_;
       if (k > 0 && now - last_step_s > max_step_wall_s_) {
         max_step_wall_s_ = now - last_step_s;
         slowest_step_ = k;
@@ -402,7 +446,8 @@ void Monitor::finish(double wall) {
         total.deadline_misses, total.halted_steps, total.link_dropped, total.resends, total.served);
     std::fflush(stdout);
   }
-  long requested_deadline_missed = leader_reader_->status().deadline_missed.load();
+  long requested_deadline_missed =
+      leader_reader_ ? leader_reader_->status().deadline_missed.load() : 0;
   for (const auto& r : command_readers_)
     requested_deadline_missed += r->status().deadline_missed.load();
   for (const auto& r : plant_readers_)

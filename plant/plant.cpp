@@ -52,8 +52,9 @@ class PlantIo {
   }
 
   bool await_start() {
-    // Agent i reads the state, and the monitor too unless (lockstep) the agents see the truth.
-    const int readers = node.lockstep() && scenario::agents_see_truth(sc) ? 1 : 2;
+    // Agent i reads the state; in realtime the monitor too (in lockstep it records the states
+    // from agent i's record batches).
+    const int readers = node.lockstep() ? 1 : 2;
     return node.await_start(
         [&] { return writer->matched() >= readers && reader->matched() >= 1; },
         [&] {

@@ -20,6 +20,18 @@ static_assert(kResendHistory >= static_cast<std::size_t>(kLeaderWindow + kProgre
               "the re-send history must cover the furthest a reader can lag behind a writer");
 static_assert(kProgressEvery <= kLeaderWindow,
               "the leader would stall between two progress reports");
+/// Off the per-step critical path, samples travel in batches of kBatchSteps consecutive steps
+/// (the bound of the sequences in idl/formation.idl LeaderBatch and RecordBatch): the leader's
+/// states to the agents and the monitor (the leader runs ahead), and each agent's record of its
+/// steps to the monitor (the monitor may lag). Batch b covers steps b kBatchSteps ..
+/// (b + 1) kBatchSteps - 1 (the last one ends at the last step).
+inline constexpr long long kBatchSteps = 16;
+/// The first step of the batch holding step k.
+inline constexpr long long batch_start(long long k) { return k - k % kBatchSteps; }
+/// The monitor, waiting for step m, has reported at least m - kProgressEvery; the agents' batch
+/// of m ends at most kBatchSteps - 1 later, and the leader must be free to publish that far.
+static_assert(kBatchSteps + kProgressEvery <= kLeaderWindow + 1,
+              "a batch the monitor waits for would need leader states the window holds back");
 /// Recovery of a sample the middleware lost (docs/lockstep-protocol.md "Recovery"):
 ///  - a process whose inputs for a step are kRequestAfterS late (longer in a slow run, below)
 ///    asks their writers for exactly those samples (a request on formation/resend/<writer>),
@@ -52,13 +64,21 @@ inline double heartbeat_period_s(int robots) {
 static_assert(kResendAfterS >= 10 * kRequestAfterS,
               "the blanket re-send is the fallback, not the rule");
 
-/// The last kResendHistory outputs of one topic, oldest first.
+/// Batches kept for re-sending: as many steps as kResendHistory, and one batch more than the
+/// furthest lag.
+inline constexpr std::size_t kResendBatches = kResendHistory / kBatchSteps;
+static_assert(kResendBatches * kBatchSteps >=
+                  static_cast<std::size_t>(kLeaderWindow + kProgressEvery + kBatchSteps),
+              "the batch history must cover the furthest a reader can lag behind a writer");
+
+/// The last `capacity` outputs of one topic (samples or batches), oldest first.
 template <class Msg>
 class History {
  public:
+  explicit History(std::size_t capacity = kResendHistory) : capacity_(capacity) {}
   void add(const Msg& m) {
     items_.push_back(m);
-    if (items_.size() > kResendHistory) items_.pop_front();
+    if (items_.size() > capacity_) items_.pop_front();
   }
   /// Writes every kept sample for which keep(m) holds; returns how many were written.
   template <class Writer, class Keep>
@@ -74,7 +94,7 @@ class History {
     return resend(writer, [](const Msg&) { return true; });
   }
   std::size_t size() const { return items_.size(); }
-  /// The kept sample of step k, or null.
+  /// The kept sample of step k (a batch: whose first step is k), or null.
   Msg* find(long long k) {
     for (Msg& m : items_) {
       if (static_cast<long long>(m.step()) == k) return &m;
@@ -83,6 +103,7 @@ class History {
   }
 
  private:
+  std::size_t capacity_;
   std::deque<Msg> items_;
 };
 

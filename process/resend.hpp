@@ -38,6 +38,14 @@ class WaitTicker {
   int calls_ = 0;
 };
 
+/// One input a process waits for: the sample (or batch, by its first step) `step` of `topic`,
+/// written by process `owner`.
+struct Wanted {
+  std::string owner;
+  std::string topic;
+  long long step;
+};
+
 class ResendChannel {
  public:
   /// Reads the requests for this process's outputs; writes requests to `owners` (the processes
@@ -74,6 +82,7 @@ class ResendChannel {
     it->second->write(c);
     ++asked_;
   }
+  void request(const Wanted& w) { request(w.owner, w.topic, w.step); }
 
   /// The requests received since the last call.
   std::vector<ResendRequest> take() {
