@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -65,6 +66,14 @@ int id_offset(const std::string& name) {
 /// talk to every process; plant i to agent i; agent i to plant i and to the agents it reads
 /// (in-neighbours) or that read it (out-neighbours). A ring of 100 robots then has about 800
 /// announcing pairs instead of 20 000.
+/// Sets the value of `--name` in a child's arguments (which must hold it).
+void set_arg(std::vector<std::string>& args, const std::string& name, int value) {
+  auto it = std::find(args.begin(), args.end(), name);
+  if (it == args.end() || std::next(it) == args.end())
+    throw std::logic_error("no " + name + " in the child's arguments");
+  *std::next(it) = std::to_string(value);
+}
+
 std::vector<int> discovery_offsets(const std::string& name, const scenario::Scenario& sc) {
   const int n = static_cast<int>(sc.robot_count);
   std::vector<int> out{0, 1, 2};
@@ -188,8 +197,15 @@ int run_distributed(const RunOptions& o) {
                  "multicast on the interface)\n");
     return kExitBadInput;
   }
-  const int domain = o.domain >= 0 ? o.domain : dds::random_domain_id(2 * n + 3);
-  const int participants = 2 * n + 3;  // the processes and the launcher
+  // A restarted process gets a participant id of its own, one past the block's processes:
+  // its ports are then new to everybody. With its predecessor's id it would reuse the dead
+  // process's shared-memory port, and a peer that had that port open keeps pushing into the
+  // unlinked old one (Fast DDS 2.9.1 SharedMemTransport::find_port caches an opened port until a
+  // push throws): the restarted agent never heard the leader again (seen once in a suite run).
+  const int restarts = static_cast<int>(std::count_if(
+      sc.faults.begin(), sc.faults.end(), [](const auto& f) { return f.action == "restart"; }));
+  const int participants = 2 * n + 3 + restarts;  // the processes, the launcher, the restarts
+  const int domain = o.domain >= 0 ? o.domain : dds::random_domain_id(participants);
   const std::string run_id = make_run_id();
   // shm and udp: a block of participant ids of its own on the domain (dds/ids.hpp).
   const bool server = o.transport != "lan" && (o.discovery == "server" ||
@@ -313,6 +329,7 @@ int run_distributed(const RunOptions& o) {
     if (!f.action.empty()) schedule.push_back({f.at_s, f.action, f.process});
   }
   std::vector<double> restart_starts;  // times at which to repeat the start command
+  int next_restart_id = ids ? ids->first + 2 * n + 3 : -1;
   double start_steady_s = 0.0;
   enum class Phase { kStarting, kRunning, kStopping };
   Phase phase = Phase::kStarting;
@@ -437,6 +454,8 @@ int run_distributed(const RunOptions& o) {
         Child* c = supervisor.find(ev.process);
         if (c == nullptr) continue;
         const bool restart = ev.action == "restart";
+        if (restart && next_restart_id >= 0)
+          set_arg(c->args, "--participant-id", next_restart_id++);
         supervisor.kill_child(*c, restart);
         if (restart) {
           // The start command is transient-local, but a late joiner has been seen to miss it:

@@ -187,9 +187,9 @@ void Supervisor::kill_child(Child& c, bool restart) {
   }
   if (!restart) return;
   c.killed_on_purpose = false;
-  // The killed process left its shared-memory port files behind (locked by a dead owner);
-  // clear them before the new process opens ports of the same domain.
-  clean_shared_memory();
+  // The caller gives the new process a participant id of its own (launcher/run.cpp), so it
+  // opens new ports: the dead process's port files stay untouched (peers may still push into
+  // them) until the run's clean-up at the end.
   spawn(c);
 }
 

@@ -43,8 +43,8 @@ class Supervisor {
   bool all_exited() const;
   /// Signals every live child.
   void signal_all(int sig);
-  /// SIGKILLs a child (marked as on purpose) and, with restart, starts it again after clearing
-  /// the shared-memory port files its death left locked.
+  /// SIGKILLs a child (marked as on purpose) and, with restart, reaps it and starts it again
+  /// with its (possibly changed) arguments.
   void kill_child(Child& c, bool restart);
   Child* find(const std::string& name);
   std::vector<Child>& children() { return children_; }

@@ -288,7 +288,12 @@ bool Node::await_start(const std::function<bool()>& matched,
     }
     seen = events.wait_change(seen, std::chrono::steady_clock::now() + kMatchWaitSlice);
   }
-  spdlog::info("all expected peers matched after {:.3f} s", steady_now_s() - t0);
+  if (options_.participant_id >= 0) {
+    spdlog::info("all expected peers matched after {:.3f} s (participant id {})",
+                 steady_now_s() - t0, options_.participant_id);
+  } else {
+    spdlog::info("all expected peers matched after {:.3f} s", steady_now_s() - t0);
+  }
   report(StatusState::kReady, 0);
   const double remaining = options_.match_timeout_s - (steady_now_s() - t0);
   if (!wait_until([this] { return started_; }, std::max(remaining, 1.0))) {

@@ -237,6 +237,15 @@ TEST(FormationRun, KilledAndRestartedAgentIsSurvivedAndReported) {
   EXPECT_LT(s["recovery_time_s"].get<double>(),
             18.0);  // measured 5.3-10.7 s (restart, rejoin, converge)
   EXPECT_LT(s["final_formation_error"].get<double>(), 0.05);
+  // The restarted agent has a participant id (and so ports) of its own: with its
+  // predecessor's, a peer could keep pushing into the dead process's shared-memory port.
+  std::vector<int> ids;
+  const std::string log = read_file(dir + "/pf/logs/agent2.log");
+  const std::string tag = "(participant id ";
+  for (auto at = log.find(tag); at != std::string::npos; at = log.find(tag, at + 1))
+    ids.push_back(std::atoi(log.c_str() + at + tag.size()));
+  ASSERT_EQ(ids.size(), 2u) << log;
+  EXPECT_NE(ids[0], ids[1]) << log;
   fs::remove_all(dir);
 }
 
