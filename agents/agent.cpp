@@ -41,7 +41,7 @@ AgentIo::AgentIo(process::Node& n) : node(n), sc(n.scenario()), id(n.options().i
   const int state_dim = plant_model->state_dim();
   if (node.lockstep()) {
     leader_batch_reader = std::make_unique<dds::Reader<msg::LeaderBatchPubSubType>>(
-        node.participant(), dds::leader_batch_topic(), qos,
+        node.participant(), dds::leader_batch_topic(), node.lockstep_batch_qos(),
         [this](const msg::LeaderBatch& b, const auto&) {
           for (const msg::LeaderState& s : b.states()) store(leader, s, dds::is_valid(s), -1);
         });
@@ -68,7 +68,7 @@ AgentIo::AgentIo(process::Node& n) : node(n), sc(n.scenario()), id(n.options().i
       node.participant(), dds::command_topic(id), qos);
   if (node.lockstep()) {
     record_writer = std::make_unique<dds::Writer<msg::RecordBatchPubSubType>>(
-        node.participant(), dds::record_topic(id), qos);
+        node.participant(), dds::record_topic(id), node.lockstep_batch_qos());
   }
 }
 

@@ -246,6 +246,12 @@ class BareProcess {
     return formation::dds::lockstep_qos(
         1, formation::process::lockstep::heartbeat_period_s(options_.robots));
   }
+  /// ... for batches, as the processes' (process/node.hpp lockstep_batch_qos).
+  formation::dds::EndpointQos batch_qos() const {
+    formation::dds::EndpointQos q = qos();
+    q.allocated_samples = 4;
+    return q;
+  }
   std::mutex& mutex() { return mutex_; }
   bool stopping() const { return stop_.load() || g_signal != 0; }
 
@@ -388,7 +394,7 @@ class BareLeader : public BareProcess {
 
   int run() override {
     Writer<msg::LeaderBatchPubSubType> writer(participant(), formation::dds::leader_batch_topic(),
-                                              qos());
+                                              batch_qos());
     const long long batch = options().batch;
     History<msg::LeaderBatchPubSubType> history(
         writer, static_cast<std::size_t>((kLeaderWindow + kProgressEvery) / batch + 1));
@@ -519,7 +525,7 @@ class BareAgent : public BareProcess {
     std::vector<StepBox<msg::AgentState>> neighbour_box(neighbours.size());
 
     Reader<msg::LeaderBatchPubSubType> leader_reader(
-        participant(), topics::leader_batch_topic(), qos,
+        participant(), topics::leader_batch_topic(), batch_qos(),
         [&](const msg::LeaderBatch& b, const fdds::SampleInfo&) {
           {
             std::lock_guard<std::mutex> lock(mutex());
@@ -543,7 +549,8 @@ class BareAgent : public BareProcess {
     Writer<msg::AgentStatePubSubType> state_writer(participant(), topics::agent_state_topic(id),
                                                    qos);
     Writer<msg::CommandPubSubType> command_writer(participant(), topics::command_topic(id), qos);
-    Writer<msg::RecordBatchPubSubType> record_writer(participant(), topics::record_topic(id), qos);
+    Writer<msg::RecordBatchPubSubType> record_writer(participant(), topics::record_topic(id),
+                                                     batch_qos());
     History<msg::AgentStatePubSubType> states(state_writer);
     History<msg::CommandPubSubType> commands(command_writer);
     const long long batch = options().batch;
@@ -689,7 +696,7 @@ class BareMonitor : public BareProcess {
     std::vector<StepBox<msg::Command>> command_box(static_cast<std::size_t>(n));
     long long used_through = -1;
     Reader<msg::LeaderBatchPubSubType> leader_reader(
-        participant(), topics::leader_batch_topic(), qos,
+        participant(), topics::leader_batch_topic(), batch_qos(),
         [&](const msg::LeaderBatch& b, const fdds::SampleInfo&) {
           {
             std::lock_guard<std::mutex> lock(mutex());
@@ -702,7 +709,7 @@ class BareMonitor : public BareProcess {
     std::vector<std::unique_ptr<Reader<msg::RecordBatchPubSubType>>> command_readers;
     for (int i = 0; i < n; ++i) {
       command_readers.push_back(std::make_unique<Reader<msg::RecordBatchPubSubType>>(
-          participant(), topics::record_topic(i), qos,
+          participant(), topics::record_topic(i), batch_qos(),
           [&, i](const msg::RecordBatch& b, const fdds::SampleInfo&) {
             {
               std::lock_guard<std::mutex> lock(mutex());

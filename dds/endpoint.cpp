@@ -43,7 +43,7 @@ void apply_common(Qos& qos, const EndpointQos& q) {
   qos.resource_limits().max_instances = q.max_instances;
   qos.resource_limits().max_samples_per_instance = per_instance;
   qos.resource_limits().max_samples = per_instance * q.max_instances;
-  qos.resource_limits().allocated_samples = 64;
+  qos.resource_limits().allocated_samples = q.allocated_samples;
   // Data-sharing delivery off, explicitly: Fast DDS 2.9.1's AUTO already leaves it off for
   // keyed types (all of ours), and a volatile data-sharing reader can lose samples written
   // before it attached. Every sample goes through the transport and its reliability.

@@ -38,6 +38,10 @@ struct EndpointQos {
   int max_instances = 1;            // keyed readers default to 10 in Fast DDS 2.9: set it
   double max_blocking_s = 30.0;     // reliable writers block this long on a full history
   double heartbeat_s = 0.1;         // reliable writers' heartbeat period
+  /// Samples (and payloads of the type's largest size) preallocated per endpoint; the history
+  /// grows beyond on demand. A 16-step batch is about 4 KB at most: 64 of them in each of the
+  /// monitor's N record readers took its PSS from 22 to 36 MiB at N = 50.
+  int allocated_samples = 64;
 };
 
 /// Lockstep data: reliable, keep all, volatile; heartbeat every heartbeat_s (the protocol's

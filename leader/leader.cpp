@@ -35,7 +35,7 @@ class Leader {
         history_(lockstep::kResendBatches) {
     if (node.lockstep()) {
       batch_writer_ = std::make_unique<dds::Writer<msg::LeaderBatchPubSubType>>(
-          node.participant(), dds::leader_batch_topic(), node.lockstep_qos());
+          node.participant(), dds::leader_batch_topic(), node.lockstep_batch_qos());
       channel_ = std::make_unique<process::ResendChannel>(node, std::vector<std::string>{});
     } else {
       writer_ = std::make_unique<dds::Writer<msg::LeaderStatePubSubType>>(

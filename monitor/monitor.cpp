@@ -70,7 +70,7 @@ class Monitor {
   /// Lockstep: the leader's batches and every agent's record batches, unpacked into the
   /// mailboxes by step.
   void make_lockstep_readers() {
-    const dds::EndpointQos qos = node_.lockstep_qos();
+    const dds::EndpointQos qos = node_.lockstep_batch_qos();
     leader_batch_reader_ = std::make_unique<dds::Reader<msg::LeaderBatchPubSubType>>(
         node_.participant(), dds::leader_batch_topic(), qos,
         [this](const msg::LeaderBatch& b, const auto&) {

@@ -259,6 +259,12 @@ dds::EndpointQos Node::lockstep_qos() const {
                            lockstep::heartbeat_period_s(static_cast<int>(scenario_.robot_count)));
 }
 
+dds::EndpointQos Node::lockstep_batch_qos() const {
+  dds::EndpointQos q = lockstep_qos();
+  q.allocated_samples = 4;
+  return q;
+}
+
 double Node::request_delay_s(double min_s) const {
   return std::clamp(lockstep::kRequestAfterWaits * mean_wait_s_, min_s,
                     std::max(min_s, lockstep::kRequestAfterMaxS));

@@ -93,6 +93,8 @@ class Node {
   bool lockstep() const { return mode_ == TimeMode::kLockstep; }
   /// Lockstep data QoS for this run (heartbeat period from lockstep::heartbeat_period_s).
   dds::EndpointQos lockstep_qos() const;
+  /// The lockstep QoS for batches (process/lockstep.hpp kBatchSteps): few in flight at once.
+  dds::EndpointQos lockstep_batch_qos() const;
   dds::Participant& participant() { return *participant_; }
 
   /// Publishes this process's status.
