@@ -17,9 +17,10 @@ default 20 s, at 100 Hz below N = 50 and 20 Hz from N = 50). Per run:
   neighbour_samples_per_s     summary neighbour_samples_received (agent_state samples the
                     agents took from their in-neighbours) / summary wall_time_s (the monitor's
                     time from start to the last step)
-  samples_per_s_pattern       (lockstep) every DDS sample of the pattern per step, 6 N + 1 on
-                    a ring of N >= 3 (leader -> N agents + monitor, N plant states to the agents,
-                    2 N agent states, N commands to the plants and N to the monitor), x steps/s
+  samples_per_s_pattern       (lockstep) every DDS sample of the pattern per step, 4 N + (2 N + 1)
+                    / 16 on a ring of N >= 3 (N plant states to the agents, 2 N agent states, N
+                    commands to the plants; per 16-step batch the leader's to N agents + the
+                    monitor and N agents' records to the monitor), x steps/s
 
 A run that fails (non-zero exit, timeout, e.g. N = 100 which does not start today) is a row with
 its exit code and error line, not the end of the script. Files in --out (default bench/out/):
@@ -67,10 +68,13 @@ def num(d: dict, key: str) -> float | None:
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
 
 
-def pattern_samples_per_step(n: int) -> int:
-    """DDS samples delivered per lockstep step (perfect leader and plant links: the monitor
-    reads the commands, not the plant states); the ring has min(2, N - 1) in-neighbours."""
-    return (n + 1) + n + n * min(2, n - 1) + 2 * n
+BATCH_STEPS = 16  # process/lockstep.hpp kBatchSteps
+
+
+def pattern_samples_per_step(n: int) -> float:
+    """DDS samples delivered per lockstep step; the ring has min(2, N - 1) in-neighbours. The
+    leader's states and the monitor's records travel in batches of BATCH_STEPS steps."""
+    return n + n * min(2, n - 1) + n + ((n + 1) + n) / BATCH_STEPS
 
 
 def formation_run(mode: str, n: int, args, domain: int, work: Path) -> dict:
@@ -164,7 +168,7 @@ def plot(rows: list[dict], out: Path) -> list[Path]:
          False),
         ("messages_per_s.png", "messages per second", "samples/s",
          [("lockstep: neighbour samples received / monitor wall", "lockstep_neighbour_samples_per_s", 1.0),
-          ("lockstep: all samples of the pattern, (6N+1) x steps/s", "samples_per_s_pattern", 1.0),
+          ("lockstep: all samples of the pattern, (4N + (2N+1)/16) x steps/s", "samples_per_s_pattern", 1.0),
           ("realtime: neighbour samples received / monitor wall", "realtime_neighbour_samples_per_s", 1.0)], True),
     ]
     written = []
@@ -268,7 +272,7 @@ def main() -> int:
     pngs = plot(rows, out)
     log(f"cost_curve: wrote {csv_path} and {', '.join(p.name for p in pngs)}")
     log("  messages/s = summary neighbour_samples_received / summary wall_time_s (monitor); "
-        "samples_per_s_pattern = (6 N + 1) x steps/s (ring, N >= 3)")
+        "samples_per_s_pattern = (4 N + (2 N + 1) / 16) x steps/s (ring, N >= 3)")
     if kept:
         log("  run directories kept: " + ", ".join(kept))
     if not kept:

@@ -40,7 +40,7 @@ struct EndpointQos {
   double heartbeat_s = 0.1;         // reliable writers' heartbeat period
   /// Samples (and payloads of the type's largest size) preallocated per endpoint; the history
   /// grows beyond on demand. A 16-step batch is about 4 KB at most: 64 of them in each of the
-  /// monitor's N record readers took its PSS from 22 to 36 MiB at N = 50.
+  /// monitor's N record readers took its PSS from 22 to 35 MiB at N = 50.
   int allocated_samples = 64;
 };
 
