@@ -127,7 +127,7 @@ class LockstepAgent {
     // With a faulty leader or plant link the command's output fields are what the link
     // delivered; the monitor records the truth.
     if (record_plants_) batch_.plants().push_back(pm);
-    if ((k + 1) % lockstep::kBatchSteps == 0 || k == sc_.steps()) {
+    if (lockstep::batch_ends(k, sc_.steps())) {
       io_.record_writer->write(batch_);
       records_.add(batch_);
     }

@@ -664,7 +664,7 @@ class BareAgent : public BareProcess {
         rb.commands().clear();
       }
       rb.commands().push_back(cm);
-      if ((k + 1) % batch == 0 || k == steps) {
+      if ((k + 1) % batch == 0 || k == steps) {  // --batch may differ from kBatchSteps
         if (!records.publish(rb)) return kExitFailure;
       }
     }

@@ -111,7 +111,7 @@ class Leader {
       batch_.states().clear();
     }
     batch_.states().push_back(m);
-    if ((k + 1) % lockstep::kBatchSteps == 0 || k == sc_.steps()) {
+    if (lockstep::batch_ends(k, sc_.steps())) {
       for (auto& s : batch_.states()) s.send_time_s(process::steady_now_s());
       if (!batch_writer_->write(batch_)) ++write_failures_;
       history_.add(batch_);

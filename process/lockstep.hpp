@@ -28,6 +28,10 @@ static_assert(kProgressEvery <= kLeaderWindow,
 inline constexpr long long kBatchSteps = 16;
 /// The first step of the batch holding step k.
 inline constexpr long long batch_start(long long k) { return k - k % kBatchSteps; }
+/// True if step k ends its batch in a run whose last step is `last`.
+inline constexpr bool batch_ends(long long k, long long last) {
+  return (k + 1) % kBatchSteps == 0 || k == last;
+}
 /// The monitor, waiting for step m, has reported at least m - kProgressEvery; the agents' batch
 /// of m ends at most kBatchSteps - 1 later, and the leader must be free to publish that far.
 static_assert(kBatchSteps + kProgressEvery <= kLeaderWindow + 1,
