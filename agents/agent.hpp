@@ -75,7 +75,7 @@ class AgentIo {
 
 /// Lockstep: step k waits for every input of step k; the same AgentRuntime as `formation sim`
 /// decides what the links deliver. Returns the process exit code.
-int run_lockstep(AgentIo& io, long long lose_state_at);
+int run_lockstep(AgentIo& io);
 /// Realtime: the newest inputs at the control rate, with the scenario's stale-neighbour policy.
 int run_realtime(AgentIo& io);
 

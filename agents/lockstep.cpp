@@ -26,7 +26,7 @@ namespace {
 
 class LockstepAgent {
  public:
-  LockstepAgent(AgentIo& io, long long lose_state_at)
+  explicit LockstepAgent(AgentIo& io)
       : io_(io),
         node_(io.node),
         sc_(io.sc),
@@ -37,8 +37,7 @@ class LockstepAgent {
         shares_(io.neighbours.size()),
         record_plants_(!scenario::agents_see_truth(sc_)),
         records_(lockstep::kResendBatches),
-        channel_(io.node, owners(io)),
-        lose_state_at_(lose_state_at) {}
+        channel_(io.node, owners(io)) {}
 
   int run() {
     const long steps = sc_.steps();
@@ -82,12 +81,8 @@ class LockstepAgent {
     msg::AgentState sm = dds::to_msg(shared, io_.id, k, t);
     sm.sample_time_s(pm.sample_time_s());
     sm.send_time_s(steady_now_s());
-    if (k == lose_state_at_) {
-      spdlog::warn("step {}: --test-lose-state: state {} not written (a lost sample)", k, k);
-    } else {
-      io_.state_writer->write(sm);
-    }
-    states_.add(sm);  // the "lost" state too: a re-send must recover it
+    io_.state_writer->write(sm);
+    states_.add(sm);
     waiting_for_neighbours_ = true;
 
     if (!wait([&] {
@@ -271,13 +266,10 @@ class LockstepAgent {
   bool waiting_for_neighbours_ = false;  // step part 2: this agent's state of waiting_step_ is out
   process::ResendChannel channel_;
   process::WaitTicker ticker_;
-  const long long lose_state_at_;
 };
 
 }  // namespace
 
-int run_lockstep(AgentIo& io, long long lose_state_at) {
-  return LockstepAgent(io, lose_state_at).run();
-}
+int run_lockstep(AgentIo& io) { return LockstepAgent(io).run(); }
 
 }  // namespace formation::agent

@@ -3,7 +3,6 @@
 #include "agents/agent.hpp"
 
 int main(int argc, char** argv) {
-  long long lose_state_at = -1;
   return formation::process::node_main(
       argc, argv, "formation-agent: one robot's controller in a Formation run", "agent", true,
       [&](const formation::process::NodeOptions& options) {
@@ -14,13 +13,7 @@ int main(int argc, char** argv) {
           return node.stop_requested() ? formation::process::kExitOk
                                        : formation::process::kExitTimeout;
         }
-        return node.lockstep() ? formation::agent::run_lockstep(io, lose_state_at)
+        return node.lockstep() ? formation::agent::run_lockstep(io)
                                : formation::agent::run_realtime(io);
-      },
-      [&](CLI::App& app) {
-        app.add_option(
-            "--test-lose-state", lose_state_at,
-            "Test only (lockstep): do not write this step's agent_state once, as if the transport "
-            "had lost it, to exercise the re-send");
       });
 }

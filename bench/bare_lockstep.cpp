@@ -104,6 +104,7 @@ struct Options {
   std::string run_id;              // the run's partition: never matches another run on the domain
   std::string discovery = "auto";  // as formation run: simple | server | auto
   long long batch = formation::process::lockstep::kBatchSteps;  // steps per leader/record batch
+  std::string delivery = "best-effort";  // lockstep data, as formation run --delivery
 };
 
 /// Participant ids as `formation run` gives them (0 ... 2 N + 2 on the bench domain, which
@@ -243,8 +244,10 @@ class BareProcess {
   const Options& options() const { return options_; }
   /// The project's lockstep QoS at this N (the same heartbeat period as the processes).
   formation::dds::EndpointQos qos() const {
-    return formation::dds::lockstep_qos(
+    formation::dds::EndpointQos q = formation::dds::lockstep_qos(
         1, formation::process::lockstep::heartbeat_period_s(options_.robots));
+    q.reliable = options_.delivery == "reliable";
+    return q;
   }
   /// ... for batches, as the processes' (process/node.hpp lockstep_batch_qos).
   formation::dds::EndpointQos batch_qos() const {
@@ -691,7 +694,6 @@ class BareMonitor : public BareProcess {
     namespace topics = formation::dds;
     const double t_process = steady_now_s();
     const int n = options().robots;
-    const auto qos = this->qos();
     StepBox<msg::LeaderState> leader_box;
     std::vector<StepBox<msg::Command>> command_box(static_cast<std::size_t>(n));
     long long used_through = -1;
@@ -897,6 +899,9 @@ int main(int argc, char** argv) {
                      std::to_string(formation::process::lockstep::kBatchSteps) +
                      ", as formation run; 1: a sample per step)")
       ->check(CLI::Range(1LL, formation::process::lockstep::kBatchSteps));
+  app.add_option("--delivery", o.delivery,
+                 "Lockstep data: best-effort (default, as formation run) | reliable")
+      ->check(CLI::IsMember({"best-effort", "reliable"}));
   app.add_option("--discovery", o.discovery,
                  "simple | server (through the --role server process) | auto (server from " +
                      std::to_string(formation::cli::kServerFromRobots) +

@@ -11,7 +11,8 @@ Only its own children are ever signalled, by PID. Stdlib only; importable:
     result = run_bare(robots=4, steps=3000, domain=117)
 
 Command line: /usr/bin/python3 bench/bare_lockstep.py [--robots 4] [--steps 3000] [--repeats 1]
-    [--transport shm|udp] [--domain D] [--timeout 120] [--json FILE]
+    [--transport shm|udp] [--delivery best-effort|reliable] [--batch K] [--domain D]
+    [--timeout 120] [--json FILE]
 prints one JSON line per run.
 """
 
@@ -148,7 +149,8 @@ def _describe(code: int | None) -> str:
 
 def run_bare(robots: int, steps: int = 3000, domain: int | None = None, transport: str = "shm",
              timeout_s: float = 120.0, process_timeout_s: float | None = None,
-             keep_logs: bool = False, batch: int | None = None) -> dict:
+             keep_logs: bool = False, batch: int | None = None,
+             delivery: str = "best-effort") -> dict:
     """One bare run. Returns the monitor's JSON fields plus cpu_s, command_wall_s, domain,
     resend_lines, abort_lines, teardown_failures (processes that failed after the monitor had
     printed its result, e.g. Fast DDS 2.9.1 aborting at teardown: the numbers stand; their logs
@@ -166,6 +168,7 @@ def run_bare(robots: int, steps: int = 3000, domain: int | None = None, transpor
               "--run-id", f"bare-{os.getpid()}-{domain}-{int(time.time())}"]
     if batch is not None:
         common += ["--batch", str(batch)]
+    common += ["--delivery", delivery]
     roles = [("leader", None)] + [(r, i) for i in range(robots) for r in ("plant", "agent")] + [("monitor", None)]
     if robots >= SERVER_FROM_ROBOTS:  # the discovery server process first, as the launcher's
         roles.insert(0, ("server", None))
@@ -287,6 +290,8 @@ def main() -> int:
     ap.add_argument("--keep-logs", action="store_true")
     ap.add_argument("--batch", type=int, help="steps per leader and record batch (default: the "
                     "project's, process/lockstep.hpp kBatchSteps; 1: one sample per step)")
+    ap.add_argument("--delivery", choices=("best-effort", "reliable"), default="best-effort",
+                    help="lockstep data QoS, as formation run --delivery (default best-effort)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as a JSON list")
     args = ap.parse_args()
     if args.robots < 1 or args.steps < 1 or args.repeats < 1:
@@ -299,7 +304,7 @@ def main() -> int:
         domain = DOMAIN_RANGE[(first - DOMAIN_RANGE.start + rep) % len(DOMAIN_RANGE)]
         try:
             r = run_bare(args.robots, args.steps, domain, args.transport, args.timeout, keep_logs=args.keep_logs,
-                         batch=args.batch)
+                         batch=args.batch, delivery=args.delivery)
         except BareFailed as e:
             print(str(e), file=sys.stderr, flush=True)
             failures += 1

@@ -26,6 +26,7 @@ domain with the test suite (150-160, 201-202).
 
 Usage: /usr/bin/python3 bench/bench_run.py [--robots 4,10,20,50,100] [--repeats 1] [--steps 3000]
            [--realtime-seconds 20] [--json FILE] [--keep] [--keep-going] [--no-bare]
+           [--delivery best-effort|reliable]
 """
 
 from __future__ import annotations
@@ -136,7 +137,7 @@ def realtime_dt_s(n: int, dt_s: float) -> float:
 
 
 def command_for(mode: str, n: int, duration_s: float, dt_s: float, domain: int, out: Path,
-                transport: str = "shm") -> list[str]:
+                transport: str = "shm", delivery: str = "best-effort") -> list[str]:
     cmd = [str(FORMATION), "run", SCENARIO, "--quiet", "--out", str(out), "--domain", str(domain),
            *robot_overrides(n),
            "--set", f"time.dt_s={dt_s:g}",
@@ -145,6 +146,8 @@ def command_for(mode: str, n: int, duration_s: float, dt_s: float, domain: int, 
         cmd[4:4] = ["--mode", "realtime"]
     if transport != "shm":
         cmd[4:4] = ["--transport", transport]
+    if mode == "lockstep":
+        cmd[4:4] = ["--delivery", delivery]
     return cmd
 
 
@@ -253,7 +256,8 @@ def failing_logs(output: str, run_dir: Path) -> list[Path]:
 def bare_run(n: int, args, domain: int, label: str) -> dict:
     """The bare reference at N robots, as a result like one_run's (mode "bare")."""
     try:
-        r = bare_lockstep.run_bare(n, args.steps, domain, timeout_s=args.timeout)
+        r = bare_lockstep.run_bare(n, args.steps, domain, timeout_s=args.timeout,
+                                   delivery=args.delivery)
     except bare_lockstep.BareFailed as e:
         raise RunFailed(f"bench_run: {label} failed\n{e}", e.reason) from None
     if r["teardown_failures"]:
@@ -273,7 +277,7 @@ def one_run(mode: str, n: int, args, domain: int, work: Path, label: str) -> dic
         duration = args.realtime_seconds
         dt = realtime_dt_s(n, args.dt)
         keys = REALTIME_KEYS
-    cmd = command_for(mode, n, duration, dt, domain, out)
+    cmd = command_for(mode, n, duration, dt, domain, out, delivery=args.delivery)
     code, output, wall = run_command(cmd, args.timeout)
 
     summary_path = out / "summary.json"
@@ -451,6 +455,8 @@ def main() -> int:
                     help="after a failed run, report it and go on with the others (exit status 1 at the end); "
                          "by default the first failure ends the benchmark")
     ap.add_argument("--no-bare", action="store_true", help="skip the bare reference (no ratio)")
+    ap.add_argument("--delivery", choices=("best-effort", "reliable"), default="best-effort",
+                    help="lockstep data QoS of the runs and the bare reference (default best-effort)")
     ap.add_argument("--work-dir", metavar="DIR",
                     help="where to create the run directories (default: a new temporary directory)")
     args = ap.parse_args()

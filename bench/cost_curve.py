@@ -29,6 +29,7 @@ cpu.png, pss.png, messages_per_s.png.
 
 Usage: /usr/bin/python3 bench/cost_curve.py [--robots 4,10,20,50,100] [--steps 3000]
            [--realtime-seconds 20] [--out bench/out] [--no-bare] [--timeout 300]
+           [--delivery best-effort|reliable]
 """
 
 from __future__ import annotations
@@ -84,7 +85,8 @@ def formation_run(mode: str, n: int, args, domain: int, work: Path) -> dict:
         dt, duration = args.dt, args.steps * args.dt
     else:
         dt, duration = bench_run.realtime_dt_s(n, args.dt), args.realtime_seconds
-    r = bench_run.run_capture(bench_run.command_for(mode, n, duration, dt, domain, out), args.timeout)
+    r = bench_run.run_capture(bench_run.command_for(mode, n, duration, dt, domain, out,
+                                                    delivery=args.delivery), args.timeout)
     summary: dict = {}
     try:
         summary = json.loads((out / "summary.json").read_text())
@@ -122,7 +124,8 @@ def formation_run(mode: str, n: int, args, domain: int, work: Path) -> dict:
 
 def bare(n: int, args, domain: int) -> dict:
     try:
-        r = bare_lockstep.run_bare(n, args.steps, domain, timeout_s=args.timeout)
+        r = bare_lockstep.run_bare(n, args.steps, domain, timeout_s=args.timeout,
+                                   delivery=args.delivery)
     except bare_lockstep.BareFailed as e:
         log(str(e))
         return {"bare_exit": "failed", "bare_error": e.reason}
@@ -220,6 +223,8 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds before a run is stopped (default 300)")
     ap.add_argument("--out", default=str(bench_run.ROOT / "bench" / "out"), help="output directory (default bench/out)")
     ap.add_argument("--no-bare", action="store_true", help="skip the bare reference")
+    ap.add_argument("--delivery", choices=("best-effort", "reliable"), default="best-effort",
+                    help="lockstep data QoS of the runs and the bare reference (default best-effort)")
     ap.add_argument("--keep", action="store_true", help="keep every run directory (failed ones are always kept)")
     args = ap.parse_args()
     if args.steps < 1 or args.dt <= 0 or args.realtime_seconds <= 0 or args.timeout <= 0:

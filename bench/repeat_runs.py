@@ -17,6 +17,7 @@ Each run directory is removed after reading unless --keep; failed runs (exit != 
 are always kept, and named.
 
 Usage: /usr/bin/python3 bench/repeat_runs.py --runs 100 [--robots 4] [--transport shm|udp]
+           [--delivery best-effort|reliable]
            [--csv FILE] [--keep] [--timeout 300] [--work-dir DIR] [--first-domain D]
 Without --csv the CSV goes to stdout (progress lines go to stderr).
 """
@@ -68,11 +69,13 @@ def count_aborts(run_dir: Path) -> int:
     return n
 
 
-def command(robots: int, transport: str, domain: int, out: Path) -> list[str]:
+def command(robots: int, transport: str, domain: int, out: Path,
+            delivery: str = "best-effort") -> list[str]:
     cmd = [str(bench_run.FORMATION), "run", bench_run.SCENARIO, "--quiet", "--domain", str(domain),
            "--out", str(out)]
     if transport != "shm":
         cmd += ["--transport", transport]
+    cmd += ["--delivery", delivery]
     if robots != 4:
         cmd += bench_run.robot_overrides(robots)
     return cmd
@@ -81,7 +84,7 @@ def command(robots: int, transport: str, domain: int, out: Path) -> list[str]:
 def one_run(i: int, args, domain: int, work: Path) -> tuple[dict, Path | None]:
     """Returns the row and the run directory if it is kept."""
     out = work / f"run{i:04d}-d{domain}"
-    r = bench_run.run_capture(command(args.robots, args.transport, domain, out), args.timeout)
+    r = bench_run.run_capture(command(args.robots, args.transport, domain, out, args.delivery), args.timeout)
     summary: dict = {}
     try:
         summary = json.loads((out / "summary.json").read_text())
@@ -109,6 +112,8 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=100, help="number of runs (default 100)")
     ap.add_argument("--robots", type=int, default=4, help="robots (default 4: configs/default.yaml as is)")
     ap.add_argument("--transport", choices=("shm", "udp"), default="shm")
+    ap.add_argument("--delivery", choices=("best-effort", "reliable"), default="best-effort",
+                    help="lockstep data QoS (formation run --delivery; default best-effort)")
     ap.add_argument("--csv", metavar="FILE", help="write the CSV here (default: stdout)")
     ap.add_argument("--keep", action="store_true", help="keep every run directory (failed ones are always kept)")
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds before a run is stopped (default 300)")

@@ -104,9 +104,14 @@ class Writer {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
+  /// A test seam below the application: a sample for which lose(m) holds is not handed to the
+  /// middleware, as if the transport had lost it (write() still returns true).
+  void set_loss(std::function<bool(const Msg&)> lose) { lose_ = std::move(lose); }
+
   /// False if the middleware refused the sample on every attempt (about 2 s): a lockstep
   /// step must not silently lose a publication.
   bool write(Msg& m) {
+    if (lose_ && lose_(m)) return true;
     for (int attempt = 0; attempt < 400; ++attempt) {
       if (writer_->write(&m)) {
         if (attempt > 0) spdlog::warn("{}: write succeeded after {} retries", topic_, attempt);
@@ -126,6 +131,7 @@ class Writer {
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   MatchCounter listener_;
   std::string topic_;
+  std::function<bool(const Msg&)> lose_;
 };
 
 /// Reader health as seen by its listener.

@@ -49,6 +49,12 @@ int main(int argc, char** argv) {
       ->add_option("--transport", run.transport,
                    "shm (default) | udp (loopback only) | lan (needs --interface)")
       ->check(CLI::IsMember({"shm", "udp", "lan"}));
+  run_cmd
+      ->add_option("--delivery", run.delivery,
+                   "Lockstep data: best-effort (default: a lost sample is asked for again by "
+                   "step, docs/lockstep-protocol.md) | reliable (Fast DDS repairs losses with "
+                   "heartbeats and acknowledgements; about 1.6x slower)")
+      ->check(CLI::IsMember({"best-effort", "reliable"}));
   run_cmd->add_option("--interface", run.interface,
                       "lan transport: address of the interface to use");
   run_cmd->add_option("--domain", run.domain, "DDS domain id 0-232 (default: random)")
@@ -73,9 +79,10 @@ int main(int argc, char** argv) {
                    "Lockstep: seconds a process waits for one step's inputs")
       ->check(CLI::PositiveNumber);
   run_cmd->add_option(
-      "--test-lose-state", run.test_lose_state,
-      "Test only (lockstep): AGENT:STEP, that agent does not write its agent_state of that step "
-      "once, as if the transport had lost it (exercises the re-send)");
+      "--test-drop", run.test_drops,
+      "Test only (lockstep): TOPIC:STEP, the sample of that step on that data topic (a batch "
+      "topic: the batch starting there) is lost on the wire once, e.g. "
+      "formation/robot2/agent_state:50; the protocol must recover it (repeatable)");
 
   cli::SweepOptions sweep;
   bool sweep_no_plot = false;

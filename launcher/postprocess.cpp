@@ -155,6 +155,7 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
   }
   summary["mode"] = o.mode;
   summary["transport"] = o.transport;
+  if (o.mode == "lockstep") summary["delivery"] = o.delivery;
   summary["domain"] = facts.domain;
   summary["run_id"] = facts.run_id;
   summary["launch_to_matched_s"] = facts.matched_s;
@@ -236,9 +237,11 @@ void print_run_summary(const fs::path& dir) {
     return s.contains(k) && s[k].is_number() ? s[k].get<double>() : 0.0;
   };
   std::printf("run directory        %s\n", dir.c_str());
-  std::printf("mode                 %s over %s, domain %d, run %s\n", s.value("mode", "?").c_str(),
-              s.value("transport", "?").c_str(), s.value("domain", -1),
-              s.value("run_id", "?").c_str());
+  const std::string delivery =
+      s.contains("delivery") ? " (" + s.value("delivery", "?") + " data)" : std::string();
+  std::printf("mode                 %s over %s%s, domain %d, run %s\n",
+              s.value("mode", "?").c_str(), s.value("transport", "?").c_str(), delivery.c_str(),
+              s.value("domain", -1), s.value("run_id", "?").c_str());
   std::printf("steps                %ld (%.6g s simulated, %.3f s wall)\n", s.value("steps", 0L),
               num("sim_time_s"), num("wall_time_s"));
   std::printf("formation error      rms %.6g m, max %.6g m, final %.6g m\n",

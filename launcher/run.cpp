@@ -22,6 +22,7 @@
 #include "launcher/commands.hpp"
 #include "launcher/postprocess.hpp"
 #include "launcher/supervisor.hpp"
+#include "process/lockstep.hpp"
 #include "process/node.hpp"
 #include "scenario/build.hpp"
 #include "scenario/scenario.hpp"
@@ -111,6 +112,8 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
                                o.mode,
                                "--transport",
                                o.transport,
+                               "--delivery",
+                               o.delivery,
                                "--run-dir",
                                dir.string(),
                                "--match-timeout",
@@ -137,11 +140,10 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
     children.push_back(p);
     Child a{"agent" + std::to_string(i), common("formation-agent")};
     a.args.insert(a.args.end(), {"--id", std::to_string(i)});
-    const auto colon = o.test_lose_state.find(':');
-    if (colon != std::string::npos && o.test_lose_state.substr(0, colon) == std::to_string(i)) {
-      a.args.insert(a.args.end(), {"--test-lose-state", o.test_lose_state.substr(colon + 1)});
-    }
     children.push_back(a);
+  }
+  for (auto& c : children) {  // a process loses only what it writes itself
+    for (const std::string& d : o.test_drops) c.args.insert(c.args.end(), {"--test-drop", d});
   }
   if (ids != nullptr) {
     for (auto& c : children) {
@@ -155,6 +157,36 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
     }
   }
   return children;
+}
+
+/// Why o.test_drops cannot be carried out in this run ("" if it can): lockstep only, a data topic
+/// of the run, a step of the run (a batch topic: the first step of a batch).
+std::string test_drops_error(const RunOptions& o, const scenario::Scenario& sc) {
+  if (!o.test_drops.empty() && o.mode != "lockstep") return "lockstep only";
+  for (const std::string& text : o.test_drops) {
+    process::TestDrop d;
+    try {
+      d = process::TestDrop::parse(text);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    bool batch = d.topic == dds::leader_batch_topic();
+    bool known = batch;
+    for (int i = 0; i < static_cast<int>(sc.robot_count) && !known; ++i) {
+      batch = d.topic == dds::record_topic(i);
+      known = batch || d.topic == dds::agent_state_topic(i) || d.topic == dds::command_topic(i) ||
+              d.topic == dds::plant_state_topic(i);
+    }
+    if (!known) return "'" + d.topic + "' is not a lockstep data topic of this run";
+    if (d.step > sc.steps()) {
+      return text + ": the run has steps 0 to " + std::to_string(sc.steps());
+    }
+    if (batch && d.step % process::lockstep::kBatchSteps != 0) {
+      return text + ": batches start at multiples of " +
+             std::to_string(process::lockstep::kBatchSteps);
+    }
+  }
+  return "";
 }
 
 }  // namespace
@@ -180,16 +212,9 @@ int run_distributed(const RunOptions& o) {
                  o.scenario.c_str());
     return kExitBadInput;
   }
-  if (!o.test_lose_state.empty()) {
-    const auto colon = o.test_lose_state.find(':');
-    if (colon == std::string::npos || colon == 0 || colon + 1 == o.test_lose_state.size() ||
-        o.test_lose_state.find_first_not_of("0123456789:") != std::string::npos ||
-        std::stol(o.test_lose_state.substr(0, colon)) >= n) {
-      std::fprintf(
-          stderr, "formation run: --test-lose-state must be AGENT:STEP with AGENT < %d, got '%s'\n",
-          n, o.test_lose_state.c_str());
-      return kExitBadInput;
-    }
+  if (const std::string bad = test_drops_error(o, sc); !bad.empty()) {
+    std::fprintf(stderr, "formation run: --test-drop: %s\n", bad.c_str());
+    return kExitBadInput;
   }
   if (o.discovery != "auto" && o.transport == "lan") {
     std::fprintf(stderr,

@@ -13,6 +13,7 @@ struct RunOptions {
   std::string out;
   std::string mode = "lockstep";
   std::string transport = "shm";
+  std::string delivery = "best-effort";  // lockstep data: best-effort | reliable
   std::string interface;
   int domain = -1;  // -1: random
   std::vector<std::string> overrides;
@@ -25,7 +26,7 @@ struct RunOptions {
   double match_timeout_s = 60.0;
   double step_timeout_s = 30.0;
   std::string command_line;
-  std::string test_lose_state;  // "I:K": agent I skips writing its state of step K once
+  std::vector<std::string> test_drops;  // "TOPIC:STEP": that sample is lost on the wire once
 };
 
 /// From this many robots `--discovery auto` uses a discovery server (docs/performance.md,

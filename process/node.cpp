@@ -63,6 +63,10 @@ void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
   app.add_option("--transport", o.transport,
                  "shm (default) | udp (loopback) | lan (needs --interface)")
       ->check(CLI::IsMember({"shm", "udp", "lan"}));
+  app.add_option("--delivery", o.delivery,
+                 "Lockstep data: best-effort (default; a lost sample is asked for again) | "
+                 "reliable (Fast DDS repairs it)")
+      ->check(CLI::IsMember({"best-effort", "reliable"}));
   app.add_option("--interface", o.interface, "lan transport: address of the interface to use");
   app.add_option("--discovery-server", o.discovery_server,
                  "lan transport: Fast DDS discovery server ip:port");
@@ -84,6 +88,9 @@ void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
   app.add_option("--match-timeout", o.match_timeout_s, "Seconds to wait for peers and start");
   app.add_option("--step-timeout", o.step_timeout_s,
                  "Seconds to wait for the inputs of one lockstep step");
+  app.add_option("--test-drop", o.test_drops,
+                 "Test only (lockstep): TOPIC:STEP, lose this process's sample of that step on "
+                 "TOPIC once on the wire (repeatable)");
 }
 
 void setup_logging(const std::string& name) {
@@ -112,11 +119,22 @@ void write_stats(const std::string& run_dir, const std::string& name, const nloh
   std::filesystem::rename(tmp, path, ec);
 }
 
+TestDrop TestDrop::parse(const std::string& text) {
+  const auto colon = text.rfind(':');
+  const std::string step = colon == std::string::npos ? "" : text.substr(colon + 1);
+  if (colon == 0 || step.empty() || step.find_first_not_of("0123456789") != std::string::npos ||
+      step.size() > 12) {
+    throw std::invalid_argument("--test-drop must be TOPIC:STEP, got '" + text + "'");
+  }
+  return {text.substr(0, colon), std::stoll(step)};
+}
+
 Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
            StatusReader status)
     : options_(options), name_(std::move(name)), robot_id_(robot_id) {
   scenario_ = scenario::load_scenario(options.scenario, options.overrides);
   mode_ = parse_time_mode(options.mode);
+  for (const std::string& text : options.test_drops) test_drops_.push_back(TestDrop::parse(text));
   if (options.id < 0 || (robot_id != dds::kLeaderId && options.id >= scenario_.robot_count)) {
     throw std::invalid_argument("--id " + std::to_string(options.id) +
                                 " is out of range: the scenario has " +
@@ -255,6 +273,12 @@ bool Node::wait_until(const std::function<bool()>& pred, double timeout_s,
 }
 
 dds::EndpointQos Node::lockstep_qos() const {
+  dds::EndpointQos q = request_qos();
+  q.reliable = options_.delivery == "reliable";
+  return q;
+}
+
+dds::EndpointQos Node::request_qos() const {
   return dds::lockstep_qos(1,
                            lockstep::heartbeat_period_s(static_cast<int>(scenario_.robot_count)));
 }

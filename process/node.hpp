@@ -5,7 +5,10 @@
 /// inputs, and the counters reported during the run. The process-specific loop lives in each
 /// executable, one class per process and time mode.
 
+#include <spdlog/spdlog.h>
+
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <functional>
@@ -50,6 +53,9 @@ struct NodeOptions {
   std::string run_id;  // the run's identity (partition, user data); the launcher makes one
   std::string mode = "lockstep";
   std::string transport = "shm";
+  /// Lockstep data: "best-effort" (a lost sample is asked for again, process/resend.hpp) or
+  /// "reliable" (Fast DDS repairs it, with heartbeats and acknowledgements).
+  std::string delivery = "best-effort";
   std::string interface;         // lan only
   std::string discovery_server;  // lan only: ip:port
   int participant_id = -1;       // the launcher's choice (dds/ids.hpp); -1: Fast DDS picks
@@ -61,6 +67,17 @@ struct NodeOptions {
   int max_participants = 0;  // 0: 2 N + 4
   double match_timeout_s = 60.0;
   double step_timeout_s = 30.0;
+  /// Test only: "TOPIC:STEP", the sample (batch: starting at STEP) this process would write on
+  /// TOPIC is lost on the wire once (Node::lockstep_writer); the protocol must recover it.
+  std::vector<std::string> test_drops;
+};
+
+/// A parsed --test-drop: the topic and step of one sample to lose once. Throws
+/// std::invalid_argument unless text is TOPIC:STEP with a step >= 0.
+struct TestDrop {
+  std::string topic;
+  long long step = 0;
+  static TestDrop parse(const std::string& text);
 };
 
 /// Adds --scenario, --id, --domain, --run-id, --mode, --transport, ... to app.
@@ -91,10 +108,34 @@ class Node {
   const NodeOptions& options() const { return options_; }
   TimeMode mode() const { return mode_; }
   bool lockstep() const { return mode_ == TimeMode::kLockstep; }
-  /// Lockstep data QoS for this run (heartbeat period from lockstep::heartbeat_period_s).
+  /// Lockstep data QoS for this run: best effort or reliable (--delivery; the heartbeat period
+  /// of reliable writers from lockstep::heartbeat_period_s).
   dds::EndpointQos lockstep_qos() const;
+  /// The requests of process/resend.hpp: reliable whatever --delivery says (they are few).
+  dds::EndpointQos request_qos() const;
   /// The lockstep QoS for batches (process/lockstep.hpp kBatchSteps): few in flight at once.
   dds::EndpointQos lockstep_batch_qos() const;
+  /// A lockstep data writer on topic, losing on the wire the samples --test-drop names for it
+  /// (each once: a re-send of it goes out).
+  template <class PubSubType>
+  std::unique_ptr<dds::Writer<PubSubType>> lockstep_writer(const std::string& topic,
+                                                           const dds::EndpointQos& qos) {
+    auto writer = std::make_unique<dds::Writer<PubSubType>>(participant(), topic, qos);
+    std::vector<long long> steps;
+    for (const TestDrop& d : test_drops_) {
+      if (d.topic == topic) steps.push_back(d.step);
+    }
+    if (!steps.empty()) {
+      writer->set_loss([topic, steps](const typename PubSubType::type& m) mutable {
+        auto it = std::find(steps.begin(), steps.end(), static_cast<long long>(m.step()));
+        if (it == steps.end()) return false;
+        steps.erase(it);
+        spdlog::warn("--test-drop: {} sample of step {} lost on the wire", topic, m.step());
+        return true;
+      });
+    }
+    return writer;
+  }
   dds::Participant& participant() { return *participant_; }
 
   /// Publishes this process's status.
@@ -162,6 +203,7 @@ class Node {
   std::unique_ptr<dds::Writer<msg::StatusPubSubType>> status_writer_;
   std::unique_ptr<dds::Reader<msg::ControlPubSubType>> control_reader_;
   std::unique_ptr<dds::Reader<msg::StatusPubSubType>> status_reader_;
+  std::vector<TestDrop> test_drops_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::atomic<long long> working_step_{0};

@@ -51,7 +51,7 @@ class ResendChannel {
   /// Reads the requests for this process's outputs; writes requests to `owners` (the processes
   /// whose outputs it reads).
   ResendChannel(Node& node, const std::vector<std::string>& owners) : node_(node) {
-    const dds::EndpointQos qos = node.lockstep_qos();
+    const dds::EndpointQos qos = node.request_qos();
     reader_ = std::make_unique<dds::Reader<msg::ControlPubSubType>>(
         node.participant(), resend_topic(node.name()), qos,
         [this](const msg::Control& c, const auto&) {

@@ -132,32 +132,75 @@ TEST(FormationRun, LockstepEqualsSimMixedTrackersSixRobots) {
   expect_same_as_sim("compare/11_mixed_six.yaml", 165, "shm", "--set time.duration_s=1.5");
 }
 
-// A reliable sample that the transport loses is recovered: agent2 skips writing its state of
-// step 50 (--test-lose-state), its neighbours ask for it, and the run still equals
-// `formation sim` byte for byte.
-TEST(FormationRun, LockstepRecoversALostSampleByResending) {
+// Samples that the transport loses are recovered, whatever topic they were on: one sample of
+// each lockstep data topic is lost on the wire (--test-drop, at the DDS writer), its readers
+// ask its writer for it, and the run still equals `formation sim` byte for byte. Over both
+// deliveries: best effort (the default, where this is the designed recovery) and reliable.
+TEST(FormationRun, LockstepRecoversLostSamplesOfEveryTopicByRequest) {
   const std::string dir = temp_dir();
   std::string out;
   const std::string sets = " --quiet --set time.duration_s=2 --out " + dir;
   ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/default.yaml" + sets + "/sim", out), 0)
       << out;
-  ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/default.yaml" + sets +
-                   "/run --domain 166 --test-lose-state 2:50",
-               out),
-            0)
-      << out;
-  EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/run/states.csv"));
-  EXPECT_EQ(read_file(dir + "/sim/metrics.csv"), read_file(dir + "/run/metrics.csv"));
-  EXPECT_NE(read_file(dir + "/run/logs/agent2.log").find("state 50 not written"),
-            std::string::npos);
-  // Recovered by a resend request (its neighbours asked agent2 for exactly that state within
-  // 50 ms), well before the 1 s fallback of re-sending everything; summary.json counts it.
-  const auto s = summary(dir + "/run");
-  EXPECT_GE(s["lockstep_resent_on_request"].get<long>(), 1);
-  EXPECT_GE(s["process_counters"]["agent2"]["resent_on_request"].get<long>(), 1);
-  EXPECT_GE(s["lockstep_resend_requests"].get<long>(), 1);
-  EXPECT_LT(s["max_step_wall_s"].get<double>(), 0.9);
+  // step 50 of agent2's state, 70 of agent1's command, 90 of plant3's state, the leader's
+  // batch of steps 32-47 and agent0's record batch of steps 48-63.
+  const std::vector<std::pair<std::string, std::string>> drops = {
+      {"agent2", "formation/robot2/agent_state:50"},
+      {"agent1", "formation/robot1/command:70"},
+      {"plant3", "formation/robot3/plant_state:90"},
+      {"leader", "formation/leader_batch:32"},
+      {"agent0", "formation/robot0/record:48"}};
+  std::string flags;
+  for (const auto& [process, drop] : drops) flags += " --test-drop " + drop;
+  for (const std::string delivery : {"best-effort", "reliable"}) {
+    SCOPED_TRACE(delivery);
+    const std::string run = dir + "/" + delivery;
+    ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/default.yaml" + sets + "/" + delivery +
+                     " --domain 166 --delivery " + delivery + flags,
+                 out),
+              0)
+        << out;
+    EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(run + "/states.csv"));
+    EXPECT_EQ(read_file(dir + "/sim/metrics.csv"), read_file(run + "/metrics.csv"));
+    const auto s = summary(run);
+    EXPECT_EQ(s["delivery"], delivery);
+    for (const auto& [process, drop] : drops) {
+      const std::string topic = drop.substr(0, drop.rfind(':'));
+      const std::string step = drop.substr(drop.rfind(':') + 1);
+      EXPECT_NE(read_file(run + "/logs/" + process + ".log")
+                    .find(topic + " sample of step " + step + " lost on the wire"),
+                std::string::npos)
+          << process;
+      // Recovered by a request: the writer re-sent it from its history, well before the 1 s
+      // fallback of re-sending everything; summary.json counts it.
+      EXPECT_GE(s["process_counters"][process]["resent_on_request"].get<long>(), 1) << process;
+    }
+    EXPECT_GE(s["lockstep_resend_requests"].get<long>(), 5);
+    EXPECT_EQ(s["lockstep_resends"].get<long>(), 0);
+    EXPECT_LT(s["max_step_wall_s"].get<double>(), 0.9);
+  }
   fs::remove_all(dir);
+}
+
+// A --test-drop the run cannot carry out is refused before anything starts.
+TEST(FormationRun, TestDropOutsideTheRunIsRefused) {
+  std::string out;
+  for (const std::string bad :
+       {"formation/robot4/command:3", "formation/robot0/command", "formation/leader_batch:5",
+        "formation/robot0/record:100000", "formation/status:3"}) {
+    EXPECT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/default.yaml --quiet --domain 166 " +
+                     "--test-drop " + bad,
+                 out),
+              2)
+        << bad;
+    EXPECT_NE(out.find("--test-drop"), std::string::npos) << out;
+  }
+  EXPECT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/default.yaml --quiet --domain 166 --mode realtime --test-drop "
+                   "formation/robot0/command:3",
+               out),
+            2);
+  EXPECT_NE(out.find("lockstep only"), std::string::npos) << out;
 }
 
 // A live `formation fault` during a realtime run: the link 1 -> 0 loses about half of its
