@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <set>
 #include <thread>
@@ -62,11 +63,6 @@ int id_offset(const std::string& name) {
   return 4 + 2 * std::stoi(name.substr(5));  // agent<i>
 }
 
-/// The block offsets a process shares a topic with, so simple discovery announces it to these
-/// only (dds::ParticipantOptions::discovery_peers): the launcher, the monitor and the leader
-/// talk to every process; plant i to agent i; agent i to plant i and to the agents it reads
-/// (in-neighbours) or that read it (out-neighbours). A ring of 100 robots then has about 800
-/// announcing pairs instead of 20 000.
 /// Sets the value of `--name` in a child's arguments (which must hold it).
 void set_arg(std::vector<std::string>& args, const std::string& name, int value) {
   auto it = std::find(args.begin(), args.end(), name);
@@ -75,6 +71,11 @@ void set_arg(std::vector<std::string>& args, const std::string& name, int value)
   *std::next(it) = std::to_string(value);
 }
 
+/// The block offsets a process shares a topic with, so simple discovery announces it to these
+/// only (dds::ParticipantOptions::discovery_peers): the launcher, the monitor and the leader
+/// talk to every process; plant i to agent i; agent i to plant i and to the agents it reads
+/// (in-neighbours) or that read it (out-neighbours). A ring of 100 robots then has about 800
+/// announcing pairs instead of 20 000.
 std::vector<int> discovery_offsets(const std::string& name, const scenario::Scenario& sc) {
   const int n = static_cast<int>(sc.robot_count);
   std::vector<int> out{0, 1, 2};
@@ -189,359 +190,436 @@ std::string test_drops_error(const RunOptions& o, const scenario::Scenario& sc) 
   return "";
 }
 
-}  // namespace
-
-int run_distributed(const RunOptions& o) {
+/// Loads the scenario and checks it against the options; nullopt (with the reason on stderr) if
+/// the run cannot start.
+std::optional<scenario::Scenario> load_checked(const RunOptions& o) {
   scenario::Scenario sc;
   try {
     sc = scenario::load_scenario(o.scenario, o.overrides);
-    if (!memory_fits(sc)) return kExitBadInput;
+    if (!memory_fits(sc)) return std::nullopt;
     (void)scenario::make_sim_setup(sc);
   } catch (const scenario::ScenarioError& e) {
     std::fprintf(stderr, "formation: %s\n", e.what());
-    return kExitBadInput;
+    return std::nullopt;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "formation: %s: %s\n", o.scenario.c_str(), e.what());
-    return kExitBadInput;
+    return std::nullopt;
   }
-  const int n = static_cast<int>(sc.robot_count);
   if (sc.has_process_faults() && o.mode != "realtime") {
     std::fprintf(stderr,
                  "formation: %s: faults: kill / restart events need --mode realtime (lockstep "
                  "cannot step past a dead process)\n",
                  o.scenario.c_str());
-    return kExitBadInput;
+    return std::nullopt;
   }
   if (const std::string bad = test_drops_error(o, sc); !bad.empty()) {
     std::fprintf(stderr, "formation run: --test-drop: %s\n", bad.c_str());
-    return kExitBadInput;
+    return std::nullopt;
   }
   if (o.discovery != "auto" && o.transport == "lan") {
     std::fprintf(stderr,
                  "formation run: --discovery is for shm and udp (lan: discovery is "
                  "multicast on the interface)\n");
-    return kExitBadInput;
+    return std::nullopt;
   }
-  // A restarted process gets a participant id of its own, one past the block's processes:
-  // its ports are then new to everybody. With its predecessor's id it would reuse the dead
-  // process's shared-memory port, and a peer that had that port open keeps pushing into the
-  // unlinked old one (Fast DDS 2.9.1 SharedMemTransport::find_port caches an opened port until a
-  // push throws): the restarted agent never heard the leader again (seen once in a suite run).
-  const int restarts = static_cast<int>(std::count_if(
-      sc.faults.begin(), sc.faults.end(), [](const auto& f) { return f.action == "restart"; }));
-  const int participants = 2 * n + 3 + restarts;  // the processes, the launcher, the restarts
-  const int domain = o.domain >= 0 ? o.domain : dds::random_domain_id(participants);
-  const std::string run_id = make_run_id();
-  // shm and udp: a block of participant ids of its own on the domain (dds/ids.hpp).
-  const bool server = o.transport != "lan" && (o.discovery == "server" ||
-                                               (o.discovery == "auto" && n >= kServerFromRobots));
-  std::unique_ptr<dds::IdClaim> claim;
-  if (o.transport != "lan") {
-    try {
-      claim = std::make_unique<dds::IdClaim>(domain, participants, run_id, server ? 0 : -1,
-                                             o.transport == "udp");
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "formation run: %s\n", e.what());
-      return kExitBadInput;
+  return sc;
+}
+
+/// One `formation run` from the launch to summary.json: claims the ids and the run directory,
+/// spawns the processes, starts them once all are ready, carries out the process faults, stops
+/// them when the monitor is done, and judges how each one ended.
+class Launch {
+ public:
+  Launch(const RunOptions& o, scenario::Scenario sc)
+      : o_(o), sc_(std::move(sc)), n_(static_cast<int>(sc_.robot_count)) {}
+
+  int run() {
+    if (const int code = prepare(); code >= 0) return code;
+    if (!supervisor_->spawn_all(make_children(o_, sc_, resolved_, dir_, domain_, run_id_, ids_), 16,
+                                0.05)) {
+      std::fprintf(stderr, "formation run: cannot fork: %s\n", std::strerror(errno));
+      return kExitFailure;
     }
-  }
-  const dds::IdBlock* ids = claim ? &claim->block() : nullptr;
-
-  fs::path dir;
-  try {
-    dir = io::create_run_dir(sc.output_dir, sc.name, o.out);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "formation run: %s\n", e.what());
-    return kExitBadInput;
-  }
-  // Every child loads the same resolved scenario (the round trip is exact).
-  const fs::path resolved = dir / "scenario.yaml";
-  {
-    std::ofstream out(resolved);
-    out << scenario::to_yaml(sc);
-  }
-
-  process::install_signal_handlers();
-  const long port_lo =
-      ids ? dds::metatraffic_port(domain, ids->first) : dds::kPortBase + dds::kDomainGain * domain;
-  const long port_hi =
-      ids ? dds::user_port(domain, ids->first + ids->count - 1) : port_lo + dds::kDomainGain - 1;
-  Supervisor supervisor(dir / "logs", port_lo, port_hi, o.quiet ? "" : "monitor");
-  // A crashed earlier run on this domain can leave a locked discovery port behind, after
-  // which nobody discovers anybody: clear what no live process uses and nobody touched for a
-  // minute (another run starting on the same domain right now is creating its files).
-  supervisor.clean_shared_memory(false, 60.0);
-  const double launch_t0 = process::steady_now_s();
-  dds::ParticipantOptions po;
-  po.domain_id = domain;
-  po.transport = dds::parse_transport(o.transport);
-  po.name = "launcher";
-  po.max_participants = 2 * n + 4;
-  po.lan_interface = o.interface;
-  po.run_id = run_id;
-  if (ids != nullptr) {
-    // With a discovery server, the launcher's participant is that server (loopback only).
-    po.participant_id = ids->first;
-    po.peer_first = ids->first;
-    po.peer_count = ids->count;
-    po.server_id = ids->server;
-  }
-  std::unique_ptr<dds::Participant> participant;
-  try {
-    participant = std::make_unique<dds::Participant>(po);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "formation run: %s\n", e.what());
-    return kExitFailure;
-  }
-  const int processes = 2 * n + 2;
-  std::mutex mutex;
-  std::map<std::string, std::uint32_t> states;  // the furthest status of each process
-  auto control = std::make_unique<dds::Writer<msg::ControlPubSubType>>(
-      *participant, dds::control_topic(), dds::control_qos(processes + 8));
-  auto status = std::make_unique<dds::Reader<msg::StatusPubSubType>>(
-      *participant, dds::status_topic(), dds::control_qos(processes + 8),
-      [&](const msg::Status& s, const auto&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        auto& st = states[s.name()];
-        // Keep the furthest state: ready < progress < done; failed overrides.
-        if (s.state() == static_cast<std::uint32_t>(StatusState::kProgress)) {
-          if (st != static_cast<std::uint32_t>(StatusState::kDone)) st = s.state();
-        } else {
-          st = s.state();
-        }
-      });
-  auto state_of = [&](const std::string& name) {
-    std::lock_guard<std::mutex> lock(mutex);
-    auto it = states.find(name);
-    return it == states.end() ? -1 : static_cast<int>(it->second);
-  };
-
-  // Spawned in groups of 16, 50 ms apart: participants announce themselves in waves rather
-  // than all at once.
-  if (!supervisor.spawn_all(make_children(o, sc, resolved, dir, domain, run_id, ids), 16, 0.05)) {
-    std::fprintf(stderr, "formation run: cannot fork: %s\n", std::strerror(errno));
-    return kExitFailure;
-  }
-  if (!o.quiet) {
-    std::printf(
-        "formation run: %d processes (%d plants, %d agents, leader, monitor), %s over %s, domain "
-        "%d, run %s%s\n",
-        processes, n, n, o.mode.c_str(), o.transport.c_str(), domain, run_id.c_str(),
-        server ? ", discovery server" : "");
-    if (ids != nullptr && (ids->first + ids->count > dds::kIdsPerDomain)) {
-      std::printf(
-          "formation run: participant ids %d-%d: ports %ld-%ld, past domain %d's range "
-          "(a run on domain %d would find them taken)\n",
-          ids->first, ids->first + ids->count - 1, port_lo, port_hi, domain, domain + 1);
+    announce();
+    schedule_faults();
+    while (true) {
+      for (Child* c : supervisor_->reap()) on_exit(*c);
+      if (supervisor_->all_exited()) break;
+      const double now = process::steady_now_s();
+      if (process::signal_received() && phase_ != Phase::kStopping) {
+        failure_ = "interrupted";
+        exit_code_ = 130;
+        begin_stop();
+        supervisor_->signal_all(SIGTERM);
+      }
+      watch_foreign_runs(now);
+      if (phase_ == Phase::kStarting) starting(now);
+      if (phase_ == Phase::kRunning) running(now);
+      if (phase_ == Phase::kStopping) stopping(now);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    std::fflush(stdout);
+    return finish();
   }
 
-  RunFacts facts;
-  facts.domain = domain;
-  facts.run_id = run_id;
-  facts.steps = sc.steps();
-  facts.robots = n;
-  // Process faults (realtime): scheduled kills and restarts.
-  struct ProcessEvent {
+ private:
+  enum class Phase { kStarting, kRunning, kStopping };
+  struct ProcessEvent {  // a scheduled kill or restart (realtime)
     double at_s;
     std::string action;
     std::string process;
     bool done = false;
   };
-  std::vector<ProcessEvent> schedule;
-  for (const auto& f : sc.faults) {
-    if (!f.action.empty()) schedule.push_back({f.at_s, f.action, f.process});
+
+  /// The ids, the run directory, the supervisor and the launcher's participant; an exit code
+  /// if the run cannot go on, else -1.
+  int prepare() {
+    // A restarted process gets a participant id of its own, one past the block's processes:
+    // its ports are then new to everybody. With its predecessor's id it would reuse the dead
+    // process's shared-memory port, and a peer that had that port open keeps pushing into the
+    // unlinked old one (Fast DDS 2.9.1 SharedMemTransport::find_port caches an opened port
+    // until a push throws): the restarted agent never heard the leader again (seen once in a
+    // suite run).
+    const int restarts = static_cast<int>(std::count_if(
+        sc_.faults.begin(), sc_.faults.end(), [](const auto& f) { return f.action == "restart"; }));
+    const int participants = 2 * n_ + 3 + restarts;  // the processes, the launcher, the restarts
+    domain_ = o_.domain >= 0 ? o_.domain : dds::random_domain_id(participants);
+    run_id_ = make_run_id();
+    server_ = o_.transport != "lan" &&
+              (o_.discovery == "server" || (o_.discovery == "auto" && n_ >= kServerFromRobots));
+    if (o_.transport != "lan") {  // shm and udp: a block of ids of its own (dds/ids.hpp)
+      try {
+        claim_ = std::make_unique<dds::IdClaim>(domain_, participants, run_id_, server_ ? 0 : -1,
+                                                o_.transport == "udp");
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "formation run: %s\n", e.what());
+        return kExitBadInput;
+      }
+      ids_ = &claim_->block();
+      next_restart_id_ = ids_->first + 2 * n_ + 3;
+    }
+    try {
+      dir_ = io::create_run_dir(sc_.output_dir, sc_.name, o_.out);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation run: %s\n", e.what());
+      return kExitBadInput;
+    }
+    // Every child loads the same resolved scenario (the round trip is exact).
+    resolved_ = dir_ / "scenario.yaml";
+    {
+      std::ofstream out(resolved_);
+      out << scenario::to_yaml(sc_);
+    }
+    process::install_signal_handlers();
+    port_lo_ = ids_ ? dds::metatraffic_port(domain_, ids_->first)
+                    : dds::kPortBase + dds::kDomainGain * domain_;
+    port_hi_ = ids_ ? dds::user_port(domain_, ids_->first + ids_->count - 1)
+                    : port_lo_ + dds::kDomainGain - 1;
+    supervisor_ =
+        std::make_unique<Supervisor>(dir_ / "logs", port_lo_, port_hi_, o_.quiet ? "" : "monitor");
+    // A crashed earlier run on this domain can leave a locked discovery port behind, after
+    // which nobody discovers anybody: clear what no live process uses and nobody touched for a
+    // minute (another run starting on the same domain right now is creating its files).
+    supervisor_->clean_shared_memory(false, 60.0);
+    launch_t0_ = process::steady_now_s();
+    next_match_line_ = launch_t0_ + 2.0;
+    try {
+      make_participant();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation run: %s\n", e.what());
+      return kExitFailure;
+    }
+    return -1;
   }
-  std::vector<double> restart_starts;  // times at which to repeat the start command
-  int next_restart_id = ids ? ids->first + 2 * n + 3 : -1;
-  double start_steady_s = 0.0;
-  enum class Phase { kStarting, kRunning, kStopping };
-  Phase phase = Phase::kStarting;
-  int exit_code = kExitOk;
-  std::string failure;
-  double stop_sent_s = 0.0;
-  double next_match_line = launch_t0 + 2.0;
-  bool termed = false;
-  std::set<std::string> foreign_reported;
-  std::set<std::string> foreign_blocks;
-  double next_foreign_scan = 0.0;
-  auto send = [&](ControlKind kind, double t) {
+
+  /// The launcher's participant (with a discovery server, it is the server; loopback only), its
+  /// control writer and its status reader, which keeps the furthest state of each process.
+  void make_participant() {
+    dds::ParticipantOptions po;
+    po.domain_id = domain_;
+    po.transport = dds::parse_transport(o_.transport);
+    po.name = "launcher";
+    po.max_participants = 2 * n_ + 4;
+    po.lan_interface = o_.interface;
+    po.run_id = run_id_;
+    if (ids_ != nullptr) {
+      po.participant_id = ids_->first;
+      po.peer_first = ids_->first;
+      po.peer_count = ids_->count;
+      po.server_id = ids_->server;
+    }
+    participant_ = std::make_unique<dds::Participant>(po);
+    control_ = std::make_unique<dds::Writer<msg::ControlPubSubType>>(
+        *participant_, dds::control_topic(), dds::control_qos(processes() + 8));
+    status_ = std::make_unique<dds::Reader<msg::StatusPubSubType>>(
+        *participant_, dds::status_topic(), dds::control_qos(processes() + 8),
+        [this](const msg::Status& s, const auto&) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          auto& st = states_[s.name()];
+          // Keep the furthest state: ready < progress < done; failed overrides.
+          if (s.state() == static_cast<std::uint32_t>(StatusState::kProgress)) {
+            if (st != static_cast<std::uint32_t>(StatusState::kDone)) st = s.state();
+          } else {
+            st = s.state();
+          }
+        });
+  }
+
+  int processes() const { return 2 * n_ + 2; }
+
+  int state_of(const std::string& name) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = states_.find(name);
+    return it == states_.end() ? -1 : static_cast<int>(it->second);
+  }
+
+  void announce() const {
+    if (o_.quiet) return;
+    std::printf(
+        "formation run: %d processes (%d plants, %d agents, leader, monitor), %s over %s, domain "
+        "%d, run %s%s\n",
+        processes(), n_, n_, o_.mode.c_str(), o_.transport.c_str(), domain_, run_id_.c_str(),
+        server_ ? ", discovery server" : "");
+    if (ids_ != nullptr && (ids_->first + ids_->count > dds::kIdsPerDomain)) {
+      std::printf(
+          "formation run: participant ids %d-%d: ports %ld-%ld, past domain %d's range "
+          "(a run on domain %d would find them taken)\n",
+          ids_->first, ids_->first + ids_->count - 1, port_lo_, port_hi_, domain_, domain_ + 1);
+    }
+    std::fflush(stdout);
+  }
+
+  void schedule_faults() {
+    facts_.domain = domain_;
+    facts_.run_id = run_id_;
+    facts_.steps = sc_.steps();
+    facts_.robots = n_;
+    for (const auto& f : sc_.faults) {
+      if (!f.action.empty()) schedule_.push_back({f.at_s, f.action, f.process});
+    }
+  }
+
+  void send(ControlKind kind, double t) {
     msg::Control c;
     c.robot_id(dds::kLeaderId);
     c.kind(static_cast<std::uint32_t>(kind));
     c.send_time_s(t);
-    control->write(c);
-  };
-  auto begin_stop = [&] {
-    if (phase == Phase::kStopping) return;
-    phase = Phase::kStopping;
+    control_->write(c);
+  }
+
+  void begin_stop() {
+    if (phase_ == Phase::kStopping) return;
+    phase_ = Phase::kStopping;
     send(ControlKind::kStop, process::steady_now_s());
-    stop_sent_s = process::steady_now_s();
-  };
-  auto fail = [&](const std::string& why) {
-    if (failure.empty()) {
-      failure = why;
-      exit_code = kExitFailure;
+    stop_sent_s_ = process::steady_now_s();
+  }
+
+  void fail(const std::string& why) {
+    if (failure_.empty()) {
+      failure_ = why;
+      exit_code_ = kExitFailure;
     }
     begin_stop();
-  };
+  }
 
-  while (true) {
-    for (Child* c : supervisor.reap()) {
-      const int st = c->status;
-      const bool clean = WIFEXITED(st) && WEXITSTATUS(st) == 0;
-      const double now = process::steady_now_s();
-      if (phase == Phase::kRunning && o.mode == "realtime" && c->robot()) {
-        // Realtime: the formation keeps running without it (stale-input policies).
-        if (!c->killed_on_purpose) {
-          std::fprintf(stderr, "formation run: %s (pid %d) %s; the run continues without it\n",
-                       c->name.c_str(), c->pid, describe_exit(st).c_str());
-        }
-        facts.process_events.push_back(
-            {{"process", c->name},
-             {"action", c->killed_on_purpose ? "killed (scheduled)" : "died"},
-             {"how", describe_exit(st)},
-             {"t_s", now - start_steady_s},
-             {"steady_s", now}});
-        continue;
-      }
-      if (clean) {
-        if (phase != Phase::kStopping)
-          fail(c->name + " (pid " + std::to_string(c->pid) + ") exited before the end");
-        continue;
-      }
-      if (phase == Phase::kStopping && state_of(c->name) == static_cast<int>(StatusState::kDone)) {
-        // It finished every step and wrote its results, then died tearing down (Fast DDS 2.9.1
-        // asserts there): reported, not a failure of the run.
-        facts.teardown_aborts.push_back({{"process", c->name}, {"how", describe_exit(st)}});
-        std::fprintf(stderr, "formation run: warning: %s %s after it finished (teardown)\n",
-                     c->name.c_str(), describe_exit(st).c_str());
-        continue;
-      }
-      fail(c->name + " (pid " + std::to_string(c->pid) + ") " + describe_exit(st) + "; see " +
-           (dir / "logs" / (c->name + ".log")).string());
-    }
-    if (supervisor.all_exited()) break;
-
+  /// Judges how a child ended: a robot process dying in a realtime run is an event the run
+  /// survives; one that finished all its steps and then aborted in Fast DDS teardown is
+  /// reported, not a failure; anything else before the stop fails the run.
+  void on_exit(const Child& c) {
+    const int st = c.status;
+    const bool clean = WIFEXITED(st) && WEXITSTATUS(st) == 0;
     const double now = process::steady_now_s();
-    if (process::signal_received() && phase != Phase::kStopping) {
-      failure = "interrupted";
-      exit_code = 130;
-      begin_stop();
-      supervisor.signal_all(SIGTERM);
+    if (phase_ == Phase::kRunning && o_.mode == "realtime" && c.robot()) {
+      // Realtime: the formation keeps running without it (stale-input policies).
+      if (!c.killed_on_purpose) {
+        std::fprintf(stderr, "formation run: %s (pid %d) %s; the run continues without it\n",
+                     c.name.c_str(), c.pid, describe_exit(st).c_str());
+      }
+      facts_.process_events.push_back(
+          {{"process", c.name},
+           {"action", c.killed_on_purpose ? "killed (scheduled)" : "died"},
+           {"how", describe_exit(st)},
+           {"t_s", now - start_steady_s_},
+           {"steady_s", now}});
+      return;
     }
-    std::set<std::string> foreign = participant->foreign_runs();
-    if (now >= next_foreign_scan) {
-      // Runs on the domain with their own blocks of ids are not discovered over DDS at all:
-      // their lock files say they are there.
-      next_foreign_scan = now + 1.0;
-      for (const auto& b : dds::live_blocks(domain, run_id)) foreign_blocks.insert(b.run_id);
+    if (clean) {
+      if (phase_ != Phase::kStopping)
+        fail(c.name + " (pid " + std::to_string(c.pid) + ") exited before the end");
+      return;
     }
-    foreign.insert(foreign_blocks.begin(), foreign_blocks.end());
+    if (phase_ == Phase::kStopping && state_of(c.name) == static_cast<int>(StatusState::kDone)) {
+      // It finished every step and wrote its results, then died tearing down (Fast DDS 2.9.1
+      // asserts there): reported, not a failure of the run.
+      facts_.teardown_aborts.push_back({{"process", c.name}, {"how", describe_exit(st)}});
+      std::fprintf(stderr, "formation run: warning: %s %s after it finished (teardown)\n",
+                   c.name.c_str(), describe_exit(st).c_str());
+      return;
+    }
+    fail(c.name + " (pid " + std::to_string(c.pid) + ") " + describe_exit(st) + "; see " +
+         (dir_ / "logs" / (c.name + ".log")).string());
+  }
+
+  /// Says once per run when another run is on the domain: heard over DDS, or (runs with blocks
+  /// of ids of their own, never discovered at all) seen through their lock files.
+  void watch_foreign_runs(double now) {
+    std::set<std::string> foreign = participant_->foreign_runs();
+    if (now >= next_foreign_scan_) {
+      next_foreign_scan_ = now + 1.0;
+      for (const auto& b : dds::live_blocks(domain_, run_id_)) foreign_blocks_.insert(b.run_id);
+    }
+    foreign.insert(foreign_blocks_.begin(), foreign_blocks_.end());
     for (const std::string& run : foreign) {
-      if (foreign_reported.insert(run).second) {
+      if (foreign_reported_.insert(run).second) {
         std::fprintf(stderr,
                      "formation run: another run (%s) is on domain %d; the two are isolated from "
                      "each other\n",
-                     run.c_str(), domain);
-        facts.foreign_runs.push_back(run);
+                     run.c_str(), domain_);
+        facts_.foreign_runs.push_back(run);
       }
     }
-    if (phase == Phase::kStarting) {
-      std::vector<std::string> not_ready;
-      for (const auto& c : supervisor.children()) {
-        if (state_of(c.name) < 0) not_ready.push_back(c.name);
+  }
+
+  /// Until every process is ready: "x of y matched" every 2 s, the start command once all are,
+  /// the names of the missing ones on timeout.
+  void starting(double now) {
+    std::vector<std::string> not_ready;
+    for (const auto& c : supervisor_->children()) {
+      if (state_of(c.name) < 0) not_ready.push_back(c.name);
+    }
+    if (not_ready.empty()) {
+      facts_.matched_s = now - launch_t0_;
+      // Realtime processes start their clocks half a second from now (steady clock).
+      start_steady_s_ = now + (o_.mode == "realtime" ? 0.5 : 0.0);
+      send(ControlKind::kStart, start_steady_s_);
+      phase_ = Phase::kRunning;
+    } else if (now - launch_t0_ > o_.match_timeout_s) {
+      std::string names;
+      for (const auto& s : not_ready) names += (names.empty() ? "" : ", ") + s;
+      fail("timed out after " + std::to_string(static_cast<int>(o_.match_timeout_s)) +
+           " s waiting for peers to match; not ready: " + names + " (see their logs in " +
+           (dir_ / "logs").string() + ")");
+    } else if (now >= next_match_line_ && !o_.quiet) {
+      next_match_line_ += 2.0;
+      std::printf("formation run: %zu of %d processes matched\n", processes() - not_ready.size(),
+                  processes());
+      std::fflush(stdout);
+    }
+  }
+
+  /// While running: the scheduled kills and restarts, the repeated start for a restarted
+  /// process, and the stop once the monitor is done.
+  void running(double now) {
+    for (auto& ev : schedule_) {
+      if (ev.done || now < start_steady_s_ + ev.at_s) continue;
+      ev.done = true;
+      Child* c = supervisor_->find(ev.process);
+      if (c == nullptr) continue;
+      const bool restart = ev.action == "restart";
+      if (restart && next_restart_id_ >= 0)
+        set_arg(c->args, "--participant-id", next_restart_id_++);
+      supervisor_->kill_child(*c, restart);
+      if (restart) {
+        // The start command is transient-local, but a late joiner has been seen to miss it:
+        // repeat it (same start time; a running process ignores a repeated start).
+        for (double d = 0.5; d <= 4.0; d += 0.5) restart_starts_.push_back(now + d);
+        facts_.process_events.push_back({{"process", c->name},
+                                         {"action", "restarted"},
+                                         {"t_s", now - start_steady_s_},
+                                         {"steady_s", now}});
       }
-      if (not_ready.empty()) {
-        facts.matched_s = now - launch_t0;
-        // Realtime processes start their clocks half a second from now (steady clock).
-        start_steady_s = now + (o.mode == "realtime" ? 0.5 : 0.0);
-        send(ControlKind::kStart, start_steady_s);
-        phase = Phase::kRunning;
-      } else if (now - launch_t0 > o.match_timeout_s) {
-        std::string names;
-        for (const auto& s : not_ready) names += (names.empty() ? "" : ", ") + s;
-        fail("timed out after " + std::to_string(static_cast<int>(o.match_timeout_s)) +
-             " s waiting for peers to match; not ready: " + names + " (see their logs in " +
-             (dir / "logs").string() + ")");
-      } else if (now >= next_match_line && !o.quiet) {
-        next_match_line += 2.0;
-        std::printf("formation run: %zu of %d processes matched\n", processes - not_ready.size(),
-                    processes);
+      if (!o_.quiet) {
+        std::printf("formation run: t = %.2f s: %s %s\n", ev.at_s, restart ? "restarted" : "killed",
+                    c->name.c_str());
         std::fflush(stdout);
       }
     }
-    if (phase == Phase::kRunning) {
-      for (auto& ev : schedule) {
-        if (ev.done || now < start_steady_s + ev.at_s) continue;
-        ev.done = true;
-        Child* c = supervisor.find(ev.process);
-        if (c == nullptr) continue;
-        const bool restart = ev.action == "restart";
-        if (restart && next_restart_id >= 0)
-          set_arg(c->args, "--participant-id", next_restart_id++);
-        supervisor.kill_child(*c, restart);
-        if (restart) {
-          // The start command is transient-local, but a late joiner has been seen to miss it:
-          // repeat it (same start time; a running process ignores a repeated start).
-          for (double d = 0.5; d <= 4.0; d += 0.5) restart_starts.push_back(now + d);
-          facts.process_events.push_back({{"process", c->name},
-                                          {"action", "restarted"},
-                                          {"t_s", now - start_steady_s},
-                                          {"steady_s", now}});
-        }
-        if (!o.quiet) {
-          std::printf("formation run: t = %.2f s: %s %s\n", ev.at_s,
-                      restart ? "restarted" : "killed", c->name.c_str());
-          std::fflush(stdout);
-        }
-      }
-      while (!restart_starts.empty() && now >= restart_starts.front()) {
-        send(ControlKind::kStart, start_steady_s);
-        restart_starts.erase(restart_starts.begin());
-      }
-      if (state_of("monitor") == static_cast<int>(StatusState::kDone)) {
-        facts.pss_kib = supervisor.pss_kib();  // memory of every process before teardown
-        begin_stop();
-      }
+    while (!restart_starts_.empty() && now >= restart_starts_.front()) {
+      send(ControlKind::kStart, start_steady_s_);
+      restart_starts_.erase(restart_starts_.begin());
     }
-    if (phase == Phase::kStopping) {
-      const double since = now - stop_sent_s;
-      if (since > 1.0 && !termed) {
-        supervisor.signal_all(SIGTERM);
-        termed = true;
-      }
-      if (since > 10.0) supervisor.signal_all(SIGKILL);
+    if (state_of("monitor") == static_cast<int>(StatusState::kDone)) {
+      facts_.pss_kib = supervisor_->pss_kib();  // memory of every process before teardown
+      begin_stop();
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  status.reset();  // endpoints before their participant
-  control.reset();
-  participant.reset();
-  {
-    const int removed = supervisor.clean_shared_memory();
-    std::ofstream log(dir / "logs" / "launcher.log", std::ios::app);
-    log << "removed " << removed << " shared-memory port files of domain " << domain << "\n";
   }
 
-  if (!failure.empty()) {
-    std::fprintf(stderr, "formation run: %s\n", failure.c_str());
-    for (const auto& c : supervisor.children()) {
-      if (c.status != 0)
-        std::fprintf(stderr, "  %s %s\n", c.name.c_str(), describe_exit(c.status).c_str());
+  /// After the stop command: SIGTERM after 1 s, SIGKILL after 10 s.
+  void stopping(double now) {
+    const double since = now - stop_sent_s_;
+    if (since > 1.0 && !termed_) {
+      supervisor_->signal_all(SIGTERM);
+      termed_ = true;
     }
-    return exit_code;
+    if (since > 10.0) supervisor_->signal_all(SIGKILL);
   }
-  std::string why;
-  if (!finish_run_dir(dir, o, facts, &why)) {
-    std::fprintf(stderr, "formation run: %s (%s)\n", why.c_str(), dir.c_str());
-    return kExitFailure;
+
+  /// Every child has exited: clean up, then report the failure or write summary.json.
+  int finish() {
+    status_.reset();  // endpoints before their participant
+    control_.reset();
+    participant_.reset();
+    {
+      const int removed = supervisor_->clean_shared_memory();
+      std::ofstream log(dir_ / "logs" / "launcher.log", std::ios::app);
+      log << "removed " << removed << " shared-memory port files of domain " << domain_ << "\n";
+    }
+    if (!failure_.empty()) {
+      std::fprintf(stderr, "formation run: %s\n", failure_.c_str());
+      for (const auto& c : supervisor_->children()) {
+        if (c.status != 0)
+          std::fprintf(stderr, "  %s %s\n", c.name.c_str(), describe_exit(c.status).c_str());
+      }
+      return exit_code_;
+    }
+    std::string why;
+    if (!finish_run_dir(dir_, o_, facts_, &why)) {
+      std::fprintf(stderr, "formation run: %s (%s)\n", why.c_str(), dir_.c_str());
+      return kExitFailure;
+    }
+    if (!o_.quiet) print_run_summary(dir_);
+    std::fflush(stdout);
+    if (o_.plot) return run_plot(dir_.string(), 5);
+    return kExitOk;
   }
-  if (!o.quiet) print_run_summary(dir);
-  std::fflush(stdout);
-  if (o.plot) return run_plot(dir.string(), 5);
-  return kExitOk;
+
+  const RunOptions& o_;
+  const scenario::Scenario sc_;
+  const int n_;
+  int domain_ = 0;
+  std::string run_id_;
+  bool server_ = false;
+  std::unique_ptr<dds::IdClaim> claim_;
+  const dds::IdBlock* ids_ = nullptr;
+  fs::path dir_, resolved_;
+  long port_lo_ = 0, port_hi_ = 0;
+  std::unique_ptr<Supervisor> supervisor_;
+  double launch_t0_ = 0.0;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<msg::ControlPubSubType>> control_;
+  std::unique_ptr<dds::Reader<msg::StatusPubSubType>> status_;
+  std::mutex mutex_;
+  std::map<std::string, std::uint32_t> states_;  // the furthest status of each process
+  RunFacts facts_;
+  std::vector<ProcessEvent> schedule_;
+  std::vector<double> restart_starts_;  // times at which to repeat the start command
+  int next_restart_id_ = -1;
+  double start_steady_s_ = 0.0;
+  Phase phase_ = Phase::kStarting;
+  int exit_code_ = kExitOk;
+  std::string failure_;
+  double stop_sent_s_ = 0.0;
+  double next_match_line_ = 0.0;
+  bool termed_ = false;
+  std::set<std::string> foreign_reported_, foreign_blocks_;
+  double next_foreign_scan_ = 0.0;
+};
+
+}  // namespace
+
+int run_distributed(const RunOptions& o) {
+  std::optional<scenario::Scenario> sc = load_checked(o);
+  if (!sc) return kExitBadInput;
+  return Launch(o, std::move(*sc)).run();
 }
 
 }  // namespace formation::cli
