@@ -5,7 +5,8 @@
 ///  - lockstep: samples by step; taking step k marks every step <= k as used, and a later
 ///    copy of a used step (a re-send) is ignored without being counted;
 ///  - realtime: samples queued with a release time (a link model may hold them back), then
-///    the newest released one, and the list of released ones since the last take.
+///    the newest released one, and (a Released::kKept box only) the list of released ones
+///    since the last take.
 
 #include <deque>
 #include <map>
@@ -14,9 +15,15 @@
 
 namespace formation::dds {
 
+/// Whether a realtime mailbox keeps the list of released samples for take_released() (a
+/// reader that uses only latest() must not: the list would grow by every sample of the run).
+enum class Released { kLatestOnly, kKept };
+
 template <class Msg>
 class Mailbox {
  public:
+  explicit Mailbox(Released released = Released::kLatestOnly) : keep_released_(released) {}
+
   // --- lockstep ---------------------------------------------------------------------------
   /// Stores the sample of its step. False for a re-send of a step already taken.
   bool put(const Msg& m) {
@@ -55,7 +62,7 @@ class Mailbox {
         latest_ = it->second;
         latest_step_ = it->second.step();
         latest_received_s_ = it->first;
-        released_.emplace_back(it->first, it->second);
+        if (keep_released_ == Released::kKept) released_.emplace_back(it->first, it->second);
         on_release(it->first, it->second);
       }
       it = pending_.erase(it);
@@ -75,6 +82,7 @@ class Mailbox {
     return out;
   }
   std::size_t pending() const { return pending_.size(); }
+  std::size_t released() const { return released_.size(); }
 
   // --- both -------------------------------------------------------------------------------
   /// Samples stored (lockstep re-sends of used steps excluded).
@@ -87,6 +95,7 @@ class Mailbox {
   std::map<long long, Msg> by_step_;
   long long taken_through_ = -1;
   std::deque<std::pair<double, Msg>> pending_;
+  Released keep_released_;
   std::vector<std::pair<double, Msg>> released_;
   Msg latest_{};
   long long latest_step_ = -1;

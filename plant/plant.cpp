@@ -88,7 +88,7 @@ class PlantIo {
   std::unique_ptr<Plant> plant;
   PlantState x;
   const int input_dim;
-  dds::Mailbox<msg::Command> commands;
+  dds::Mailbox<msg::Command> commands{dds::Released::kKept};  // applied in arrival order
   Samples latency_s;
   std::unique_ptr<dds::Writer<msg::PlantStatePubSubType>> writer;
   std::unique_ptr<dds::Reader<msg::CommandPubSubType>> reader;

@@ -112,7 +112,7 @@ TEST(Mailbox, LockstepTakesByStepAndIgnoresResendsOfUsedSteps) {
 }
 
 TEST(Mailbox, RealtimeReleasesOnlyNewerSamplesWhenDue) {
-  dds::Mailbox<Msg> box;
+  dds::Mailbox<Msg> box(dds::Released::kKept);
   box.arrive({5, 5.0}, 1.0);
   box.arrive({4, 4.0}, 0.5);  // older, released first
   box.arrive({6, 6.0}, 2.0);  // held back by the link
@@ -129,6 +129,26 @@ TEST(Mailbox, RealtimeReleasesOnlyNewerSamplesWhenDue) {
   EXPECT_EQ(box.latest().value, 6.0);
   EXPECT_EQ(box.take_released().size(), 3u);
   EXPECT_TRUE(box.take_released().empty());
+}
+
+// A reader that uses only the newest sample (the realtime monitor, an agent's neighbours) keeps
+// nothing else: before, every released sample stayed in the list for the whole run (the
+// realtime monitor's PSS grew to 20 MiB in 10 s at N = 20).
+TEST(Mailbox, RealtimeLatestOnlyKeepsNoReleasedList) {
+  dds::Mailbox<Msg> box;
+  for (long long k = 0; k < 1000; ++k) {
+    box.arrive({k, static_cast<double>(k)}, 0.0);
+    box.release_due(0.0);
+  }
+  EXPECT_EQ(box.latest_step(), 999);
+  EXPECT_EQ(box.received(), 1000);
+  EXPECT_EQ(box.released(), 0u);
+  dds::Mailbox<Msg> kept(dds::Released::kKept);
+  for (long long k = 0; k < 10; ++k) {
+    kept.arrive({k, static_cast<double>(k)}, 0.0);
+    kept.release_due(0.0);
+  }
+  EXPECT_EQ(kept.released(), 10u);
 }
 
 struct CountingWriter {
