@@ -255,7 +255,8 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
   return qos;
 }
 
-/// Records the run ids other participants announce in their user data.
+/// Records the run ids other participants announce in their user data, and counts the
+/// participants of our own run.
 class Participant::DiscoveryListener : public fdds::DomainParticipantListener {
  public:
   explicit DiscoveryListener(std::string own) : own_(std::move(own)) {}
@@ -265,9 +266,17 @@ class Participant::DiscoveryListener : public fdds::DomainParticipantListener {
     const auto& data = info.info.m_userData.data_vec();
     const std::string text(data.begin(), data.end());
     const std::string prefix = run_user_data("");
-    if (text.rfind(prefix, 0) != 0 || text == own_) return;
+    if (text.rfind(prefix, 0) != 0) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    foreign_.insert(text.substr(prefix.size()));
+    if (text == own_) {
+      own_run_.insert(info.info.m_guid);
+    } else {
+      foreign_.insert(text.substr(prefix.size()));
+    }
+  }
+  int own_run() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return static_cast<int>(own_run_.size());
   }
   std::set<std::string> foreign() const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -278,6 +287,7 @@ class Participant::DiscoveryListener : public fdds::DomainParticipantListener {
   std::string own_;
   mutable std::mutex mutex_;
   std::set<std::string> foreign_;
+  std::set<rtps::GUID_t> own_run_;
 };
 
 Participant::Participant(const ParticipantOptions& options)
@@ -310,6 +320,8 @@ Participant::~Participant() {
 }
 
 std::set<std::string> Participant::foreign_runs() const { return listener_->foreign(); }
+
+int Participant::discovered_of_own_run() const { return listener_->own_run(); }
 
 fdds::Topic* Participant::make_topic(const std::string& name, fdds::TypeSupport type) {
   const std::string type_name = type.get_type_name();

@@ -104,6 +104,8 @@ class Participant {
   /// Run ids announced by the other participants seen on the domain that are not ours (another
   /// `formation run` on the same domain id; isolated from this one by partition).
   std::set<std::string> foreign_runs() const;
+  /// Other participants of our own run discovered so far (a restarted process counts again).
+  int discovered_of_own_run() const;
 
   /// The topic of that name, created on first use with type T's PubSubType.
   template <class PubSubType>

@@ -500,8 +500,11 @@ class Launch {
            (dir_ / "logs").string() + ")");
     } else if (now >= next_match_line_ && !o_.quiet) {
       next_match_line_ += 2.0;
-      std::printf("formation run: %zu of %d processes matched\n", processes() - not_ready.size(),
-                  processes());
+      // A process reports ready only once all its peers are matched; until then the
+      // launcher's own discovery tells how far the processes have got.
+      std::printf("formation run: %zu of %d processes matched (%d discovered by the launcher)\n",
+                  processes() - not_ready.size(), processes(),
+                  std::min(participant_->discovered_of_own_run(), processes()));
       std::fflush(stdout);
     }
   }
