@@ -62,11 +62,11 @@ AgentIo::AgentIo(process::Node& n) : node(n), sc(n.scenario()), id(n.options().i
           store(neighbour[k], s, dds::is_valid(s), static_cast<int>(k));
         }));
   }
-  state_writer = node.lockstep_writer<msg::AgentStatePubSubType>(dds::agent_state_topic(id), qos);
-  command_writer = node.lockstep_writer<msg::CommandPubSubType>(dds::command_topic(id), qos);
+  state_writer = node.data_writer<msg::AgentStatePubSubType>(dds::agent_state_topic(id), qos);
+  command_writer = node.data_writer<msg::CommandPubSubType>(dds::command_topic(id), qos);
   if (node.lockstep()) {
-    record_writer = node.lockstep_writer<msg::RecordBatchPubSubType>(dds::record_topic(id),
-                                                                     node.lockstep_batch_qos());
+    record_writer = node.data_writer<msg::RecordBatchPubSubType>(dds::record_topic(id),
+                                                                 node.lockstep_batch_qos());
   }
 }
 

@@ -34,8 +34,8 @@ class Leader {
         heading_(sc_.leader.initial_heading_rad),
         history_(lockstep::kResendBatches) {
     if (node.lockstep()) {
-      batch_writer_ = node.lockstep_writer<msg::LeaderBatchPubSubType>(dds::leader_batch_topic(),
-                                                                       node.lockstep_batch_qos());
+      batch_writer_ = node.data_writer<msg::LeaderBatchPubSubType>(dds::leader_batch_topic(),
+                                                                   node.lockstep_batch_qos());
       channel_ = std::make_unique<process::ResendChannel>(node, std::vector<std::string>{});
     } else {
       writer_ = std::make_unique<dds::Writer<msg::LeaderStatePubSubType>>(

@@ -44,7 +44,7 @@ class PlantIo {
         input_dim(plant->input_dim()) {
     const dds::EndpointQos qos =
         node.lockstep() ? node.lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
-    writer = node.lockstep_writer<msg::PlantStatePubSubType>(dds::plant_state_topic(id), qos);
+    writer = node.data_writer<msg::PlantStatePubSubType>(dds::plant_state_topic(id), qos);
     reader = std::make_unique<dds::Reader<msg::CommandPubSubType>>(
         node.participant(), dds::command_topic(id), qos,
         [this](const msg::Command& c, const auto&) { store(c); });

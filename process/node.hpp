@@ -68,7 +68,7 @@ struct NodeOptions {
   double match_timeout_s = 60.0;
   double step_timeout_s = 30.0;
   /// Test only: "TOPIC:STEP", the sample (batch: starting at STEP) this process would write on
-  /// TOPIC is lost on the wire once (Node::lockstep_writer); the protocol must recover it.
+  /// TOPIC is lost on the wire once (Node::data_writer); the protocol must recover it.
   std::vector<std::string> test_drops;
 };
 
@@ -115,11 +115,11 @@ class Node {
   dds::EndpointQos request_qos() const;
   /// The lockstep QoS for batches (process/lockstep.hpp kBatchSteps): few in flight at once.
   dds::EndpointQos lockstep_batch_qos() const;
-  /// A lockstep data writer on topic, losing on the wire the samples --test-drop names for it
-  /// (each once: a re-send of it goes out).
+  /// A data writer on topic (lockstep or realtime QoS, as given), losing on the wire the
+  /// samples --test-drop names for it (lockstep only; each once: a re-send of it goes out).
   template <class PubSubType>
-  std::unique_ptr<dds::Writer<PubSubType>> lockstep_writer(const std::string& topic,
-                                                           const dds::EndpointQos& qos) {
+  std::unique_ptr<dds::Writer<PubSubType>> data_writer(const std::string& topic,
+                                                       const dds::EndpointQos& qos) {
     auto writer = std::make_unique<dds::Writer<PubSubType>>(participant(), topic, qos);
     std::vector<long long> steps;
     for (const TestDrop& d : test_drops_) {
