@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"shm", "udp", "lan"}));
   run_cmd
       ->add_option("--delivery", run.delivery,
-                   "Lockstep data: best-effort (default: a lost sample is asked for again by "
+                   "Lockstep only: best-effort (default: a lost sample is asked for again by "
                    "step, docs/lockstep-protocol.md) | reliable (Fast DDS repairs losses with "
                    "heartbeats and acknowledgements; about 1.6x slower)")
       ->check(CLI::IsMember({"best-effort", "reliable"}));
@@ -240,6 +240,12 @@ int main(int argc, char** argv) {
     }
   }
   if (*run_cmd) {
+    if (run_cmd->count("--delivery") > 0 && run.mode != "lockstep") {
+      std::fprintf(stderr,
+                   "formation run: --delivery is for lockstep (realtime data is always best "
+                   "effort, keep-last 1)\n");
+      return cli::kExitBadInput;
+    }
     try {
       return cli::run_distributed(run);
     } catch (const std::exception& e) {

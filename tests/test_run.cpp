@@ -182,8 +182,8 @@ TEST(FormationRun, LockstepRecoversLostSamplesOfEveryTopicByRequest) {
   fs::remove_all(dir);
 }
 
-// A --test-drop the run cannot carry out is refused before anything starts.
-TEST(FormationRun, TestDropOutsideTheRunIsRefused) {
+// A --test-drop or --delivery the run cannot carry out is refused before anything starts.
+TEST(FormationRun, OptionsTheRunCannotCarryOutAreRefused) {
   std::string out;
   for (const std::string bad :
        {"formation/robot4/command:3", "formation/robot0/command", "formation/leader_batch:5",
@@ -201,6 +201,12 @@ TEST(FormationRun, TestDropOutsideTheRunIsRefused) {
                out),
             2);
   EXPECT_NE(out.find("lockstep only"), std::string::npos) << out;
+  // --delivery does nothing in realtime: refused rather than ignored.
+  EXPECT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/default.yaml --quiet --domain 166 --mode realtime --delivery reliable",
+               out),
+            2);
+  EXPECT_NE(out.find("--delivery is for lockstep"), std::string::npos) << out;
 }
 
 // A live `formation fault` during a realtime run: the link 1 -> 0 loses about half of its
