@@ -35,6 +35,9 @@ if(NOT FORMATION_GIT_COMMIT)
   set(FORMATION_GIT_COMMIT "unknown")
 endif()
 
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
 add_subdirectory(core)
 add_subdirectory(scenario)
 add_subdirectory(io)
@@ -46,6 +49,29 @@ add_subdirectory(plant)
 add_subdirectory(agents)
 add_subdirectory(monitor)
 add_subdirectory(launcher)
+
+# `cmake --install build [--prefix P]`: the executables in P/bin, the plot scripts and the
+# shipped scenarios in P/share/formation, core's headers in P/include/formation and the static
+# library formation_core in P/lib, with a CMake package (`find_package(formation)`, target
+# formation::core).
+install(TARGETS formation formation-agent formation-plant formation-leader formation-monitor
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/formation/configs)
+install(FILES LICENSE CITATION.cff README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/formation)
+install(DIRECTORY core/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/formation/core
+        FILES_MATCHING PATTERN "*.hpp")
+install(TARGETS formation_core EXPORT formationTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+set(FORMATION_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/formation)
+install(EXPORT formationTargets NAMESPACE formation:: DESTINATION ${FORMATION_CMAKE_DIR})
+configure_package_config_file(cmake/formationConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/formationConfig.cmake INSTALL_DESTINATION ${FORMATION_CMAKE_DIR}
+  PATH_VARS CMAKE_INSTALL_BINDIR CMAKE_INSTALL_DATADIR)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/formationConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/formationConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/formationConfigVersion.cmake
+        DESTINATION ${FORMATION_CMAKE_DIR})
 
 include(CTest)
 if(BUILD_TESTING)

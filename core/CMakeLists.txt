@@ -23,6 +23,8 @@ add_library(formation_core STATIC
   seeds/seed003_two_wheel.cpp
   seeds/seed004_pioneer.cpp
 )
-target_include_directories(formation_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(formation_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/formation>)
 target_link_libraries(formation_core PUBLIC Eigen3::Eigen)
-set_target_properties(formation_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(formation_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)

@@ -1,5 +1,6 @@
 #include "launcher/commands.hpp"
 
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -61,10 +62,6 @@ std::string python_interpreter() {
   return "python3";
 }
 
-fs::path plot_script() {
-  if (const char* p = std::getenv("FORMATION_PLOT_SCRIPT")) return p;
-  return fs::path(FORMATION_SOURCE_DIR) / "tools" / "plot_run.py";
-}
 
 /// Bytes the kernel says a new process can have without swapping (MemAvailable); nothing if
 /// /proc/meminfo does not say.
@@ -304,17 +301,32 @@ int run_graph(const std::string& file, const std::vector<std::string>& overrides
   return kExitOk;
 }
 
-namespace {
+fs::path tools_dir() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return self.parent_path().parent_path() / "share" / "formation" / "tools";
+}
 
-/// Runs a tools/ script with Debian's python3; returns its exit code.
-int run_tool(const fs::path& script, std::vector<std::string> args, const char* command) {
+int run_python_tool(const std::string& script, std::vector<std::string> args, const char* command,
+                    bool quiet) {
+  const fs::path path = tools_dir() / script;
+  if (!fs::is_regular_file(path)) {
+    std::fprintf(stderr, "formation %s: %s is missing (it is installed with formation, beside bin/)\n",
+                 command, path.c_str());
+    return kExitFailure;
+  }
   const std::string python = python_interpreter();
-  args.insert(args.begin(), {python, script.string()});
+  args.insert(args.begin(), {python, path.string()});
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
   argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  if (quiet) posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
   pid_t pid = 0;
-  if (posix_spawnp(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0) {
+  const int spawned = posix_spawnp(&pid, python.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) {
     std::fprintf(stderr, "formation %s: cannot start %s (apt-get install python3-matplotlib)\n",
                  command, python.c_str());
     return kExitFailure;
@@ -327,14 +339,12 @@ int run_tool(const fs::path& script, std::vector<std::string> args, const char* 
   return kExitFailure;
 }
 
-}  // namespace
-
 int run_plot(const std::string& run_dir, int snapshots) {
   if (!fs::is_directory(run_dir)) {
     std::fprintf(stderr, "formation plot: %s is not a directory\n", run_dir.c_str());
     return kExitBadInput;
   }
-  return run_tool(plot_script(), {run_dir, "--snapshots", std::to_string(snapshots)}, "plot");
+  return run_python_tool("plot_run.py", {run_dir, "--snapshots", std::to_string(snapshots)}, "plot");
 }
 
 namespace {
@@ -400,7 +410,7 @@ int run_catalog() {
 }
 
 int run_compare_plot(const std::string& compare_dir) {
-  return run_tool(plot_script().parent_path() / "plot_compare.py", {compare_dir}, "compare");
+  return run_python_tool("plot_compare.py", {compare_dir}, "compare");
 }
 
 }  // namespace formation::cli

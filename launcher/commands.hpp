@@ -32,6 +32,17 @@ int run_graph(const std::string& scenario, const std::vector<std::string>& overr
 
 int run_plot(const std::string& run_dir, int snapshots);
 
+/// Where the plot scripts are: <prefix>/share/formation/tools, found from this executable's
+/// own path (<prefix>/bin/formation). The build tree has the same layout (build/bin,
+/// build/share/formation), so no source path is compiled in and an installed `formation` works
+/// from any directory.
+std::filesystem::path tools_dir();
+
+/// Runs tools_dir()/script with Debian's python3 (or $FORMATION_PYTHON) and returns its exit
+/// code; `quiet` sends the script's standard output to /dev/null.
+int run_python_tool(const std::string& script, std::vector<std::string> args, const char* command,
+                    bool quiet = false);
+
 /// Prints the catalogue's plant, tracker and trajectory kinds with their parameter tables
 /// (markdown; configs/README.md holds the same text).
 int run_catalog();

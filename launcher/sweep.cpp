@@ -402,12 +402,8 @@ int run_sweep(const SweepOptions& o) {
     std::fflush(stdout);
   }
   if (o.plot) {
-    const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-    const std::string script = (fs::path(FORMATION_SOURCE_DIR) / "tools" / "plot_sweep.py").string();
-    const std::string cmd = python + " '" + script + "' '" + dir.string() + "' --metric '" + o.metric + "'" +
-                            (o.quiet ? " > /dev/null" : "");
-    if (std::system(cmd.c_str()) != 0) {
-      std::fprintf(stderr, "formation sweep: plotting failed (%s)\n", cmd.c_str());
+    if (run_python_tool("plot_sweep.py", {dir.string(), "--metric", o.metric}, "sweep", o.quiet) != 0) {
+      std::fprintf(stderr, "formation sweep: plotting failed\n");
       return kExitFailure;
     }
   }

@@ -66,3 +66,9 @@ target_compile_definitions(test_theory PRIVATE
   FORMATION_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 gtest_discover_tests(test_theory DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 add_dependencies(test_theory formation)
+
+# The installed package, used from outside the source and build trees (tests/test_install.sh):
+# sim, plot, a lockstep run and a find_package(formation) project. Serial: it runs 11 processes.
+add_test(NAME install_tree
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/test_install.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} 205)
+set_tests_properties(install_tree PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
