@@ -17,6 +17,7 @@ add_library(formation_core STATIC
   params.cpp
   catalog.cpp
   # The seeds' controllers and robot models, one module per seed.
+  seeds/seed000_kinds.cpp
   seeds/seed000_adp.cpp
   seeds/seed001_platform.cpp
   seeds/seed002_dc_motor.cpp

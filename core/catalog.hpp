@@ -1,13 +1,15 @@
 #pragma once
-/// The catalogue of the seeds' plants, trackers and trajectories beyond seed 000's
-/// feedback-linearised robots: each kind has a name, a parameter table and a factory. The
-/// scenario reader, `formation sim`, the processes and configs/README.md all go through it.
+/// The catalogue of every plant, tracker and trajectory kind: each has a name, its parameters
+/// (declared once, core/params.hpp) and a factory. The scenario reader and writer, `formation
+/// sim`, the processes, `formation catalog` and configs/README.md all go through it.
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "core/control/consensus.hpp"
 #include "core/control/tracker.hpp"
 #include "core/model/plant.hpp"
 #include "core/params.hpp"
@@ -15,11 +17,22 @@
 
 namespace formation {
 
+/// What a plant factory gets: its parameters, and the scenario seed and robot index that seed
+/// its random signals (seed 000's slip), so that every robot's disturbance is its own.
+struct PlantContext {
+  const Params& params;
+  std::uint64_t seed = 1;
+  int robot = 0;
+};
+
 struct PlantKind {
   std::string name;     // robots.plant.model
   std::string summary;  // one line, with the seed and equations
-  std::vector<ParamField> fields;
-  std::function<std::unique_ptr<Plant>(const ParamValues& params)> make;
+  /// The consensus order a robot with this plant needs under a tracker that makes the plant
+  /// itself the integrator (seed 000's direct / feedback-linearising trackers).
+  ConsensusOrder order = ConsensusOrder::kDouble;
+  Params defaults;
+  std::function<std::unique_ptr<Plant>(const PlantContext& context)> make;
 };
 
 /// What a tracker factory gets: its own parameters, the plant's parameters as configured (a
@@ -27,26 +40,47 @@ struct PlantKind {
 /// controller does not know them), the plant object, and the control period. The references
 /// are valid only during make(): a factory copies what it keeps.
 struct TrackerContext {
-  const ParamValues& params;
-  const ParamValues& plant_params;  // empty for the seed-000 plants
+  const Params& params;
+  const Params& plant_params;
   const Plant& plant;
   double dt_s;
+  // The parameter tables of the seed 001-004 kinds (until they are typed structs).
+  const ParamValues& table() const { return params.as<ParamValues>(); }
+  const ParamValues& plant_table() const { return plant_params.as<ParamValues>(); }
 };
 
 struct TrackerKind {
   std::string name;                 // robots.tracker.type
   std::string summary;              // one line, with the seed and equations
-  std::vector<std::string> plants;  // plant models it can drive
-  std::vector<ParamField> fields;
+  std::vector<std::string> plants;  // plant models it can drive, the first being its default
+  /// True: the robot follows a virtual double-integrator reference (consensus.order double).
+  /// False: the tracker makes the plant itself the integrator (PlantKind::order).
+  bool follows_reference = true;
+  Params defaults;
   std::function<std::unique_ptr<Tracker>(const TrackerContext& context)> make;
 };
 
 struct TrajectoryKind {
   std::string name;  // leader.trajectory
   std::string summary;
-  std::vector<ParamField> fields;
-  std::function<std::unique_ptr<Trajectory>(const ParamValues& params)> make;
+  Params defaults;
+  std::function<std::unique_ptr<Trajectory>(const Params& params)> make;
 };
+
+/// The consensus order a robot with this plant and tracker needs.
+ConsensusOrder required_order(const PlantKind& plant, const TrackerKind& tracker);
+bool drives(const TrackerKind& tracker, const std::string& plant);
+
+/// Kinds whose parameters are a table (ParamValues): the seed 001-004 kinds, until they are
+/// typed structs.
+PlantKind table_plant_kind(std::string name, std::string summary, std::vector<ParamField> fields,
+                           std::function<std::unique_ptr<Plant>(const ParamValues&)> make);
+TrackerKind table_tracker_kind(std::string name, std::string summary,
+                               std::vector<std::string> plants, std::vector<ParamField> fields,
+                               std::function<std::unique_ptr<Tracker>(const TrackerContext&)> make);
+TrajectoryKind table_trajectory_kind(std::string name, std::string summary,
+                                     std::vector<ParamField> fields,
+                                     std::function<std::unique_ptr<Trajectory>(const ParamValues&)> make);
 
 /// Every kind, in a fixed order. Lookups return nullptr for an unknown name.
 const std::vector<PlantKind>& plant_kinds();
@@ -62,7 +96,9 @@ struct Catalog {
   std::vector<TrackerKind> trackers;
   std::vector<TrajectoryKind> trajectories;
 };
-void add_seed000_kinds(Catalog& catalog);  // ADP + DOB tracker on the slip WMR
+void add_seed000_robot_kinds(Catalog& catalog);  // point robots, unicycle, WMRs, their
+                                                 // trackers, the trajectories
+void add_seed000_kinds(Catalog& catalog);  // the ADP + DOB tracker on the slip WMR
 void add_seed001_kinds(Catalog& catalog);  // platform, SMC / PFSMC (+ Kanayama)
 void add_seed002_kinds(Catalog& catalog);  // DC-motor WMR, MRAC / LQI
 void add_seed003_kinds(Catalog& catalog);  // two-wheeled robot, computed torque, programmed motion

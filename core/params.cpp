@@ -1,11 +1,95 @@
 #include "core/params.hpp"
 
+#include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace formation {
 
-ParamValues::ParamValues(const std::vector<ParamField>& fields) {
+namespace {
+
+std::string format_number(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+bool Bounds::contains(double v) const {
+  if (!std::isfinite(v)) return false;
+  if (min_open ? !(v > min) : !(v >= min)) return false;
+  if (max_open ? !(v < max) : !(v <= max)) return false;
+  return true;
+}
+
+std::string Bounds::describe() const {
+  const bool no_min = min <= -1e300;
+  const bool no_max = max >= 1e300;
+  if (no_min && no_max) return "a finite number";
+  if (no_max) return std::string(min_open ? "> " : ">= ") + format_number(min);
+  if (no_min) return std::string(max_open ? "< " : "<= ") + format_number(max);
+  return std::string("in ") + (min_open ? "(" : "[") + format_number(min) + ", " +
+         format_number(max) + (max_open ? ")" : "]");
+}
+
+void FieldVisitor::vec2(const std::string& key, Vec2& v, const Bounds& bounds,
+                        const std::string& help) {
+  double* const parts[] = {&v.x(), &v.y()};
+  numbers(key, parts, bounds, help);
+}
+
+void FieldVisitor::vec3(const std::string& key, Vec3& v, const Bounds& bounds,
+                        const std::string& help) {
+  double* const parts[] = {&v.x(), &v.y(), &v.z()};
+  numbers(key, parts, bounds, help);
+}
+
+namespace {
+
+/// Counts the fields it is shown.
+class FieldCounter final : public FieldVisitor {
+ public:
+  int count = 0;
+  void number(const std::string&, double&, const Bounds&, const std::string&) override { ++count; }
+  void numbers(const std::string&, std::span<double* const>, const Bounds&,
+               const std::string&) override {
+    ++count;
+  }
+  void flag(const std::string&, bool&, const std::string&) override { ++count; }
+  void points(const std::string&, std::vector<Vec2>&, std::size_t, const std::string&) override {
+    ++count;
+  }
+  void signal(const std::string&, SignalSpec&, const std::string&) override { ++count; }
+  void begin_group(const std::string&, const std::string&) override { ++count; }
+  void end_group() override {}
+};
+
+}  // namespace
+
+bool Params::empty() const {
+  FieldCounter c;
+  inspect(c);
+  return c.count == 0;
+}
+
+ParamValues::ParamValues(const std::vector<ParamField>& fields) : fields_(fields) {
   for (const ParamField& f : fields) items_.emplace_back(f.key, f.fallback);
+}
+
+void ParamValues::fields(FieldVisitor& v) {
+  for (std::size_t i = 0; i < fields_.size(); ++i) {
+    const ParamField& f = fields_[i];
+    const Bounds b{f.min, f.max, f.min_open, false};
+    std::vector<double>& value = items_[i].second;
+    if (value.size() == 1) {
+      v.number(f.key, value[0], b, f.help);
+    } else {
+      std::vector<double*> parts;
+      for (double& x : value) parts.push_back(&x);
+      v.numbers(f.key, parts, b, f.help);
+    }
+  }
 }
 
 void ParamValues::set(const std::string& key, std::vector<double> value) {

@@ -93,3 +93,17 @@ SignalSample Signal::eval(double t_s) const {
 }
 
 }  // namespace formation
+
+namespace formation {
+
+Signal make_signal(const SignalSpec& c, std::uint64_t seed, std::uint64_t stream) {
+  if (c.kind == "constant") return Signal::constant(c.offset);
+  if (c.kind == "sinusoid") return Signal::sinusoid(c.offset, c.amplitude, c.frequency_hz, c.phase_rad);
+  if (c.kind == "random") {
+    return Signal::random(c.offset, c.rms, c.max_frequency_hz, static_cast<int>(c.terms), seed,
+                          stream);
+  }
+  throw std::invalid_argument("unknown signal kind '" + c.kind + "'");
+}
+
+}  // namespace formation

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/params.hpp"
+
 namespace formation {
 
 struct SignalSample {
@@ -37,5 +39,8 @@ class Signal {
   double offset_ = 0.0;
   std::vector<Term> terms_;
 };
+
+/// The signal a configuration describes; random ones draw from (seed, stream).
+Signal make_signal(const SignalSpec& spec, std::uint64_t seed, std::uint64_t stream);
 
 }  // namespace formation

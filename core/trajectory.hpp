@@ -5,6 +5,7 @@
 #include <memory>
 #include <vector>
 
+#include "core/params.hpp"
 #include "core/types.hpp"
 
 namespace formation {
@@ -91,5 +92,76 @@ std::unique_ptr<Trajectory> make_square_trajectory(const Vec2& centre_m, double 
 /// Regular hexagon with the given circumradius, first vertex at angle 0 (seed 004).
 std::unique_ptr<Trajectory> make_hexagon_trajectory(const Vec2& centre_m, double radius_m,
                                                     double speed_mps);
+
+// ---------------------------------------------------------------------------------------------
+// The parameters of the seed-000 trajectory kinds (leader.trajectory), as configured.
+
+struct LineParams {
+  Vec2 start_m = Vec2(0.0, 0.0);
+  Vec2 velocity_mps = Vec2(1.0, 0.0);
+  void fields(FieldVisitor& v) {
+    v.vec2("start_m", start_m, Bounds::any(), "p(0) (m)");
+    v.vec2("velocity_mps", velocity_mps, Bounds::any(), "constant velocity (m/s)");
+  }
+};
+
+struct CircleParams {
+  Vec2 centre_m = Vec2(0.0, 0.0);
+  double radius_m = 1.0;
+  double rate_radps = 0.5;
+  double phase_rad = 0.0;
+  void fields(FieldVisitor& v) {
+    v.vec2("centre_m", centre_m, Bounds::any(), "centre (m)");
+    v.number("radius_m", radius_m, Bounds::positive(), "radius (m)");
+    v.number("rate_radps", rate_radps, Bounds::any(), "angular rate w (rad/s, < 0 clockwise)");
+    v.number("phase_rad", phase_rad, Bounds::any(), "angle at t = 0 (rad)");
+  }
+};
+
+struct SquareParams {
+  Vec2 centre_m = Vec2(0.0, 0.0);
+  double side_m = 2.0;
+  double speed_mps = 0.5;
+  void fields(FieldVisitor& v) {
+    v.vec2("centre_m", centre_m, Bounds::any(), "centre (m)");
+    v.number("side_m", side_m, Bounds::positive(), "side (m)");
+    v.number("speed_mps", speed_mps, Bounds::positive(), "constant speed along the sides (m/s)");
+  }
+};
+
+struct HexagonParams {
+  Vec2 centre_m = Vec2(0.0, 0.0);
+  double radius_m = 1.0;
+  double speed_mps = 0.5;
+  void fields(FieldVisitor& v) {
+    v.vec2("centre_m", centre_m, Bounds::any(), "centre (m)");
+    v.number("radius_m", radius_m, Bounds::positive(), "circumradius, first vertex at angle 0 (m)");
+    v.number("speed_mps", speed_mps, Bounds::positive(), "constant speed along the sides (m/s)");
+  }
+};
+
+struct GrowingCircleParams {
+  double c0_m2 = 1.0;
+  double c1_m2ps = 0.2;
+  double rate_radps = 0.5;
+  double phase_rad = 0.0;
+  void fields(FieldVisitor& v) {
+    v.number("c0_m2", c0_m2, Bounds::positive(), "x^2 + y^2 at t = 0 (m^2)");
+    v.number("c1_m2ps", c1_m2ps, Bounds::non_negative(), "growth of x^2 + y^2 (m^2/s)");
+    v.number("rate_radps", rate_radps, Bounds::any(), "angular rate (rad/s)");
+    v.number("phase_rad", phase_rad, Bounds::any(), "angle at t = 0 (rad)");
+  }
+};
+
+struct WaypointsParams {
+  std::vector<Vec2> points_m;
+  double speed_mps = 0.5;
+  bool closed = false;
+  void fields(FieldVisitor& v) {
+    v.points("points_m", points_m, 2, "waypoints [x, y] (m), at least 2");
+    v.number("speed_mps", speed_mps, Bounds::positive(), "constant speed (m/s)");
+    v.flag("closed", closed, "loop back to the first waypoint and repeat");
+  }
+};
 
 }  // namespace formation

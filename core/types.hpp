@@ -7,6 +7,7 @@
 namespace formation {
 
 using Vec2 = Eigen::Vector2d;
+using Vec3 = Eigen::Vector3d;
 using Mat2 = Eigen::Matrix2d;
 
 inline constexpr double kPi = 3.14159265358979323846;

@@ -355,36 +355,72 @@ std::string number_text(double v) {
   return buf;
 }
 
-std::string field_default(const ParamField& f) {
-  if (f.fallback.size() == 1) return number_text(f.fallback[0]);
-  std::string out = "[";
-  for (std::size_t i = 0; i < f.fallback.size(); ++i)
-    out += (i ? ", " : "") + number_text(f.fallback[i]);
-  return out + "]";
-}
-
-std::string field_range(const ParamField& f) {
-  const bool lo = f.min > -1e299;
-  const bool hi = f.max < 1e299;
+std::string range_text(const Bounds& b) {
+  const bool lo = b.min > -1e299;
+  const bool hi = b.max < 1e299;
   if (!lo && !hi) return "any";
-  std::string out = f.min_open ? "(" : "[";
-  out += lo ? number_text(f.min) : "-inf";
+  std::string out = b.min_open ? "(" : "[";
+  out += lo ? number_text(b.min) : "-inf";
   out += ", ";
-  out += hi ? number_text(f.max) : "inf";
-  out += hi ? "]" : ")";
+  out += hi ? number_text(b.max) : "inf";
+  out += hi ? (b.max_open ? ")" : "]") : ")";
   return out;
 }
 
-void print_fields(const std::vector<ParamField>& fields) {
-  if (fields.empty()) {
+std::string signal_text(const SignalSpec& s) {
+  if (s.kind == "constant") return number_text(s.offset);
+  return "{kind: " + s.kind + ", ...}";
+}
+
+/// One markdown row per field: key, default, range, meaning.
+class FieldTable final : public FieldVisitor {
+ public:
+  std::vector<std::string> rows;
+  void number(const std::string& key, double& v, const Bounds& b, const std::string& help) override {
+    add(key, number_text(v), range_text(b), help);
+  }
+  void numbers(const std::string& key, std::span<double* const> parts, const Bounds& b,
+               const std::string& help) override {
+    std::string d = "[";
+    for (std::size_t i = 0; i < parts.size(); ++i) d += (i ? ", " : "") + number_text(*parts[i]);
+    add(key, d + "]", range_text(b), help);
+  }
+  void flag(const std::string& key, bool& v, const std::string& help) override {
+    add(key, v ? "true" : "false", "true, false", help);
+  }
+  void points(const std::string& key, std::vector<Vec2>& v, std::size_t min_points,
+              const std::string& help) override {
+    add(key, v.empty() ? "req" : std::to_string(v.size()) + " points",
+        ">= " + std::to_string(min_points) + " points [x, y]", help);
+  }
+  void signal(const std::string& key, SignalSpec& v, const std::string& help) override {
+    add(key, signal_text(v), "a number or {kind: constant | sinusoid | random, ...}", help);
+  }
+  void begin_group(const std::string& key, const std::string& help) override {
+    add(key, "{}", "map", help);
+    prefix_.push_back(key + ".");
+  }
+  void end_group() override { prefix_.pop_back(); }
+
+ private:
+  void add(const std::string& key, const std::string& def, const std::string& range,
+           const std::string& help) {
+    std::string full;
+    for (const std::string& p : prefix_) full += p;
+    rows.push_back("| `" + full + key + "` | " + def + " | " + range + " | " + help + " |");
+  }
+  std::vector<std::string> prefix_;
+};
+
+void print_fields(const Params& params) {
+  FieldTable table;
+  params.inspect(table);
+  if (table.rows.empty()) {
     std::printf("No parameters.\n\n");
     return;
   }
   std::printf("| key | default | range | meaning |\n|---|---|---|---|\n");
-  for (const ParamField& f : fields) {
-    std::printf("| `%s` | %s | %s | %s |\n", f.key.c_str(), field_default(f).c_str(),
-                field_range(f).c_str(), f.help.c_str());
-  }
+  for (const std::string& row : table.rows) std::printf("%s\n", row.c_str());
   std::printf("\n");
 }
 
@@ -393,18 +429,18 @@ void print_fields(const std::vector<ParamField>& fields) {
 int run_catalog() {
   for (const PlantKind& k : plant_kinds()) {
     std::printf("#### plant `%s`\n\n%s\n\n", k.name.c_str(), k.summary.c_str());
-    print_fields(k.fields);
+    print_fields(k.defaults);
   }
   for (const TrackerKind& k : tracker_kinds()) {
     std::string plants;
     for (const std::string& p : k.plants) plants += (plants.empty() ? "" : ", ") + p;
     std::printf("#### tracker `%s` (plants: %s)\n\n%s\n\n", k.name.c_str(), plants.c_str(),
                 k.summary.c_str());
-    print_fields(k.fields);
+    print_fields(k.defaults);
   }
   for (const TrajectoryKind& k : trajectory_kinds()) {
     std::printf("#### trajectory `%s`\n\n%s\n\n", k.name.c_str(), k.summary.c_str());
-    print_fields(k.fields);
+    print_fields(k.defaults);
   }
   return kExitOk;
 }

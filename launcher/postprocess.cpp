@@ -41,8 +41,9 @@ std::vector<std::pair<double, double>> formation_rms_series(const fs::path& dir)
 }
 
 /// process_events with, for every kill, how long the monitor took to see the robot's writers
-/// lose liveliness, and the formation's recovery time: from the restart (or the kill, if never
-/// restarted) until formation_rms is back within max(1.5 x its value at the kill, 2 cm) for good.
+/// lose liveliness, how long after its restart they were alive again (rejoined_after_s), and the
+/// formation's recovery time: from the restart (or the kill, if never restarted) until
+/// formation_rms is back within max(1.5 x its value at the kill, 2 cm) for good.
 void add_process_events(nlohmann::json& summary, nlohmann::json events,
                         const nlohmann::json& liveliness,
                         const std::vector<std::pair<double, double>>& metrics) {
@@ -74,6 +75,21 @@ void add_process_events(nlohmann::json& summary, nlohmann::json events,
         t_from = r["t_s"];
         break;
       }
+    }
+    // When the restarted process was back: the monitor saw its writers alive again. On a
+    // loaded machine starting a process and matching its peers takes seconds of its own.
+    for (const auto& r : events) {
+      if (r["action"] != "restarted" || r["process"] != ev["process"] ||
+          r["t_s"].get<double>() <= t_kill)
+        continue;
+      for (const auto& l : liveliness) {
+        if (l["event"] == "alive" && l["process"] == ev["process"] &&
+            l["steady_s"].get<double>() >= r["steady_s"].get<double>()) {
+          ev["rejoined_after_s"] = l["steady_s"].get<double>() - r["steady_s"].get<double>();
+          break;
+        }
+      }
+      break;
     }
     const double band = std::max(1.5 * rms_at(t_kill), 0.02);
     bool back = false;  // within the band from back_t on, for good

@@ -2,6 +2,7 @@
 add_library(formation_scenario STATIC
   scenario.cpp
   yaml_reader.cpp
+  param_io.cpp
   build.cpp
   fault.cpp
 )

@@ -7,61 +7,18 @@
 #include "core/catalog.hpp"
 #include "core/graph.hpp"
 
-#include "core/model/plants.hpp"
-
 namespace formation::scenario {
-
-Signal make_signal(const SignalConfig& c, std::uint64_t seed, std::uint64_t stream) {
-  if (c.kind == "constant") return Signal::constant(c.offset);
-  if (c.kind == "sinusoid") return Signal::sinusoid(c.offset, c.amplitude, c.frequency_hz, c.phase_rad);
-  if (c.kind == "random") {
-    return Signal::random(c.offset, c.rms, c.max_frequency_hz, static_cast<int>(c.terms), seed,
-                          stream);
-  }
-  throw std::invalid_argument("unknown signal kind '" + c.kind + "'");
-}
 
 std::unique_ptr<Plant> make_plant(const Scenario& sc, int robot) {
   const PlantConfig& p = sc.plant_of(robot);
-  if (const PlantKind* kind = find_plant_kind(p.model)) return kind->make(p.params);
-  if (p.model == "single_integrator") return std::make_unique<SingleIntegratorPlant>();
-  if (p.model == "double_integrator") return std::make_unique<DoubleIntegratorPlant>();
-  if (p.model == "unicycle") return std::make_unique<UnicyclePlant>(p.unicycle);
-  if (p.model == "dynamic_wmr") return std::make_unique<DynamicWmrPlant>(p.dynamic);
-  if (p.model == "slip_wmr") {
-    const std::uint64_t base = 16u * static_cast<std::uint64_t>(robot);
-    SlipSignals s;
-    s.gamma_rate_right = make_signal(p.slip_signals.gamma_rate_right, sc.seed, base + 0);
-    s.gamma_rate_left = make_signal(p.slip_signals.gamma_rate_left, sc.seed, base + 1);
-    s.eta_rate = make_signal(p.slip_signals.eta_rate, sc.seed, base + 2);
-    s.torque_disturbance_right = make_signal(p.slip_signals.torque_right, sc.seed, base + 3);
-    s.torque_disturbance_left = make_signal(p.slip_signals.torque_left, sc.seed, base + 4);
-    return std::make_unique<SlipWmrPlant>(p.slip, std::move(s));
-  }
-  throw std::invalid_argument("unknown plant model '" + p.model + "'");
+  return find_plant_kind(p.model)->make(PlantContext{p.params, sc.seed, robot});
 }
 
 std::unique_ptr<Tracker> make_tracker(const Scenario& sc, int robot) {
   const PlantConfig& plant = sc.plant_of(robot);
   const TrackerConfig& tracker = sc.tracker_of(robot);
-  const std::string& model = plant.model;
-  if (const TrackerKind* kind = find_tracker_kind(tracker.type)) {
-    const std::unique_ptr<Plant> p = make_plant(sc, robot);
-    return kind->make(TrackerContext{tracker.params, plant.params, *p, sc.dt_s});
-  }
-  if (tracker.type == "direct" && (model == "single_integrator" || model == "double_integrator")) {
-    return std::make_unique<DirectTracker>();
-  }
-  if (tracker.type == "kinematic_fl" && model == "unicycle") {
-    return std::make_unique<KinematicFlTracker>(plant.unicycle);
-  }
-  if (tracker.type == "dynamic_fl" && model == "dynamic_wmr") {
-    return std::make_unique<DynamicFlTracker>(plant.dynamic);
-  }
-  if (tracker.type == "dynamic_fl" && model == "slip_wmr") {
-    return std::make_unique<SlipWmrFlTracker>(plant.slip);
-  }
-  throw std::invalid_argument("tracker '" + tracker.type + "' cannot drive plant '" + model + "'");
+  const std::unique_ptr<Plant> p = make_plant(sc, robot);
+  return find_tracker_kind(tracker.type)->make(TrackerContext{tracker.params, plant.params, *p, sc.dt_s});
 }
 
 std::unique_ptr<AgentController> make_agent(const Scenario& sc, int robot) {
@@ -72,21 +29,7 @@ std::unique_ptr<AgentController> make_agent(const Scenario& sc, int robot) {
 }
 
 std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& l) {
-  if (const TrajectoryKind* kind = find_trajectory_kind(l.trajectory)) return kind->make(l.params);
-  if (l.trajectory == "line") return std::make_unique<LineTrajectory>(l.start_m, l.velocity_mps);
-  if (l.trajectory == "circle") {
-    return std::make_unique<CircleTrajectory>(l.centre_m, l.radius_m, l.rate_radps, l.phase_rad);
-  }
-  if (l.trajectory == "curve") return std::make_unique<SeedCurveTrajectory>();
-  if (l.trajectory == "square") return make_square_trajectory(l.centre_m, l.side_m, l.speed_mps);
-  if (l.trajectory == "hexagon") return make_hexagon_trajectory(l.centre_m, l.radius_m, l.speed_mps);
-  if (l.trajectory == "growing_circle") {
-    return std::make_unique<GrowingCircleTrajectory>(l.c0_m2, l.c1_m2ps, l.rate_radps, l.phase_rad);
-  }
-  if (l.trajectory == "waypoints") {
-    return std::make_unique<PolylineTrajectory>(l.points_m, l.speed_mps, l.closed);
-  }
-  throw std::invalid_argument("unknown trajectory '" + l.trajectory + "'");
+  return find_trajectory_kind(l.trajectory)->make(l.params);
 }
 
 namespace {

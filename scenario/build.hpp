@@ -1,5 +1,6 @@
 #pragma once
-/// Turns a validated Scenario into core objects. Every process (and `formation sim`) builds its
+/// Turns a validated Scenario into core objects (through the catalogue's factories; random
+/// signals draw from (scenario seed, 16 * robot + channel)). Every process (and `formation sim`) builds its
 /// pieces here, so they all run the same models with the same parameters and seeds.
 
 #include <memory>
@@ -14,8 +15,6 @@
 
 namespace formation::scenario {
 
-/// Random signals draw from (scenario seed, stream); stream = 16 * robot + channel.
-Signal make_signal(const SignalConfig& config, std::uint64_t seed, std::uint64_t stream);
 std::unique_ptr<Plant> make_plant(const Scenario& scenario, int robot);
 std::unique_ptr<Tracker> make_tracker(const Scenario& scenario, int robot);
 std::unique_ptr<AgentController> make_agent(const Scenario& scenario, int robot);

@@ -11,49 +11,26 @@
 
 #include "core/catalog.hpp"
 #include "core/graph.hpp"
+#include "scenario/param_io.hpp"
 
 namespace formation::scenario {
 
 namespace {
 
-const std::vector<std::string> kPlantModels = {"single_integrator", "double_integrator",
-                                               "unicycle", "dynamic_wmr", "slip_wmr"};
-const std::vector<std::string> kSeed000Trackers = {"direct", "kinematic_fl", "dynamic_fl"};
-
 template <class Kinds>
-std::vector<std::string> with_kinds(std::vector<std::string> names, const Kinds& kinds) {
+std::vector<std::string> names_of(const Kinds& kinds) {
+  std::vector<std::string> names;
   for (const auto& k : kinds) names.push_back(k.name);
   return names;
 }
-std::vector<std::string> plant_model_names() { return with_kinds(kPlantModels, plant_kinds()); }
-std::vector<std::string> tracker_names() { return with_kinds(kSeed000Trackers, tracker_kinds()); }
 const std::vector<std::string> kTopologies = {"complete", "ring", "path", "star", "explicit"};
 const std::vector<std::string> kShapes = {"triangle", "square", "polygon", "line", "explicit"};
-const std::vector<std::string> kTrajectories = {"line",    "circle",         "curve",    "square",
-                                                "hexagon", "growing_circle", "waypoints"};
-std::vector<std::string> trajectory_names() { return with_kinds(kTrajectories, trajectory_kinds()); }
-const std::vector<std::string> kSignalKinds = {"constant", "sinusoid", "random"};
-
-/// The plants each seed-000 tracker drives.
-bool seed000_tracker_drives(const std::string& tracker, const std::string& model) {
-  if (tracker == "direct") return model == "single_integrator" || model == "double_integrator";
-  if (tracker == "kinematic_fl") return model == "unicycle";
-  if (tracker == "dynamic_fl") return model == "dynamic_wmr" || model == "slip_wmr";
-  return false;
-}
-
-bool tracker_drives(const std::string& tracker, const std::string& model) {
-  if (const TrackerKind* k = find_tracker_kind(tracker)) {
-    return std::find(k->plants.begin(), k->plants.end(), model) != k->plants.end();
-  }
-  return seed000_tracker_drives(tracker, model);
-}
 
 /// The trackers that can drive a plant model, the first being its default.
 std::vector<std::string> trackers_for(const std::string& model) {
   std::vector<std::string> out;
-  for (const std::string& t : tracker_names()) {
-    if (tracker_drives(t, model)) out.push_back(t);
+  for (const TrackerKind& t : tracker_kinds()) {
+    if (drives(t, model)) out.push_back(t.name);
   }
   return out;
 }
@@ -64,92 +41,16 @@ std::string join(const std::vector<std::string>& names) {
   return out;
 }
 
-/// The consensus order a robot needs: reference trackers follow a virtual double integrator;
-/// the seed-000 trackers make the robot itself the integrator of its plant's order.
+/// The consensus order a robot needs (both kinds exist: the reader chose them).
 ConsensusOrder required_order(const PlantConfig& plant, const TrackerConfig& tracker) {
-  if (find_tracker_kind(tracker.type) != nullptr) return ConsensusOrder::kDouble;
-  if (plant.model == "single_integrator" || plant.model == "unicycle") return ConsensusOrder::kSingle;
-  return ConsensusOrder::kDouble;
-}
-
-/// Reads the keys of a parameter table from a map (fallbacks for missing keys).
-ParamValues read_params(MapReader& m, const std::vector<ParamField>& fields) {
-  ParamValues values(fields);
-  for (const ParamField& f : fields) {
-    const Range range{f.min, f.max, f.min_open, false};
-    if (f.fallback.size() == 1) {
-      values.set(f.key, {m.number(f.key, f.fallback[0], range)});
-    } else {
-      values.set(f.key, m.numbers(f.key, f.fallback.size(), f.fallback, range));
-    }
-  }
-  return values;
-}
-
-SignalConfig read_signal(MapReader& parent, const std::string& key) {
-  SignalConfig s;
-  if (!parent.has(key)) {
-    parent.node(key);
-    return s;
-  }
-  const YAML::Node n = parent.node(key);
-  if (n.IsScalar()) {
-    s.kind = "constant";
-    s.offset = read_number(n, parent.path_of(key), *parent.source(), Range::any());
-    return s;
-  }
-  MapReader m(n, parent.path_of(key), parent.source());
-  s.kind = m.choice("kind", kSignalKinds);
-  if (s.kind == "constant") {
-    s.offset = m.number("value", Range::any());
-  } else if (s.kind == "sinusoid") {
-    s.offset = m.number("offset", 0.0, Range::any());
-    s.amplitude = m.number("amplitude", Range::any());
-    s.frequency_hz = m.number("frequency_hz", Range::non_negative());
-    s.phase_rad = m.number("phase_rad", 0.0, Range::any());
-  } else {
-    s.offset = m.number("offset", 0.0, Range::any());
-    s.rms = m.number("rms", Range::non_negative());
-    s.max_frequency_hz = m.number("max_frequency_hz", 1.0, Range::left_open(0.0, 1e6));
-    s.terms = m.integer("terms", 8, Range::closed(1, 1000));
-  }
-  m.finish();
-  return s;
+  return formation::required_order(*find_plant_kind(plant.model), *find_tracker_kind(tracker.type));
 }
 
 PlantConfig read_plant(MapReader& p) {
   PlantConfig pc;
-  pc.model = p.choice("model", plant_model_names());
-  const Range pos = Range::positive();
-  if (const PlantKind* kind = find_plant_kind(pc.model)) {
-    pc.params = read_params(p, kind->fields);
-  } else if (pc.model == "unicycle") {
-    pc.unicycle.a_m = p.number("a_m", pc.unicycle.a_m, pos);
-  } else if (pc.model == "dynamic_wmr") {
-    DynamicWmrParams& d = pc.dynamic;
-    d.m_G_kg = p.number("m_G_kg", d.m_G_kg, pos);
-    d.I_G_kgm2 = p.number("I_G_kgm2", d.I_G_kgm2, pos);
-    d.a_m = p.number("a_m", d.a_m, pos);
-    d.b_m = p.number("b_m", d.b_m, pos);
-    d.r_m = p.number("r_m", d.r_m, pos);
-  } else if (pc.model == "slip_wmr") {
-    SlipWmrParams& s = pc.slip;
-    s.m_G_kg = p.number("m_G_kg", s.m_G_kg, pos);
-    s.I_G_kgm2 = p.number("I_G_kgm2", s.I_G_kgm2, pos);
-    s.m_W_kg = p.number("m_W_kg", s.m_W_kg, Range::non_negative());
-    s.I_W_kgm2 = p.number("I_W_kgm2", s.I_W_kgm2, Range::non_negative());
-    s.I_D_kgm2 = p.number("I_D_kgm2", s.I_D_kgm2, Range::non_negative());
-    s.a_m = p.number("a_m", s.a_m, pos);
-    s.b_m = p.number("b_m", s.b_m, pos);
-    s.r_m = p.number("r_m", s.r_m, pos);
-    MapReader slip = p.map("slip", true);
-    pc.slip_signals.gamma_rate_right = read_signal(slip, "gamma_rate_right_mps");
-    pc.slip_signals.gamma_rate_left = read_signal(slip, "gamma_rate_left_mps");
-    pc.slip_signals.eta_rate = read_signal(slip, "eta_rate_mps");
-    pc.slip_signals.torque_right = read_signal(slip, "torque_right_Nm");
-    pc.slip_signals.torque_left = read_signal(slip, "torque_left_Nm");
-    slip.finish();
-  }
+  pc.model = p.choice("model", names_of(plant_kinds()));
+  pc.params = find_plant_kind(pc.model)->defaults;
+  read_params(p, pc.params);
   p.finish();
   return pc;
 }
@@ -164,18 +65,20 @@ TrackerConfig read_tracker(MapReader& parent, const std::string& key, const Plan
     parent.node(key);
     t.type = fits.empty() ? "" : fits.front();
   } else if (parent.node(key).IsScalar()) {
-    t.type = parent.choice(key, tracker_names());
+    t.type = parent.choice(key, names_of(tracker_kinds()));
   } else {
     m.emplace(parent.map(key));
-    t.type = m->choice("type", tracker_names());
+    t.type = m->choice("type", names_of(tracker_kinds()));
   }
-  if (const TrackerKind* kind = find_tracker_kind(t.type)) {
-    t.params = m ? read_params(*m, kind->fields) : ParamValues(kind->fields);
-  }
-  if (m) m->finish();
-  if (!tracker_drives(t.type, plant.model)) {
+  const TrackerKind* kind = find_tracker_kind(t.type);
+  if (kind == nullptr || !drives(*kind, plant.model)) {
     parent.fail(key, "tracker " + t.type + " cannot drive plant model " + plant.model +
                          "; trackers for it: " + join(fits));
+  }
+  t.params = kind->defaults;
+  if (m) {
+    read_params(*m, t.params);
+    m->finish();
   }
   return t;
 }
@@ -352,51 +255,12 @@ void read_formation(MapReader& root, Scenario& sc) {
   f.finish();
 }
 
-Vec2 vec(const std::vector<double>& v) { return Vec2(v[0], v[1]); }
-std::vector<double> list(const Vec2& v) { return {v.x(), v.y()}; }
-
 void read_leader(MapReader& root, Scenario& sc) {
   MapReader l = root.map("leader");
   LeaderConfig& c = sc.leader;
-  c.trajectory = l.choice("trajectory", trajectory_names());
-  const Range pos = Range::positive();
-  if (const TrajectoryKind* kind = find_trajectory_kind(c.trajectory)) {
-    c.params = read_params(l, kind->fields);
-  } else if (c.trajectory == "line") {
-    c.start_m = vec(l.numbers("start_m", 2, list(c.start_m), Range::any()));
-    c.velocity_mps = vec(l.numbers("velocity_mps", 2, list(c.velocity_mps), Range::any()));
-  } else if (c.trajectory == "circle") {
-    c.centre_m = vec(l.numbers("centre_m", 2, list(c.centre_m), Range::any()));
-    c.radius_m = l.number("radius_m", c.radius_m, pos);
-    c.rate_radps = l.number("rate_radps", c.rate_radps, Range::any());
-    c.phase_rad = l.number("phase_rad", c.phase_rad, Range::any());
-  } else if (c.trajectory == "square") {
-    c.centre_m = vec(l.numbers("centre_m", 2, list(c.centre_m), Range::any()));
-    c.side_m = l.number("side_m", c.side_m, pos);
-    c.speed_mps = l.number("speed_mps", c.speed_mps, pos);
-  } else if (c.trajectory == "hexagon") {
-    c.centre_m = vec(l.numbers("centre_m", 2, list(c.centre_m), Range::any()));
-    c.radius_m = l.number("radius_m", c.radius_m, pos);
-    c.speed_mps = l.number("speed_mps", c.speed_mps, pos);
-  } else if (c.trajectory == "growing_circle") {
-    c.c0_m2 = l.number("c0_m2", c.c0_m2, pos);
-    c.c1_m2ps = l.number("c1_m2ps", c.c1_m2ps, Range::non_negative());
-    c.rate_radps = l.number("rate_radps", c.rate_radps, Range::any());
-    c.phase_rad = l.number("phase_rad", c.phase_rad, Range::any());
-  } else if (c.trajectory == "waypoints") {
-    const YAML::Node pts = l.node("points_m");
-    const std::string path = l.path_of("points_m");
-    if (!pts.IsDefined()) l.fail("points_m", "required with trajectory: waypoints (list of [x, y])");
-    if (!pts.IsSequence() || pts.size() < 2) fail_at(pts, path, *l.source(), "expected at least 2 points [x, y]");
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      const std::string ip = path + "." + std::to_string(i);
-      if (!pts[i].IsSequence() || pts[i].size() != 2) fail_at(pts[i], ip, *l.source(), "expected [x, y] in m");
-      c.points_m.emplace_back(read_number(pts[i][0], ip + ".0", *l.source(), Range::any()),
-                              read_number(pts[i][1], ip + ".1", *l.source(), Range::any()));
-    }
-    c.speed_mps = l.number("speed_mps", c.speed_mps, pos);
-    c.closed = l.boolean("closed", c.closed);
-  }
+  c.trajectory = l.choice("trajectory", names_of(trajectory_kinds()));
+  c.params = find_trajectory_kind(c.trajectory)->defaults;
+  read_params(l, c.params);
   c.initial_heading_rad = l.number("initial_heading_rad", 0.0, Range::any());
   l.finish();
 }
@@ -756,23 +620,6 @@ Scenario load_scenario(const std::string& file, const std::vector<std::string>& 
 
 namespace {
 
-void emit_signal(YAML::Emitter& e, const char* key, const SignalConfig& s) {
-  e << YAML::Key << key << YAML::Value << YAML::BeginMap << YAML::Key << "kind" << YAML::Value
-    << s.kind;
-  if (s.kind == "constant") {
-    e << YAML::Key << "value" << YAML::Value << s.offset;
-  } else if (s.kind == "sinusoid") {
-    e << YAML::Key << "offset" << YAML::Value << s.offset << YAML::Key << "amplitude"
-      << YAML::Value << s.amplitude << YAML::Key << "frequency_hz" << YAML::Value
-      << s.frequency_hz << YAML::Key << "phase_rad" << YAML::Value << s.phase_rad;
-  } else {
-    e << YAML::Key << "offset" << YAML::Value << s.offset << YAML::Key << "rms" << YAML::Value
-      << s.rms << YAML::Key << "max_frequency_hz" << YAML::Value << s.max_frequency_hz
-      << YAML::Key << "terms" << YAML::Value << s.terms;
-  }
-  e << YAML::EndMap;
-}
-
 void emit_link_fault(YAML::Emitter& e, const LinkFaultConfig& f) {
   e << YAML::Key << "delay_s" << YAML::Value << f.delay_s;
   e << YAML::Key << "jitter" << YAML::Value << f.jitter;
@@ -792,59 +639,20 @@ void emit_link_fault(YAML::Emitter& e, const LinkFaultConfig& f) {
   e << YAML::EndSeq;
 }
 
-void emit_vec(YAML::Emitter& e, const char* key, const Vec2& v) {
-  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << v.x() << v.y()
-    << YAML::EndSeq;
-}
-
 }  // namespace
 
 namespace {
 
-void emit_params(YAML::Emitter& e, const ParamValues& values) {
-  for (const auto& [key, v] : values.items()) {
-    e << YAML::Key << key << YAML::Value;
-    if (v.size() == 1) {
-      e << v[0];
-    } else {
-      e << YAML::Flow << v;
-    }
-  }
-}
-
 void emit_plant(YAML::Emitter& e, const PlantConfig& pc) {
   e << YAML::BeginMap;
   e << YAML::Key << "model" << YAML::Value << pc.model;
-  if (find_plant_kind(pc.model) != nullptr) {
-    emit_params(e, pc.params);
-  } else if (pc.model == "unicycle") {
-    e << YAML::Key << "a_m" << YAML::Value << pc.unicycle.a_m;
-  } else if (pc.model == "dynamic_wmr") {
-    const DynamicWmrParams& d = pc.dynamic;
-    e << YAML::Key << "m_G_kg" << YAML::Value << d.m_G_kg << YAML::Key << "I_G_kgm2"
-      << YAML::Value << d.I_G_kgm2 << YAML::Key << "a_m" << YAML::Value << d.a_m << YAML::Key
-      << "b_m" << YAML::Value << d.b_m << YAML::Key << "r_m" << YAML::Value << d.r_m;
-  } else if (pc.model == "slip_wmr") {
-    const SlipWmrParams& s = pc.slip;
-    e << YAML::Key << "m_G_kg" << YAML::Value << s.m_G_kg << YAML::Key << "I_G_kgm2"
-      << YAML::Value << s.I_G_kgm2 << YAML::Key << "m_W_kg" << YAML::Value << s.m_W_kg
-      << YAML::Key << "I_W_kgm2" << YAML::Value << s.I_W_kgm2 << YAML::Key << "I_D_kgm2"
-      << YAML::Value << s.I_D_kgm2 << YAML::Key << "a_m" << YAML::Value << s.a_m << YAML::Key
-      << "b_m" << YAML::Value << s.b_m << YAML::Key << "r_m" << YAML::Value << s.r_m;
-    const SlipConfig& sl = pc.slip_signals;
-    e << YAML::Key << "slip" << YAML::Value << YAML::BeginMap;
-    emit_signal(e, "gamma_rate_right_mps", sl.gamma_rate_right);
-    emit_signal(e, "gamma_rate_left_mps", sl.gamma_rate_left);
-    emit_signal(e, "eta_rate_mps", sl.eta_rate);
-    emit_signal(e, "torque_right_Nm", sl.torque_right);
-    emit_signal(e, "torque_left_Nm", sl.torque_left);
-    e << YAML::EndMap;
-  }
+  emit_params(e, pc.params);
   e << YAML::EndMap;
 }
 
+/// A tracker without parameters is written by name.
 void emit_tracker(YAML::Emitter& e, const TrackerConfig& t) {
-  if (find_tracker_kind(t.type) == nullptr) {
+  if (t.params.empty()) {
     e << t.type;
     return;
   }
@@ -929,34 +737,7 @@ std::string to_yaml(const Scenario& sc) {
   const LeaderConfig& l = sc.leader;
   e << YAML::Key << "leader" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "trajectory" << YAML::Value << l.trajectory;
-  if (l.trajectory == "line") {
-    emit_vec(e, "start_m", l.start_m);
-    emit_vec(e, "velocity_mps", l.velocity_mps);
-  } else if (l.trajectory == "circle") {
-    emit_vec(e, "centre_m", l.centre_m);
-    e << YAML::Key << "radius_m" << YAML::Value << l.radius_m << YAML::Key << "rate_radps"
-      << YAML::Value << l.rate_radps << YAML::Key << "phase_rad" << YAML::Value << l.phase_rad;
-  } else if (l.trajectory == "square") {
-    emit_vec(e, "centre_m", l.centre_m);
-    e << YAML::Key << "side_m" << YAML::Value << l.side_m << YAML::Key << "speed_mps"
-      << YAML::Value << l.speed_mps;
-  } else if (l.trajectory == "hexagon") {
-    emit_vec(e, "centre_m", l.centre_m);
-    e << YAML::Key << "radius_m" << YAML::Value << l.radius_m << YAML::Key << "speed_mps"
-      << YAML::Value << l.speed_mps;
-  } else if (l.trajectory == "growing_circle") {
-    e << YAML::Key << "c0_m2" << YAML::Value << l.c0_m2 << YAML::Key << "c1_m2ps" << YAML::Value
-      << l.c1_m2ps << YAML::Key << "rate_radps" << YAML::Value << l.rate_radps << YAML::Key
-      << "phase_rad" << YAML::Value << l.phase_rad;
-  } else if (find_trajectory_kind(l.trajectory) != nullptr) {
-    emit_params(e, l.params);
-  } else if (l.trajectory == "waypoints") {
-    e << YAML::Key << "points_m" << YAML::Value << YAML::BeginSeq;
-    for (const Vec2& p : l.points_m) e << YAML::Flow << YAML::BeginSeq << p.x() << p.y() << YAML::EndSeq;
-    e << YAML::EndSeq;
-    e << YAML::Key << "speed_mps" << YAML::Value << l.speed_mps << YAML::Key << "closed"
-      << YAML::Value << l.closed;
-  }
+  emit_params(e, l.params);
   e << YAML::Key << "initial_heading_rad" << YAML::Value << l.initial_heading_rad;
   e << YAML::EndMap;
 

@@ -11,7 +11,6 @@
 
 #include "core/control/consensus.hpp"
 #include "core/formation.hpp"
-#include "core/model/plants.hpp"
 #include "core/network/link_model.hpp"
 #include "core/params.hpp"
 #include "core/types.hpp"
@@ -20,41 +19,16 @@
 
 namespace formation::scenario {
 
-/// An exogenous signal as configured: constant, sinusoid or seeded random.
-struct SignalConfig {
-  std::string kind = "constant";  // constant | sinusoid | random
-  double offset = 0.0;            // constant value or mean
-  double amplitude = 0.0;         // sinusoid
-  double frequency_hz = 0.0;      // sinusoid
-  double phase_rad = 0.0;         // sinusoid
-  double rms = 0.0;               // random: RMS of the oscillating part
-  double max_frequency_hz = 1.0;  // random
-  long terms = 8;                 // random
-};
-
-struct SlipConfig {
-  SignalConfig gamma_rate_right;  // m/s
-  SignalConfig gamma_rate_left;   // m/s
-  SignalConfig eta_rate;          // m/s
-  SignalConfig torque_right;      // N m
-  SignalConfig torque_left;       // N m
-};
-
+/// robots.plant: a plant kind of the catalogue (core/catalog.hpp) and its parameters.
 struct PlantConfig {
-  /// single_integrator | double_integrator | unicycle | dynamic_wmr | slip_wmr (seed 000), or
-  /// a catalogue kind (core/catalog.hpp: platform, dc_motor_wmr, two_wheel, pioneer)
   std::string model;
-  UnicycleParams unicycle;
-  DynamicWmrParams dynamic;
-  SlipWmrParams slip;
-  SlipConfig slip_signals;
-  ParamValues params;  // catalogue kinds
+  Params params;
 };
 
-/// direct | kinematic_fl | dynamic_fl (seed 000, no parameters), or a catalogue kind.
+/// robots.tracker: a tracker kind of the catalogue and its parameters.
 struct TrackerConfig {
   std::string type;
-  ParamValues params;  // catalogue kinds
+  Params params;
 };
 
 /// robots.per_robot: a robot with its own plant and/or tracker.
@@ -64,22 +38,11 @@ struct RobotOverride {
   std::optional<TrackerConfig> tracker;
 };
 
+/// leader: a trajectory kind of the catalogue and its parameters.
 struct LeaderConfig {
-  std::string trajectory;  // line | circle | curve | square | hexagon | growing_circle | waypoints
-  Vec2 start_m = Vec2::Zero();          // line
-  Vec2 velocity_mps = Vec2(1.0, 0.0);   // line
-  Vec2 centre_m = Vec2::Zero();         // circle, square, hexagon
-  double radius_m = 1.0;                // circle, hexagon
-  double rate_radps = 0.5;              // circle, growing_circle
-  double phase_rad = 0.0;               // circle, growing_circle
-  double side_m = 2.0;                  // square
-  double speed_mps = 0.5;               // square, hexagon, waypoints
-  double c0_m2 = 1.0;                   // growing_circle
-  double c1_m2ps = 0.2;                 // growing_circle
-  std::vector<Vec2> points_m;           // waypoints
-  bool closed = false;                  // waypoints
-  double initial_heading_rad = 0.0;     // heading while the leader stands still
-  ParamValues params;                   // catalogue trajectory kinds
+  std::string trajectory;
+  Params params;
+  double initial_heading_rad = 0.0;  // heading while the leader stands still
 };
 
 /// Fault model of one link (or the default of a kind of link), as configured.

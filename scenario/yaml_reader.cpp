@@ -51,23 +51,6 @@ bool is_overridden(const std::string& path, const Source& source) {
 
 }  // namespace
 
-bool Range::contains(double v) const {
-  if (!std::isfinite(v)) return false;
-  if (min_open ? !(v > min) : !(v >= min)) return false;
-  if (max_open ? !(v < max) : !(v <= max)) return false;
-  return true;
-}
-
-std::string Range::describe() const {
-  const bool no_min = min <= -1e300;
-  const bool no_max = max >= 1e300;
-  if (no_min && no_max) return "a finite number";
-  if (no_max) return std::string(min_open ? "> " : ">= ") + format_number(min);
-  if (no_min) return std::string(max_open ? "< " : "<= ") + format_number(max);
-  return std::string("in ") + (min_open ? "(" : "[") + format_number(min) + ", " +
-         format_number(max) + (max_open ? ")" : "]");
-}
-
 std::string location(const YAML::Node& node, const std::string& path, const Source& source) {
   if (is_overridden(path, source)) return "--set " + path;
   std::string loc = source.file;

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "core/params.hpp"
+
 namespace formation::scenario {
 
 /// A configuration error. what() is the complete user-facing message.
@@ -26,20 +28,8 @@ struct Source {
   std::set<std::string> overridden;
 };
 
-/// Closed or half-open numeric range; describe() gives e.g. "in (0, 1]".
-struct Range {
-  double min = -1e300;
-  double max = 1e300;
-  bool min_open = false;
-  bool max_open = false;
-  static Range any() { return {}; }
-  static Range positive() { return {0.0, 1e300, true, false}; }
-  static Range non_negative() { return {0.0, 1e300, false, false}; }
-  static Range closed(double lo, double hi) { return {lo, hi, false, false}; }
-  static Range left_open(double lo, double hi) { return {lo, hi, true, false}; }
-  bool contains(double v) const;
-  std::string describe() const;
-};
+/// Closed or half-open numeric range (core/params.hpp); describe() gives e.g. "in (0, 1]".
+using Range = Bounds;
 
 class MapReader {
  public:

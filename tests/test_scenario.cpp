@@ -11,6 +11,7 @@
 
 #include "core/sim/simulator.hpp"
 #include "scenario/build.hpp"
+#include "scenario/param_io.hpp"
 #include "scenario/scenario.hpp"
 
 namespace formation::scenario {
@@ -19,6 +20,16 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kFile = "dir/minimal.yaml";
+
+/// A kind's parameters as YAML text (17 digits: equal text, equal values).
+std::string yaml_of(const Params& params) {
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << YAML::BeginMap;
+  emit_params(e, params);
+  e << YAML::EndMap;
+  return e.c_str();
+}
 
 // Line numbers of kMinimal, used by the error tests below.
 //  1 time:
@@ -136,8 +147,8 @@ TEST(ScenarioParse, MinimalScenarioFillsDefaults) {
   EXPECT_NEAR((sc.offsets[0] - sc.offsets[1]).norm(), 1.0, 1e-12);
 
   EXPECT_EQ(sc.leader.trajectory, "line");
-  EXPECT_EQ(sc.leader.start_m, Vec2(0.0, 0.0));
-  EXPECT_EQ(sc.leader.velocity_mps, Vec2(1.0, 0.0));
+  EXPECT_EQ(sc.leader.params.as<LineParams>().start_m, Vec2(0.0, 0.0));
+  EXPECT_EQ(sc.leader.params.as<LineParams>().velocity_mps, Vec2(1.0, 0.0));
   EXPECT_DOUBLE_EQ(sc.leader.initial_heading_rad, 0.0);
 
   EXPECT_EQ(sc.consensus.order, ConsensusOrder::kSingle);
@@ -341,7 +352,7 @@ TEST(ScenarioOverrides, CreatesMissingKeysAndSections) {
 TEST(ScenarioOverrides, ValueIsParsedAsYaml) {
   const Scenario sc =
       parse_scenario(minimal(), kFile, {"leader.velocity_mps=[0.5, -0.25]", "graph.pinned=[1]"});
-  EXPECT_EQ(sc.leader.velocity_mps, Vec2(0.5, -0.25));
+  EXPECT_EQ(sc.leader.params.as<LineParams>().velocity_mps, Vec2(0.5, -0.25));
   EXPECT_EQ(sc.pinned, std::vector<long>{1});
 }
 
@@ -415,11 +426,11 @@ TEST(ScenarioCatalog, PerRobotPlantAndTrackerWithParameters) {
       kFile);
   EXPECT_EQ(sc.plant_of(0).model, "two_wheel");
   EXPECT_EQ(sc.tracker_of(0).type, "computed_torque");
-  EXPECT_EQ(sc.tracker_of(0).params.get("sigma1_1ps"), 15.0);
-  EXPECT_EQ(sc.tracker_of(0).params.get("sigma2_1ps"), 20.0);  // the paper's value by default
+  EXPECT_EQ(sc.tracker_of(0).params.as<ParamValues>().get("sigma1_1ps"), 15.0);
+  EXPECT_EQ(sc.tracker_of(0).params.as<ParamValues>().get("sigma2_1ps"), 20.0);  // the paper's value by default
   EXPECT_EQ(sc.plant_of(1).model, "pioneer");
-  EXPECT_EQ(sc.plant_of(1).params.get("a_m"), 0.25);
-  EXPECT_EQ(sc.tracker_of(1).params.list("kappa_per_s"), (std::vector<double>{3.0, 4.0}));
+  EXPECT_EQ(sc.plant_of(1).params.as<ParamValues>().get("a_m"), 0.25);
+  EXPECT_EQ(sc.tracker_of(1).params.as<ParamValues>().list("kappa_per_s"), (std::vector<double>{3.0, 4.0}));
   SimSetup setup = make_sim_setup(sc);
   EXPECT_STREQ(setup.robots[0].plant->model_name(), "two_wheel");
   EXPECT_STREQ(setup.robots[1].plant->model_name(), "pioneer");
@@ -432,17 +443,17 @@ TEST(ScenarioCatalog, PlantWithoutTrackerGetsItsFirstTracker) {
   EXPECT_EQ(sc.tracker_of(0).type, "computed_torque");
   EXPECT_EQ(sc.tracker_of(1).type, "fl_smc");
   // Default and bare-name trackers get their parameters' defaults and build.
-  EXPECT_EQ(sc.tracker_of(0).params.get("sigma1_1ps"), 20.0);
-  EXPECT_EQ(sc.tracker_of(1).params.list("kappa_per_s"), (std::vector<double>{2.0, 2.0}));
+  EXPECT_EQ(sc.tracker_of(0).params.as<ParamValues>().get("sigma1_1ps"), 20.0);
+  EXPECT_EQ(sc.tracker_of(1).params.as<ParamValues>().list("kappa_per_s"), (std::vector<double>{2.0, 2.0}));
   SimSetup setup = make_sim_setup(sc);
   EXPECT_STREQ(setup.robots[1].agent->tracker().type_name(), "fl_smc");
   const Scenario named = parse_scenario(
       mixed("    - {robot: 1, plant: {model: pioneer}, tracker: fl_smc_nn}\n", "  tracker: computed_torque\n"), kFile);
-  EXPECT_EQ(named.tracker_of(1).params.get("nn_on_s"), 75.0);
+  EXPECT_EQ(named.tracker_of(1).params.as<ParamValues>().get("nn_on_s"), 75.0);
   EXPECT_NO_THROW(make_sim_setup(named));
   // The round trip keeps them.
   const Scenario again = parse_scenario(to_yaml(named), kFile);
-  EXPECT_EQ(again.tracker_of(1).params.items(), named.tracker_of(1).params.items());
+  EXPECT_EQ(yaml_of(again.tracker_of(1).params), yaml_of(named.tracker_of(1).params));
 }
 
 TEST(ScenarioCatalog, Errors) {
@@ -477,17 +488,6 @@ std::vector<fs::path> config_files() {
   return files;
 }
 
-void expect_same_signal(const SignalConfig& a, const SignalConfig& b) {
-  EXPECT_EQ(a.kind, b.kind);
-  EXPECT_EQ(a.offset, b.offset);
-  EXPECT_EQ(a.amplitude, b.amplitude);
-  EXPECT_EQ(a.frequency_hz, b.frequency_hz);
-  EXPECT_EQ(a.phase_rad, b.phase_rad);
-  EXPECT_EQ(a.rms, b.rms);
-  EXPECT_EQ(a.max_frequency_hz, b.max_frequency_hz);
-  EXPECT_EQ(a.terms, b.terms);
-}
-
 /// Every resolved value, compared exactly: to_yaml writes doubles with 17 digits.
 void expect_same_resolved(const Scenario& a, const Scenario& b) {
   EXPECT_EQ(a.name, b.name);
@@ -503,26 +503,6 @@ void expect_same_resolved(const Scenario& a, const Scenario& b) {
   const PlantConfig& pa = a.plant;
   const PlantConfig& pb = b.plant;
   EXPECT_EQ(pa.model, pb.model);
-  EXPECT_EQ(pa.unicycle.a_m, pb.unicycle.a_m);
-  EXPECT_EQ(pa.dynamic.m_G_kg, pb.dynamic.m_G_kg);
-  EXPECT_EQ(pa.dynamic.I_G_kgm2, pb.dynamic.I_G_kgm2);
-  EXPECT_EQ(pa.dynamic.a_m, pb.dynamic.a_m);
-  EXPECT_EQ(pa.dynamic.b_m, pb.dynamic.b_m);
-  EXPECT_EQ(pa.dynamic.r_m, pb.dynamic.r_m);
-  EXPECT_EQ(pa.slip.m_G_kg, pb.slip.m_G_kg);
-  EXPECT_EQ(pa.slip.I_G_kgm2, pb.slip.I_G_kgm2);
-  EXPECT_EQ(pa.slip.m_W_kg, pb.slip.m_W_kg);
-  EXPECT_EQ(pa.slip.I_W_kgm2, pb.slip.I_W_kgm2);
-  EXPECT_EQ(pa.slip.I_D_kgm2, pb.slip.I_D_kgm2);
-  EXPECT_EQ(pa.slip.a_m, pb.slip.a_m);
-  EXPECT_EQ(pa.slip.b_m, pb.slip.b_m);
-  EXPECT_EQ(pa.slip.r_m, pb.slip.r_m);
-  expect_same_signal(pa.slip_signals.gamma_rate_right, pb.slip_signals.gamma_rate_right);
-  expect_same_signal(pa.slip_signals.gamma_rate_left, pb.slip_signals.gamma_rate_left);
-  expect_same_signal(pa.slip_signals.eta_rate, pb.slip_signals.eta_rate);
-  expect_same_signal(pa.slip_signals.torque_right, pb.slip_signals.torque_right);
-  expect_same_signal(pa.slip_signals.torque_left, pb.slip_signals.torque_left);
-
   ASSERT_EQ(a.initial_poses.size(), b.initial_poses.size());
   for (std::size_t i = 0; i < a.initial_poses.size(); ++i) {
     EXPECT_EQ(a.initial_poses[i].x, b.initial_poses[i].x) << "robot " << i;
@@ -545,18 +525,6 @@ void expect_same_resolved(const Scenario& a, const Scenario& b) {
   const LeaderConfig& la = a.leader;
   const LeaderConfig& lb = b.leader;
   EXPECT_EQ(la.trajectory, lb.trajectory);
-  EXPECT_EQ(la.start_m, lb.start_m);
-  EXPECT_EQ(la.velocity_mps, lb.velocity_mps);
-  EXPECT_EQ(la.centre_m, lb.centre_m);
-  EXPECT_EQ(la.radius_m, lb.radius_m);
-  EXPECT_EQ(la.rate_radps, lb.rate_radps);
-  EXPECT_EQ(la.phase_rad, lb.phase_rad);
-  EXPECT_EQ(la.side_m, lb.side_m);
-  EXPECT_EQ(la.speed_mps, lb.speed_mps);
-  EXPECT_EQ(la.c0_m2, lb.c0_m2);
-  EXPECT_EQ(la.c1_m2ps, lb.c1_m2ps);
-  EXPECT_EQ(la.points_m, lb.points_m);
-  EXPECT_EQ(la.closed, lb.closed);
   EXPECT_EQ(la.initial_heading_rad, lb.initial_heading_rad);
 
   EXPECT_EQ(a.consensus.order, b.consensus.order);
@@ -565,14 +533,14 @@ void expect_same_resolved(const Scenario& a, const Scenario& b) {
   EXPECT_EQ(a.consensus.acceleration_feedforward, b.consensus.acceleration_feedforward);
   EXPECT_EQ(a.consensus.reference_start, b.consensus.reference_start);
 
-  // Catalogue kinds: every parameter, per robot.
-  EXPECT_EQ(la.params.items(), lb.params.items());
+  // Every kind's parameters, per robot.
+  EXPECT_EQ(yaml_of(la.params), yaml_of(lb.params));
   ASSERT_EQ(a.per_robot.size(), b.per_robot.size());
   for (long i = 0; i < a.robot_count; ++i) {
     EXPECT_EQ(a.plant_of(i).model, b.plant_of(i).model) << "robot " << i;
-    EXPECT_EQ(a.plant_of(i).params.items(), b.plant_of(i).params.items()) << "robot " << i;
+    EXPECT_EQ(yaml_of(a.plant_of(i).params), yaml_of(b.plant_of(i).params)) << "robot " << i;
     EXPECT_EQ(a.tracker_of(i).type, b.tracker_of(i).type) << "robot " << i;
-    EXPECT_EQ(a.tracker_of(i).params.items(), b.tracker_of(i).params.items()) << "robot " << i;
+    EXPECT_EQ(yaml_of(a.tracker_of(i).params), yaml_of(b.tracker_of(i).params)) << "robot " << i;
   }
 
   EXPECT_EQ(a.output_dir, b.output_dir);
@@ -615,8 +583,8 @@ TEST(ScenarioRoundTrip, FeaturesTheConfigsDoNotUse) {
       "consensus: {order: double, kp: 0.7, kv: 1.1}\n",
       "rich.yaml");
   expect_round_trip(sc);
-  EXPECT_EQ(sc.plant.slip_signals.eta_rate.kind, "sinusoid");
-  EXPECT_EQ(sc.plant.slip_signals.torque_left.terms, 4);
+  EXPECT_EQ(sc.plant.params.as<SlipWmrSetup>().eta_rate.kind, "sinusoid");
+  EXPECT_EQ(sc.plant.params.as<SlipWmrSetup>().torque_left.terms, 4);
 }
 
 TEST(ScenarioBuild, EveryConfigBuildsAndStepsFinitely) {

@@ -45,7 +45,7 @@ PlantInput torque(double tau_r, double tau_l) {
 // from 5 s on, and the derivations' check disturbance F'_dv = [0.1 + 0.05 sin t, 0.005 cos 0.5t]
 // standing in for the arm's coupling.
 ParamValues claim_plant_values(const Catalog& c) {
-  ParamValues v(c.plants.at(0).fields);
+  ParamValues v = c.plants.at(0).defaults.as<ParamValues>();
   v.set("payload_kg", {1.5});
   v.set("payload_at_s", {5.0});
   v.set("payload_offset_m", {0.3, 0.0});
@@ -79,11 +79,11 @@ RunResult run_closed_loop(const std::string& tracker_name, const ParamValues& pl
                           const Trajectory& path, const Pose2& start, double duration_s,
                           double dt_s) {
   const Catalog c = seed001_catalog();
-  const std::unique_ptr<Plant> plant = c.plants.at(0).make(plant_values);
+  const std::unique_ptr<Plant> plant = c.plants.at(0).make(PlantContext{Params::of(plant_values)});
   const TrackerKind& kind = tracker_kind(c, tracker_name);
-  const ParamValues tracker_values(kind.fields);
+  const ParamValues tracker_values = kind.defaults.as<ParamValues>();
   const std::unique_ptr<Tracker> tracker =
-      kind.make(TrackerContext{tracker_values, plant_values, *plant, dt_s});
+      kind.make(TrackerContext{Params::of(tracker_values), Params::of(plant_values), *plant, dt_s});
 
   PlantState x = plant->initial_state(start);
   const int steps = static_cast<int>(std::lround(duration_s / dt_s));
@@ -339,23 +339,23 @@ TEST(Seed001Catalog, KindsBuildAndTrackersIgnoreThePayload) {
   EXPECT_EQ(c.plants[0].name, "platform");
   EXPECT_EQ(c.trajectories[0].name, "line_arc");
   std::set<std::string> smc_keys, pfsmc_keys;
-  for (const ParamField& f : tracker_kind(c, "smc").fields) smc_keys.insert(f.key);
-  for (const ParamField& f : tracker_kind(c, "pfsmc").fields) pfsmc_keys.insert(f.key);
+  for (const auto& [key, value] : tracker_kind(c, "smc").defaults.as<ParamValues>().items()) smc_keys.insert(key);
+  for (const auto& [key, value] : tracker_kind(c, "pfsmc").defaults.as<ParamValues>().items()) pfsmc_keys.insert(key);
   EXPECT_EQ(smc_keys.count("k_vo3"), 0u);
   EXPECT_EQ(pfsmc_keys.count("k_vo3"), 1u);
   EXPECT_EQ(pfsmc_keys.size(), smc_keys.size() + 4);  // k_vo3, gamma_vo, k_vi3, gamma_vi
 
   // Two trackers built against plants with and without payload give the same torques.
-  ParamValues nominal(c.plants[0].fields);
+  ParamValues nominal = c.plants[0].defaults.as<ParamValues>();
   ParamValues loaded = nominal;
   loaded.set("payload_kg", {3.0});
   loaded.set("disturbance_force_N", {0.5, 0.0, 0.0, 0.0});
-  const std::unique_ptr<Plant> plant = c.plants[0].make(nominal);
+  const std::unique_ptr<Plant> plant = c.plants[0].make(PlantContext{Params::of(nominal)});
   for (const TrackerKind& kind : c.trackers) {
     EXPECT_EQ(kind.plants.size(), 1u);
-    const ParamValues tv(kind.fields);
-    auto a = kind.make(TrackerContext{tv, nominal, *plant, 1e-3});
-    auto b = kind.make(TrackerContext{tv, loaded, *plant, 1e-3});
+    const ParamValues tv = kind.defaults.as<ParamValues>();
+    auto a = kind.make(TrackerContext{Params::of(tv), Params::of(nominal), *plant, 1e-3});
+    auto b = kind.make(TrackerContext{Params::of(tv), Params::of(loaded), *plant, 1e-3});
     EXPECT_TRUE(a->follows_reference());
     EXPECT_EQ(std::string(a->type_name()), kind.name);
     const PlantState x = state(0.01, -0.02, 0.1, 0.05, 0.0);
@@ -370,7 +370,7 @@ TEST(Seed001Catalog, KindsBuildAndTrackersIgnoreThePayload) {
     EXPECT_EQ((ua - ub).norm(), 0.0) << kind.name;
   }
   const std::unique_ptr<Trajectory> t =
-      c.trajectories[0].make(ParamValues(c.trajectories[0].fields));
+      c.trajectories[0].make(Params::of(c.trajectories[0].defaults.as<ParamValues>()));
   EXPECT_NEAR(t->sample(100.0).p.norm(), 0.0, 10.0);  // fallbacks build a finite path
 }
 
@@ -439,7 +439,7 @@ TEST(Seed001Claim, SmallInitialOffsetMixesTheResult) {
 // Derivations section 4: (29) cannot remove a lateral offset (J_v J_v^+ != I); Kanayama can.
 TEST(Seed001Claim, OuterSmcKeepsLateralOffsetKanayamaRemovesIt) {
   const Catalog c = seed001_catalog();
-  const ParamValues plant_values(c.plants[0].fields);
+  const ParamValues plant_values = c.plants[0].defaults.as<ParamValues>();
   LineArcParams straight = claim_path();
   straight.line_m = 100.0;
   const LineArcTrajectory path(straight);

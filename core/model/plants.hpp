@@ -4,6 +4,7 @@
 #include <array>
 
 #include "core/model/plant.hpp"
+#include "core/params.hpp"
 #include "core/signal.hpp"
 
 namespace formation {
@@ -38,6 +39,9 @@ class DoubleIntegratorPlant final : public Plant {
 /// axle midpoint M. State [x_G, y_G, theta], input [Theta (m/s), Omega (rad/s)].
 struct UnicycleParams {
   double a_m = 0.1;  // offset of G ahead of M; must be nonzero for eq. (28)
+  void fields(FieldVisitor& v) {
+    v.number("a_m", a_m, Bounds::positive(), "point G ahead of the axle midpoint M (m), eq. (2)");
+  }
 };
 class UnicyclePlant final : public Plant {
  public:
@@ -65,6 +69,13 @@ struct DynamicWmrParams {
   double a_m = 0.1;  // G ahead of M
   double b_m = 0.2;  // half track
   double r_m = 0.05;  // wheel radius
+  void fields(FieldVisitor& v) {
+    v.number("m_G_kg", m_G_kg, Bounds::positive(), "mass (kg), eq. (16)");
+    v.number("I_G_kgm2", I_G_kgm2, Bounds::positive(), "inertia about G (kg m^2), eq. (16)");
+    v.number("a_m", a_m, Bounds::positive(), "G ahead of the axle midpoint M (m)");
+    v.number("b_m", b_m, Bounds::positive(), "half track (m)");
+    v.number("r_m", r_m, Bounds::positive(), "wheel radius (m)");
+  }
 };
 class DynamicWmrPlant final : public Plant {
  public:
@@ -104,6 +115,38 @@ struct SlipWmrParams {
   double a_m = 0.05;
   double b_m = 0.15;
   double r_m = 0.05;
+  void fields(FieldVisitor& v) {
+    v.number("m_G_kg", m_G_kg, Bounds::positive(), "body mass (kg), eq. (23)");
+    v.number("I_G_kgm2", I_G_kgm2, Bounds::positive(), "body inertia about G (kg m^2)");
+    v.number("m_W_kg", m_W_kg, Bounds::non_negative(), "wheel mass (kg)");
+    v.number("I_W_kgm2", I_W_kgm2, Bounds::non_negative(), "wheel inertia about its axle (kg m^2)");
+    v.number("I_D_kgm2", I_D_kgm2, Bounds::non_negative(),
+             "wheel inertia about its diameter (kg m^2)");
+    v.number("a_m", a_m, Bounds::positive(), "G ahead of the axle midpoint M (m)");
+    v.number("b_m", b_m, Bounds::positive(), "half track (m)");
+    v.number("r_m", r_m, Bounds::positive(), "wheel radius (m)");
+  }
+};
+
+/// What the scenario gives a slip WMR: the model and its slip and disturbance signals (each a
+/// constant 0 unless configured; random ones are seeded per robot, scenario/build.cpp).
+struct SlipWmrSetup {
+  SlipWmrParams model;
+  SignalSpec gamma_rate_right;
+  SignalSpec gamma_rate_left;
+  SignalSpec eta_rate;
+  SignalSpec torque_right;
+  SignalSpec torque_left;
+  void fields(FieldVisitor& v) {
+    model.fields(v);
+    v.begin_group("slip", "slip rates and torque disturbances, each a signal (constant 0 if absent)");
+    v.signal("gamma_rate_right_mps", gamma_rate_right, "longitudinal slip rate gamma_R' (m/s)");
+    v.signal("gamma_rate_left_mps", gamma_rate_left, "longitudinal slip rate gamma_L' (m/s)");
+    v.signal("eta_rate_mps", eta_rate, "lateral slip rate eta' of M (m/s)");
+    v.signal("torque_right_Nm", torque_right, "torque disturbance tau_d, right wheel (N m)");
+    v.signal("torque_left_Nm", torque_left, "torque disturbance tau_d, left wheel (N m)");
+    v.end_group();
+  }
 };
 
 /// The matrices of eq. (23) at yaw rate omega (rad/s).

@@ -277,7 +277,7 @@ void add_seed000_kinds(Catalog& catalog) {
       "seed 000 section 4C: ADP critic (eq. 52-62) + nonlinear disturbance observer (50)-(51), "
       "torque (46), on the slip WMR";
   k.plants = {"slip_wmr"};
-  k.fields = adp_dob_fields();
+  k.defaults = Params::of(ParamValues(adp_dob_fields()));
   k.make = [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
     const auto* plant = dynamic_cast<const SlipWmrPlant*>(&ctx.plant);
     if (plant == nullptr) {
@@ -285,7 +285,7 @@ void add_seed000_kinds(Catalog& catalog) {
                                   ctx.plant.model_name());
     }
     // Nominal model only: the slip signals stay inside the plant.
-    return std::make_unique<AdpDobTracker>(plant->params(), adp_dob_params(ctx.params));
+    return std::make_unique<AdpDobTracker>(plant->params(), adp_dob_params(ctx.table()));
   };
   catalog.trackers.push_back(std::move(k));
 }

@@ -654,30 +654,30 @@ std::vector<ParamField> line_arc_fields() {
 
 void add_seed001_kinds(Catalog& catalog) {
   catalog.plants.push_back(
-      PlantKind{"platform",
+      table_plant_kind("platform",
                 "seed 001 eq. (30)-(32): mobile platform of the mobile manipulator, point C, "
                 "payload and F'_dv",
                 platform_fields(), [](const ParamValues& v) -> std::unique_ptr<Plant> {
                   return std::make_unique<PlatformPlant>(platform_params_of(v));
-                }});
+                }));
 
   // Tracker factories read only the nominal r_m, d_m of the plant (B'_v^-1 of eq. (39)); the
   // assumed model K_mv, K_cv, K_dv is the tracker's own.
   // The paper's comparison: the same dual loop with (pfsmc) and without (smc) the finite-time
   // terms.
   const auto sliding_mode_kind = [](const char* name, const char* summary, bool finite_time) {
-    return TrackerKind{name,
+    return table_tracker_kind(name,
                        summary,
                        {"platform"},
                        concat(outer_smc_fields(finite_time), inner_smc_fields(finite_time)),
                        [name, finite_time](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
                          return std::make_unique<PlatformDualLoopTracker>(
                              name, PlatformOuterLaw::kSlidingMode,
-                             outer_gains_of(ctx.params, finite_time), KanayamaGains{},
-                             inner_gains_of(ctx.params, finite_time), limits_of(ctx.params),
-                             ctx.plant_params.get("r_m"), ctx.plant_params.get("d_m"),
-                             ctx.params.get("min_speed_mps"));
-                       }};
+                             outer_gains_of(ctx.table(), finite_time), KanayamaGains{},
+                             inner_gains_of(ctx.table(), finite_time), limits_of(ctx.table()),
+                             ctx.plant_table().get("r_m"), ctx.plant_table().get("d_m"),
+                             ctx.table().get("min_speed_mps"));
+                       });
   };
   catalog.trackers.push_back(sliding_mode_kind(
       "pfsmc",
@@ -688,7 +688,7 @@ void add_seed001_kinds(Catalog& catalog) {
       "smc",
       "seed 001 eq. (29) + (39) without the finite-time terms (Remark 3): dual closed-loop SMC",
       false));
-  catalog.trackers.push_back(TrackerKind{
+  catalog.trackers.push_back(table_tracker_kind(
       "kanayama_smc",
       "seed 001 eq. (22) Kanayama backstepping (outer) + (35)-(39) finite-time SMC (inner)",
       {"platform"},
@@ -696,12 +696,12 @@ void add_seed001_kinds(Catalog& catalog) {
       [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
         return std::make_unique<PlatformDualLoopTracker>(
             "kanayama_smc", PlatformOuterLaw::kKanayama, PlatformOuterSmcGains{},
-            kanayama_gains_of(ctx.params), inner_gains_of(ctx.params, true), limits_of(ctx.params),
-            ctx.plant_params.get("r_m"), ctx.plant_params.get("d_m"),
-            ctx.params.get("min_speed_mps"));
-      }});
+            kanayama_gains_of(ctx.table()), inner_gains_of(ctx.table(), true), limits_of(ctx.table()),
+            ctx.plant_table().get("r_m"), ctx.plant_table().get("d_m"),
+            ctx.table().get("min_speed_mps"));
+      }));
 
-  catalog.trajectories.push_back(TrajectoryKind{
+  catalog.trajectories.push_back(table_trajectory_kind(
       "line_arc",
       "seed 001 Fig. 5: linear then rotary command (line, arc, line) with a smooth start",
       line_arc_fields(), [](const ParamValues& v) -> std::unique_ptr<Trajectory> {
@@ -714,7 +714,7 @@ void add_seed001_kinds(Catalog& catalog) {
         p.radius_m = v.get("radius_m");
         p.turn_rad = v.get("turn_rad");
         return std::make_unique<LineArcTrajectory>(p);
-      }});
+      }));
 }
 
 }  // namespace formation

@@ -14,7 +14,7 @@
 
 namespace formation {
 
-using Vec3 = Eigen::Vector3d;
+
 
 /// value(t) = offset + amplitude sin(rate t + phase): one channel of the disturbance F'_dv.
 struct PlatformDisturbance {

@@ -310,10 +310,10 @@ std::unique_ptr<Plant> make_dc_motor_wmr(const ParamValues& values) {
 
 std::unique_ptr<Tracker> make_mrac(const TrackerContext& ctx) {
   seed002::MracParams p;
-  p.kinematic = seed002::kinematic_gains(ctx.params);
-  p.k_ref_1ps = seed002::pair_of(ctx.params, "k_ref_1ps");
-  p.gain_theta = ctx.params.get("gain_theta");
-  p.gain_theta_r = ctx.params.get("gain_theta_r");
+  p.kinematic = seed002::kinematic_gains(ctx.table());
+  p.k_ref_1ps = seed002::pair_of(ctx.table(), "k_ref_1ps");
+  p.gain_theta = ctx.table().get("gain_theta");
+  p.gain_theta_r = ctx.table().get("gain_theta_r");
   // The sampled nominal loop is e_{k+1} = (1 - K dt) e_k: unstable for K dt >= 2.
   const double k_dt = p.k_ref_1ps.maxCoeff() * ctx.dt_s;
   if (!(k_dt < 2.0)) {
@@ -321,37 +321,37 @@ std::unique_ptr<Tracker> make_mrac(const TrackerContext& ctx) {
                                 " must be < 2 for the sampled reference model to be stable");
   }
   return std::make_unique<seed002::MracTracker>(
-      seed002::nominal_dc_motor_wmr_params(ctx.plant_params), p);
+      seed002::nominal_dc_motor_wmr_params(ctx.plant_table()), p);
 }
 
 std::unique_ptr<Tracker> make_lqi(const TrackerContext& ctx) {
   seed002::LqiParams p;
-  p.kinematic = seed002::kinematic_gains(ctx.params);
-  p.k_x_1ps = seed002::pair_of(ctx.params, "k_x_1ps");
-  p.k_r_1ps2 = seed002::pair_of(ctx.params, "k_r_1ps2");
+  p.kinematic = seed002::kinematic_gains(ctx.table());
+  p.k_x_1ps = seed002::pair_of(ctx.table(), "k_x_1ps");
+  p.k_r_1ps2 = seed002::pair_of(ctx.table(), "k_r_1ps2");
   return std::make_unique<seed002::LqiTracker>(
-      seed002::nominal_dc_motor_wmr_params(ctx.plant_params), p);
+      seed002::nominal_dc_motor_wmr_params(ctx.plant_table()), p);
 }
 
 }  // namespace
 
 void add_seed002_kinds(Catalog& catalog) {
-  catalog.plants.push_back({"dc_motor_wmr",
+  catalog.plants.push_back(table_plant_kind("dc_motor_wmr",
                             "seed 002 eq. (4)-(11): WMR with DC motors, input motor voltages, "
                             "output point h a_m ahead of the axle midpoint",
-                            seed002::dc_motor_wmr_fields(), make_dc_motor_wmr});
-  catalog.trackers.push_back({"mrac",
+                            seed002::dc_motor_wmr_fields(), make_dc_motor_wmr));
+  catalog.trackers.push_back(table_tracker_kind("mrac",
                               "seed 002 eq. (39) + (13)-(37): saturated kinematic law and direct "
                               "MRAC of the velocity loop",
                               {"dc_motor_wmr"},
                               seed002::mrac_fields(),
-                              make_mrac});
-  catalog.trackers.push_back({"lqi",
+                              make_mrac));
+  catalog.trackers.push_back(table_tracker_kind("lqi",
                               "seed 002 eq. (39) + (40)-(46): saturated kinematic law and LQI of "
                               "the velocity loop",
                               {"dc_motor_wmr"},
                               seed002::lqi_fields(),
-                              make_lqi});
+                              make_lqi));
 }
 
 }  // namespace formation

@@ -231,7 +231,7 @@ PlantInput ComputedTorqueTracker::compute(const TrackerInput& in) {
 
 void add_seed003_kinds(Catalog& catalog) {
   const TwoWheelParams pd;
-  catalog.plants.push_back(PlantKind{
+  catalog.plants.push_back(table_plant_kind(
       "two_wheel",
       "seed 003 eq. (49): 2-wheeled robot (unicycle) driven by rolling and heading torques",
       {
@@ -277,10 +277,10 @@ void add_seed003_kinds(Catalog& catalog) {
         p.payload_kg = v.get("payload_kg");
         p.payload_time_s = v.get("payload_time_s");
         return std::make_unique<TwoWheelPlant>(p);
-      }});
+      }));
 
   const ComputedTorqueParams gd;
-  catalog.trackers.push_back(TrackerKind{
+  catalog.trackers.push_back(table_tracker_kind(
       "computed_torque",
       "seed 003 eq. (50): computed torque on the rolling and heading angles, sigma1 = sigma2 = 20",
       {"two_wheel"},
@@ -312,20 +312,20 @@ void add_seed003_kinds(Catalog& catalog) {
       },
       [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
         ComputedTorqueParams g;
-        g.sigma1_1ps = ctx.params.get("sigma1_1ps");
-        g.sigma2_1ps = ctx.params.get("sigma2_1ps");
-        g.theta_p0_offset_rad = ctx.params.get("theta_p0_offset_rad");
-        g.min_speed_mps = ctx.params.get("min_speed_mps");
+        g.sigma1_1ps = ctx.table().get("sigma1_1ps");
+        g.sigma2_1ps = ctx.table().get("sigma2_1ps");
+        g.theta_p0_offset_rad = ctx.table().get("theta_p0_offset_rad");
+        g.min_speed_mps = ctx.table().get("min_speed_mps");
         TwoWheelParams nominal;  // payload fields left at zero: the tracker does not know them
-        nominal.m_kg = ctx.plant_params.get("m_kg");
-        nominal.r_m = ctx.plant_params.get("r_m");
-        nominal.I_theta_kgm2 = ctx.plant_params.get("I_theta_kgm2");
-        nominal.I_phi_kgm2 = ctx.plant_params.get("I_phi_kgm2");
+        nominal.m_kg = ctx.plant_table().get("m_kg");
+        nominal.r_m = ctx.plant_table().get("r_m");
+        nominal.I_theta_kgm2 = ctx.plant_table().get("I_theta_kgm2");
+        nominal.I_phi_kgm2 = ctx.plant_table().get("I_phi_kgm2");
         return std::make_unique<ComputedTorqueTracker>(g, nominal);
-      }});
+      }));
 
   const ProgrammedMotionParams td;
-  catalog.trajectories.push_back(TrajectoryKind{
+  catalog.trajectories.push_back(table_trajectory_kind(
       "programmed_motion",
       "seed 003 eq. (46a), (48): x^2 + y^2 = c0 + c1 t, Phi' + alpha Phi = 0, phi_p = phi_p0 + "
       "w4p0 t",
@@ -380,7 +380,7 @@ void add_seed003_kinds(Catalog& catalog) {
         p.w4p0_radps = v.get("w4p0_radps");
         p.grid_step_s = v.get("grid_step_s");
         return std::make_unique<ProgrammedMotionTrajectory>(p);
-      }});
+      }));
 }
 
 }  // namespace formation

@@ -283,7 +283,7 @@ void add_seed004_kinds(Catalog& catalog) {
   pioneer.summary =
       "seed 004 eq. (1)-(3): Pioneer velocity-input model, h a ahead of the axle, payload scales "
       "theta";
-  pioneer.fields = {
+  const std::vector<ParamField> pioneer_fields = {
       {"theta",
        {defaults.model.theta.begin(), defaults.model.theta.end()},
        -100.0,
@@ -311,7 +311,8 @@ void add_seed004_kinds(Catalog& catalog) {
        "factors on theta_1..6 with the payload (mass: th1, th2, th3, th5; friction: th4, th6; "
        "seed 004 section 7.1, App. B); all 1 = no payload; unknown to the tracker"},
   };
-  pioneer.make = [](const ParamValues& p) -> std::unique_ptr<Plant> {
+  pioneer.make = [](const PlantContext& c) -> std::unique_ptr<Plant> {
+    const ParamValues& p = c.params.as<ParamValues>();
     PioneerParams params;
     params.model = nominal_model(p);
     params.payload_at_s = p.get("payload_at_s");
@@ -324,15 +325,16 @@ void add_seed004_kinds(Catalog& catalog) {
     }
     return std::make_unique<PioneerPlant>(params);
   };
+  pioneer.defaults = Params::of(ParamValues(pioneer_fields));
   catalog.plants.push_back(std::move(pioneer));
 
   TrackerKind fl_smc;
   fl_smc.name = "fl_smc";
   fl_smc.summary = "seed 004 eq. (9)-(14): feedback linearisation of h + SMC on the nominal model";
   fl_smc.plants = {"pioneer"};
-  fl_smc.fields = smc_fields();
+  fl_smc.defaults = Params::of(ParamValues(smc_fields()));
   fl_smc.make = [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
-    return std::make_unique<FlSmcTracker>(nominal_model(ctx.plant_params), smc_gains(ctx.params));
+    return std::make_unique<FlSmcTracker>(nominal_model(ctx.plant_table()), smc_gains(ctx.table()));
   };
   catalog.trackers.push_back(std::move(fl_smc));
 
@@ -342,7 +344,6 @@ void add_seed004_kinds(Catalog& catalog) {
   fl_smc_nn.summary =
       "seed 004 eq. (21)-(37): FL + SMC + two-layer tanh FLNN with e-modification, on at nn_on_s";
   fl_smc_nn.plants = {"pioneer"};
-  fl_smc_nn.fields = smc_fields();
   const std::vector<ParamField> nn_fields = {
       {"nn_on_s",
        {nn_defaults.on_s},
@@ -393,9 +394,11 @@ void add_seed004_kinds(Catalog& catalog) {
        false,
        "integer seed of the initial weights (core/random.hpp)"},
   };
-  fl_smc_nn.fields.insert(fl_smc_nn.fields.end(), nn_fields.begin(), nn_fields.end());
+  std::vector<ParamField> fl_smc_nn_fields = smc_fields();
+  fl_smc_nn_fields.insert(fl_smc_nn_fields.end(), nn_fields.begin(), nn_fields.end());
+  fl_smc_nn.defaults = Params::of(ParamValues(fl_smc_nn_fields));
   fl_smc_nn.make = [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
-    const ParamValues& p = ctx.params;
+    const ParamValues& p = ctx.table();
     FlnnParams nn;
     const double hidden = p.get("hidden_neurons");
     const double seed = p.get("nn_seed");
@@ -413,7 +416,7 @@ void add_seed004_kinds(Catalog& catalog) {
     nn.eta = p.get("eta");
     nn.w_init_std = p.get("w_init_std");
     nn.W_init_std = p.get("W_init_std");
-    return std::make_unique<FlSmcNnTracker>(nominal_model(ctx.plant_params), smc_gains(ctx.params),
+    return std::make_unique<FlSmcNnTracker>(nominal_model(ctx.plant_table()), smc_gains(ctx.table()),
                                             nn);
   };
   catalog.trackers.push_back(std::move(fl_smc_nn));
