@@ -71,6 +71,47 @@ struct TrajectoryKind {
 ConsensusOrder required_order(const PlantKind& plant, const TrackerKind& tracker);
 bool drives(const TrackerKind& tracker, const std::string& plant);
 
+/// Kinds whose parameters are a struct P (core/params.hpp). make gets the P:
+/// plant (const P&, const PlantContext&), tracker (const P&, const TrackerContext&),
+/// trajectory (const P&).
+template <class P, class Make>
+PlantKind typed_plant_kind(std::string name, std::string summary, Make make,
+                           ConsensusOrder order = ConsensusOrder::kDouble) {
+  PlantKind k;
+  k.name = std::move(name);
+  k.summary = std::move(summary);
+  k.order = order;
+  k.defaults = Params::of(P{});
+  k.make = [make](const PlantContext& c) -> std::unique_ptr<Plant> {
+    return make(c.params.as<P>(), c);
+  };
+  return k;
+}
+
+template <class P, class Make>
+TrackerKind typed_tracker_kind(std::string name, std::string summary,
+                               std::vector<std::string> plants, Make make) {
+  TrackerKind k;
+  k.name = std::move(name);
+  k.summary = std::move(summary);
+  k.plants = std::move(plants);
+  k.defaults = Params::of(P{});
+  k.make = [make](const TrackerContext& c) -> std::unique_ptr<Tracker> {
+    return make(c.params.as<P>(), c);
+  };
+  return k;
+}
+
+template <class P, class Make>
+TrajectoryKind typed_trajectory_kind(std::string name, std::string summary, Make make) {
+  TrajectoryKind k;
+  k.name = std::move(name);
+  k.summary = std::move(summary);
+  k.defaults = Params::of(P{});
+  k.make = [make](const Params& p) -> std::unique_ptr<Trajectory> { return make(p.as<P>()); };
+  return k;
+}
+
 /// Kinds whose parameters are a table (ParamValues): the seed 001-004 kinds, until they are
 /// typed structs.
 PlantKind table_plant_kind(std::string name, std::string summary, std::vector<ParamField> fields,

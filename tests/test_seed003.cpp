@@ -313,11 +313,11 @@ TEST(Seed003ComputedTorque, PayloadUnknownToTrackerStillConverges) {
   add_seed003_kinds(catalog);
   const PlantKind& plant_kind = catalog.plants.at(0);
   const TrackerKind& tracker_kind = catalog.trackers.at(0);
-  ParamValues plant_params = plant_kind.defaults.as<ParamValues>();
-  plant_params.set("payload_kg", {1.0});
-  const ParamValues nominal_params = plant_kind.defaults.as<ParamValues>();
-  ParamValues tracker_params = tracker_kind.defaults.as<ParamValues>();
-  tracker_params.set("theta_p0_offset_rad", {0.5});
+  TwoWheelParams plant_params;
+  plant_params.payload_kg = 1.0;
+  const TwoWheelParams nominal_params;
+  ComputedTorqueParams tracker_params;
+  tracker_params.theta_p0_offset_rad = 0.5;
   const std::unique_ptr<Plant> plant = plant_kind.make(PlantContext{Params::of(plant_params)});
   const std::unique_ptr<Plant> nominal_plant = plant_kind.make(PlantContext{Params::of(nominal_params)});
   auto tracker = tracker_kind.make(TrackerContext{Params::of(tracker_params), Params::of(plant_params), *plant, kDt});
@@ -441,7 +441,7 @@ TEST(Seed003Catalog, KindsBuildFromTheirTables) {
   EXPECT_EQ(catalog.trackers[0].plants, std::vector<std::string>{"two_wheel"});
   EXPECT_EQ(catalog.trajectories[0].name, "programmed_motion");
 
-  const ParamValues plant_params = catalog.plants[0].defaults.as<ParamValues>();
+  const TwoWheelParams plant_params;
   const auto plant = catalog.plants[0].make(PlantContext{Params::of(plant_params)});
   EXPECT_STREQ(plant->model_name(), "two_wheel");
   // Fallbacks are the derivations' assumptions: w3' = tau3 / (m r^2 + m r^2/2) = tau3 / 0.03.
@@ -449,14 +449,14 @@ TEST(Seed003Catalog, KindsBuildFromTheirTables) {
   EXPECT_NEAR(dx(4), 1.0, 1e-12);
   EXPECT_NEAR(dx(5), 1.0, 1e-12);
 
-  const ParamValues tracker_params = catalog.trackers[0].defaults.as<ParamValues>();
+  const ComputedTorqueParams tracker_params;
   const auto tracker =
       catalog.trackers[0].make(TrackerContext{Params::of(tracker_params), Params::of(plant_params), *plant, kDt});
   EXPECT_TRUE(tracker->follows_reference());
   EXPECT_STREQ(tracker->type_name(), "computed_torque");
 
-  ParamValues traj_params = catalog.trajectories[0].defaults.as<ParamValues>();
-  traj_params.set("w4p0_radps", {-0.1});
+  ProgrammedMotionParams traj_params;
+  traj_params.w4p0_radps = -0.1;
   const auto traj = catalog.trajectories[0].make(Params::of(traj_params));
   ProgrammedMotionParams expected;
   expected.w4p0_radps = -0.1;

@@ -9,19 +9,6 @@
 namespace formation {
 namespace {
 
-template <class P, class Make>
-PlantKind plant(std::string name, std::string summary, ConsensusOrder order, Make make) {
-  PlantKind k;
-  k.name = std::move(name);
-  k.summary = std::move(summary);
-  k.order = order;
-  k.defaults = Params::of(P{});
-  k.make = [make](const PlantContext& c) -> std::unique_ptr<Plant> {
-    return make(c.params.as<P>(), c);
-  };
-  return k;
-}
-
 /// A seed-000 tracker: no parameters of its own; it makes the plant the consensus integrator.
 TrackerKind tracker(std::string name, std::string summary, std::vector<std::string> plants,
                     std::function<std::unique_ptr<Tracker>(const Plant&)> make) {
@@ -31,16 +18,6 @@ TrackerKind tracker(std::string name, std::string summary, std::vector<std::stri
   k.plants = std::move(plants);
   k.follows_reference = false;
   k.make = [make](const TrackerContext& c) { return make(c.plant); };
-  return k;
-}
-
-template <class P, class Make>
-TrajectoryKind trajectory(std::string name, std::string summary, Make make) {
-  TrajectoryKind k;
-  k.name = std::move(name);
-  k.summary = std::move(summary);
-  k.defaults = Params::of(P{});
-  k.make = [make](const Params& p) -> std::unique_ptr<Trajectory> { return make(p.as<P>()); };
   return k;
 }
 
@@ -58,28 +35,26 @@ const PlantType& plant_as(const Plant& plant, const char* tracker) {
 void add_seed000_robot_kinds(Catalog& c) {
   const auto kSingle = ConsensusOrder::kSingle;
   const auto kDouble = ConsensusOrder::kDouble;
-  c.plants.push_back(plant<NoParams>("single_integrator", "seed 000 eq. (24): p' = u (m/s)", kSingle,
-                                     [](const NoParams&, const PlantContext&) {
-                                       return std::make_unique<SingleIntegratorPlant>();
-                                     }));
-  c.plants.push_back(plant<NoParams>("double_integrator", "seed 000 eq. (30): p'' = u (m/s^2)",
-                                     kDouble, [](const NoParams&, const PlantContext&) {
-                                       return std::make_unique<DoubleIntegratorPlant>();
-                                     }));
-  c.plants.push_back(plant<UnicycleParams>(
+  c.plants.push_back(typed_plant_kind<NoParams>(
+      "single_integrator", "seed 000 eq. (24): p' = u (m/s)",
+      [](const NoParams&, const PlantContext&) { return std::make_unique<SingleIntegratorPlant>(); },
+      kSingle));
+  c.plants.push_back(typed_plant_kind<NoParams>(
+      "double_integrator", "seed 000 eq. (30): p'' = u (m/s^2)",
+      [](const NoParams&, const PlantContext&) { return std::make_unique<DoubleIntegratorPlant>(); },
+      kDouble));
+  c.plants.push_back(typed_plant_kind<UnicycleParams>(
       "unicycle", "seed 000 eq. (2), (13): kinematic WMR, point G a_m ahead, input (Theta, Omega)",
-      kSingle, [](const UnicycleParams& p, const PlantContext&) {
-        return std::make_unique<UnicyclePlant>(p);
-      }));
-  c.plants.push_back(plant<DynamicWmrParams>(
-      "dynamic_wmr", "seed 000 eq. (16), (33): dynamic WMR, input wheel torques (N m)", kDouble,
-      [](const DynamicWmrParams& p, const PlantContext&) {
-        return std::make_unique<DynamicWmrPlant>(p);
-      }));
-  c.plants.push_back(plant<SlipWmrSetup>(
+      [](const UnicycleParams& p, const PlantContext&) { return std::make_unique<UnicyclePlant>(p); },
+      kSingle));
+  c.plants.push_back(typed_plant_kind<DynamicWmrParams>(
+      "dynamic_wmr", "seed 000 eq. (16), (33): dynamic WMR, input wheel torques (N m)",
+      [](const DynamicWmrParams& p, const PlantContext&) { return std::make_unique<DynamicWmrPlant>(p); },
+      kDouble));
+  c.plants.push_back(typed_plant_kind<SlipWmrSetup>(
       "slip_wmr",
       "seed 000 eq. (3)-(5), (23) corrected: dynamic WMR with wheel slip and torque disturbances",
-      kDouble, [](const SlipWmrSetup& p, const PlantContext& ctx) {
+      [](const SlipWmrSetup& p, const PlantContext& ctx) {
         // Each robot's signals draw from their own streams (16 per robot).
         const std::uint64_t base = 16u * static_cast<std::uint64_t>(ctx.robot);
         SlipSignals s;
@@ -89,7 +64,8 @@ void add_seed000_robot_kinds(Catalog& c) {
         s.torque_disturbance_right = make_signal(p.torque_right, ctx.seed, base + 3);
         s.torque_disturbance_left = make_signal(p.torque_left, ctx.seed, base + 4);
         return std::make_unique<SlipWmrPlant>(p.model, std::move(s));
-      }));
+      },
+      kDouble));
 
   c.trackers.push_back(tracker("direct", "the command is the plant input (point robots)",
                                {"single_integrator", "double_integrator"},
@@ -109,29 +85,29 @@ void add_seed000_robot_kinds(Catalog& c) {
         return std::make_unique<DynamicFlTracker>(plant_as<DynamicWmrPlant>(p, "dynamic_fl").params());
       }));
 
-  c.trajectories.push_back(trajectory<LineParams>(
+  c.trajectories.push_back(typed_trajectory_kind<LineParams>(
       "line", "seed 000 section 5: p(t) = p0 + v t", [](const LineParams& p) {
         return std::make_unique<LineTrajectory>(p.start_m, p.velocity_mps);
       }));
-  c.trajectories.push_back(trajectory<CircleParams>(
+  c.trajectories.push_back(typed_trajectory_kind<CircleParams>(
       "circle", "seed 000 section 5: p(t) = c + r [cos(w t + phase), sin(w t + phase)]",
       [](const CircleParams& p) {
         return std::make_unique<CircleTrajectory>(p.centre_m, p.radius_m, p.rate_radps, p.phase_rad);
       }));
-  c.trajectories.push_back(trajectory<NoParams>(
+  c.trajectories.push_back(typed_trajectory_kind<NoParams>(
       "curve", "seed 000 section 5B: x = -t, y = sin(0.5 t) + 0.5 t + 1",
       [](const NoParams&) { return std::make_unique<SeedCurveTrajectory>(); }));
-  c.trajectories.push_back(trajectory<SquareParams>(
+  c.trajectories.push_back(typed_trajectory_kind<SquareParams>(
       "square", "seed 002: square traversed counter-clockwise from its lower-left corner",
       [](const SquareParams& p) { return make_square_trajectory(p.centre_m, p.side_m, p.speed_mps); }));
-  c.trajectories.push_back(trajectory<HexagonParams>(
+  c.trajectories.push_back(typed_trajectory_kind<HexagonParams>(
       "hexagon", "seed 004: regular hexagon, first vertex at angle 0",
       [](const HexagonParams& p) { return make_hexagon_trajectory(p.centre_m, p.radius_m, p.speed_mps); }));
-  c.trajectories.push_back(trajectory<GrowingCircleParams>(
+  c.trajectories.push_back(typed_trajectory_kind<GrowingCircleParams>(
       "growing_circle", "seed 003: spiral on x^2 + y^2 = c0 + c1 t", [](const GrowingCircleParams& p) {
         return std::make_unique<GrowingCircleTrajectory>(p.c0_m2, p.c1_m2ps, p.rate_radps, p.phase_rad);
       }));
-  c.trajectories.push_back(trajectory<WaypointsParams>(
+  c.trajectories.push_back(typed_trajectory_kind<WaypointsParams>(
       "waypoints", "constant speed along straight segments through the waypoints",
       [](const WaypointsParams& p) {
         return std::make_unique<PolylineTrajectory>(p.points_m, p.speed_mps, p.closed);

@@ -230,157 +230,24 @@ PlantInput ComputedTorqueTracker::compute(const TrackerInput& in) {
 // Catalogue
 
 void add_seed003_kinds(Catalog& catalog) {
-  const TwoWheelParams pd;
-  catalog.plants.push_back(table_plant_kind(
+  catalog.plants.push_back(typed_plant_kind<TwoWheelParams>(
       "two_wheel",
       "seed 003 eq. (49): 2-wheeled robot (unicycle) driven by rolling and heading torques",
-      {
-          {"m_kg",
-           {pd.m_kg},
-           0.0,
-           1e6,
-           true,
-           "body mass (kg); not in seed 003: assumed 2 kg (derivations section 6)"},
-          {"r_m",
-           {pd.r_m},
-           0.0,
-           100.0,
-           true,
-           "wheel radius (m), eq. (46b); not in seed 003: assumed 0.1 m"},
-          {"I_theta_kgm2",
-           {pd.I_theta_kgm2},
-           0.0,
-           1e6,
-           false,
-           "wheel inertia about its axle (kg m^2), eq. (49); assumed m r^2/2"},
-          {"I_phi_kgm2",
-           {pd.I_phi_kgm2},
-           0.0,
-           1e6,
-           true,
-           "inertia about the vertical axis (kg m^2), eq. (49); assumed m r^2/4"},
-          {"payload_kg",
-           {pd.payload_kg},
-           0.0,
-           1e6,
-           false,
-           "point mass added on the vertical axis at payload_time_s (kg), unknown to the "
-           "tracker: rolling inertia + payload r^2"},
-          {"payload_time_s", {pd.payload_time_s}, 0.0, 1e7, false, "time the payload is added (s)"},
-      },
-      [](const ParamValues& v) -> std::unique_ptr<Plant> {
-        TwoWheelParams p;
-        p.m_kg = v.get("m_kg");
-        p.r_m = v.get("r_m");
-        p.I_theta_kgm2 = v.get("I_theta_kgm2");
-        p.I_phi_kgm2 = v.get("I_phi_kgm2");
-        p.payload_kg = v.get("payload_kg");
-        p.payload_time_s = v.get("payload_time_s");
-        return std::make_unique<TwoWheelPlant>(p);
-      }));
-
-  const ComputedTorqueParams gd;
-  catalog.trackers.push_back(table_tracker_kind(
+      [](const TwoWheelParams& p, const PlantContext&) { return std::make_unique<TwoWheelPlant>(p); }));
+  catalog.trackers.push_back(typed_tracker_kind<ComputedTorqueParams>(
       "computed_torque",
       "seed 003 eq. (50): computed torque on the rolling and heading angles, sigma1 = sigma2 = 20",
-      {"two_wheel"},
-      {
-          {"sigma1_1ps",
-           {gd.sigma1_1ps},
-           0.0,
-           1e4,
-           true,
-           "rolling-angle convergence rate sigma1 (1/s), eq. (50); seed 003: 20"},
-          {"sigma2_1ps",
-           {gd.sigma2_1ps},
-           0.0,
-           1e4,
-           true,
-           "heading convergence rate sigma2 (1/s), eq. (50); seed 003: 20"},
-          {"theta_p0_offset_rad",
-           {gd.theta_p0_offset_rad},
-           -1e6,
-           1e6,
-           false,
-           "initial rolling-angle error theta_p(0) - theta(0) (rad) the programme starts with"},
-          {"min_speed_mps",
-           {gd.min_speed_mps},
-           0.0,
-           1e3,
-           true,
-           "reference speed (m/s) below which its heading is held and w3p', w4p are 0"},
-      },
-      [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
-        ComputedTorqueParams g;
-        g.sigma1_1ps = ctx.table().get("sigma1_1ps");
-        g.sigma2_1ps = ctx.table().get("sigma2_1ps");
-        g.theta_p0_offset_rad = ctx.table().get("theta_p0_offset_rad");
-        g.min_speed_mps = ctx.table().get("min_speed_mps");
-        TwoWheelParams nominal;  // payload fields left at zero: the tracker does not know them
-        nominal.m_kg = ctx.plant_table().get("m_kg");
-        nominal.r_m = ctx.plant_table().get("r_m");
-        nominal.I_theta_kgm2 = ctx.plant_table().get("I_theta_kgm2");
-        nominal.I_phi_kgm2 = ctx.plant_table().get("I_phi_kgm2");
+      {"two_wheel"}, [](const ComputedTorqueParams& g, const TrackerContext& ctx) {
+        TwoWheelParams nominal = ctx.plant_params.as<TwoWheelParams>();
+        nominal.payload_kg = 0.0;  // the tracker does not know the payload
+        nominal.payload_time_s = 0.0;
         return std::make_unique<ComputedTorqueTracker>(g, nominal);
       }));
-
-  const ProgrammedMotionParams td;
-  catalog.trajectories.push_back(table_trajectory_kind(
+  catalog.trajectories.push_back(typed_trajectory_kind<ProgrammedMotionParams>(
       "programmed_motion",
       "seed 003 eq. (46a), (48): x^2 + y^2 = c0 + c1 t, Phi' + alpha Phi = 0, phi_p = phi_p0 + "
       "w4p0 t",
-      {
-          {"r_m",
-           {td.r_m},
-           0.0,
-           100.0,
-           true,
-           "wheel radius of the programme (m), eq. (48); must equal the robot's r_m"},
-          {"alpha_1ps",
-           {td.alpha_1ps},
-           0.0,
-           1e3,
-           false,
-           "constraint stabilisation Phi' + alpha Phi = 0 (1/s), seed 003 section 6.1"},
-          {"c0_m2", {td.c0_m2}, 0.0, 1e6, true, "varphi(0) (m^2), eq. (46a); seed 003: 1"},
-          {"c1_m2ps", {td.c1_m2ps}, 0.0, 1e6, true, "varphi' (m^2/s), eq. (46a); seed 003: 0.2"},
-          {"start_angle_rad",
-           {td.start_angle_rad},
-           -1e3,
-           1e3,
-           false,
-           "start sqrt(c0) (cos, sin)(angle) on the circle (rad); derivations: 0"},
-          {"phi_p0_rad",
-           {td.phi_p0_rad},
-           -1e3,
-           1e3,
-           false,
-           "initial programmed heading (rad), within pi/2 of start_angle_rad; derivations: pi/4"},
-          {"w4p0_radps",
-           {td.w4p0_radps},
-           -1e3,
-           1e3,
-           false,
-           "programmed heading rate (rad/s), constant (corrected (48)); derivations: 0.05"},
-          {"grid_step_s",
-           {td.grid_step_s},
-           0.0,
-           0.1,
-           true,
-           "internal RK4 step of the reference block (s)"},
-      },
-      [](const ParamValues& v) -> std::unique_ptr<Trajectory> {
-        ProgrammedMotionParams p;
-        p.r_m = v.get("r_m");
-        p.alpha_1ps = v.get("alpha_1ps");
-        p.c0_m2 = v.get("c0_m2");
-        p.c1_m2ps = v.get("c1_m2ps");
-        p.start_angle_rad = v.get("start_angle_rad");
-        p.phi_p0_rad = v.get("phi_p0_rad");
-        p.w4p0_radps = v.get("w4p0_radps");
-        p.grid_step_s = v.get("grid_step_s");
-        return std::make_unique<ProgrammedMotionTrajectory>(p);
-      }));
+      [](const ProgrammedMotionParams& p) { return std::make_unique<ProgrammedMotionTrajectory>(p); }));
 }
 
 }  // namespace formation

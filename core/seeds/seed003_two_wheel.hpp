@@ -10,6 +10,7 @@
 
 #include "core/control/tracker.hpp"
 #include "core/model/plant.hpp"
+#include "core/params.hpp"
 #include "core/trajectory.hpp"
 
 namespace formation {
@@ -26,6 +27,20 @@ struct TwoWheelParams {
   double I_phi_kgm2 = 0.005;
   double payload_kg = 0.0;
   double payload_time_s = 0.0;
+  void fields(FieldVisitor& v) {
+    v.number("m_kg", m_kg, {0.0, 1e6, true},
+             "body mass (kg); not in seed 003: assumed 2 kg (derivations section 6)");
+    v.number("r_m", r_m, {0.0, 100.0, true},
+             "wheel radius (m), eq. (46b); not in seed 003: assumed 0.1 m");
+    v.number("I_theta_kgm2", I_theta_kgm2, {0.0, 1e6},
+             "wheel inertia about its axle (kg m^2), eq. (49); assumed m r^2/2");
+    v.number("I_phi_kgm2", I_phi_kgm2, {0.0, 1e6, true},
+             "inertia about the vertical axis (kg m^2), eq. (49); assumed m r^2/4");
+    v.number("payload_kg", payload_kg, {0.0, 1e6},
+             "point mass added on the vertical axis at payload_time_s (kg), unknown to the "
+             "tracker: rolling inertia + payload r^2");
+    v.number("payload_time_s", payload_time_s, {0.0, 1e7}, "time the payload is added (s)");
+  }
 };
 
 /// m r^2 + I_theta (kg m^2) without the payload: the factor of w3' in seed 003 eq. (49).
@@ -72,6 +87,22 @@ struct ProgrammedMotionParams {
   double phi_p0_rad = kPi / 4.0;
   double w4p0_radps = 0.05;
   double grid_step_s = 0.01;  // internal RK4 grid of the block (48)
+  void fields(FieldVisitor& v) {
+    v.number("r_m", r_m, {0.0, 100.0, true},
+             "wheel radius of the programme (m), eq. (48); must equal the robot's r_m");
+    v.number("alpha_1ps", alpha_1ps, {0.0, 1e3},
+             "constraint stabilisation Phi' + alpha Phi = 0 (1/s), seed 003 section 6.1");
+    v.number("c0_m2", c0_m2, {0.0, 1e6, true}, "varphi(0) (m^2), eq. (46a); seed 003: 1");
+    v.number("c1_m2ps", c1_m2ps, {0.0, 1e6, true}, "varphi' (m^2/s), eq. (46a); seed 003: 0.2");
+    v.number("start_angle_rad", start_angle_rad, {-1e3, 1e3},
+             "start sqrt(c0) (cos, sin)(angle) on the circle (rad); derivations: 0");
+    v.number("phi_p0_rad", phi_p0_rad, {-1e3, 1e3},
+             "initial programmed heading (rad), within pi/2 of start_angle_rad; derivations: pi/4");
+    v.number("w4p0_radps", w4p0_radps, {-1e3, 1e3},
+             "programmed heading rate (rad/s), constant (corrected (48)); derivations: 0.05");
+    v.number("grid_step_s", grid_step_s, {0.0, 0.1, true},
+             "internal RK4 step of the reference block (s)");
+  }
 };
 
 /// The programmed variables of the reference block at one time.
@@ -132,6 +163,16 @@ struct ComputedTorqueParams {
   double sigma2_1ps = 20.0;
   double theta_p0_offset_rad = 0.0;
   double min_speed_mps = 1e-3;
+  void fields(FieldVisitor& v) {
+    v.number("sigma1_1ps", sigma1_1ps, {0.0, 1e4, true},
+             "rolling-angle convergence rate sigma1 (1/s), eq. (50); seed 003: 20");
+    v.number("sigma2_1ps", sigma2_1ps, {0.0, 1e4, true},
+             "heading convergence rate sigma2 (1/s), eq. (50); seed 003: 20");
+    v.number("theta_p0_offset_rad", theta_p0_offset_rad, {-1e6, 1e6},
+             "initial rolling-angle error theta_p(0) - theta(0) (rad) the programme starts with");
+    v.number("min_speed_mps", min_speed_mps, {0.0, 1e3, true},
+             "reference speed (m/s) below which its heading is held and w3p', w4p are 0");
+  }
 };
 
 /// Seed 003 eq. (50): tau3 = (m r^2 + I_theta) u3, tau4 = I_phi u4 with
