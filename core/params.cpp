@@ -65,7 +65,67 @@ class FieldCounter final : public FieldVisitor {
   void end_group() override {}
 };
 
+/// Finds one number field by its key path; reads or writes it.
+class FieldByKey final : public FieldVisitor {
+ public:
+  FieldByKey(std::string key, const std::vector<double>* write) : key_(std::move(key)), write_(write) {}
+  std::vector<double> found;
+  bool hit = false;
+
+  void number(const std::string& key, double& v, const Bounds&, const std::string&) override {
+    double* const parts[] = {&v};
+    visit_numbers(key, parts);
+  }
+  void numbers(const std::string& key, std::span<double* const> parts, const Bounds&,
+               const std::string&) override {
+    visit_numbers(key, parts);
+  }
+  void flag(const std::string& key, bool&, const std::string&) override { not_numbers(key); }
+  void points(const std::string& key, std::vector<Vec2>&, std::size_t, const std::string&) override {
+    not_numbers(key);
+  }
+  void signal(const std::string& key, SignalSpec&, const std::string&) override { not_numbers(key); }
+  void begin_group(const std::string& key, const std::string&) override { prefix_ += key + "."; }
+  void end_group() override {
+    prefix_.pop_back();
+    prefix_.erase(prefix_.rfind('.') == std::string::npos ? 0 : prefix_.rfind('.') + 1);
+  }
+
+ private:
+  void visit_numbers(const std::string& key, std::span<double* const> parts) {
+    if (prefix_ + key != key_) return;
+    hit = true;
+    if (write_ != nullptr) {
+      if (write_->size() != parts.size()) {
+        throw std::invalid_argument("parameter " + key_ + " takes " + std::to_string(parts.size()) +
+                                    " values, got " + std::to_string(write_->size()));
+      }
+      for (std::size_t i = 0; i < parts.size(); ++i) *parts[i] = (*write_)[i];
+    }
+    for (double* p : parts) found.push_back(*p);
+  }
+  void not_numbers(const std::string& key) {
+    if (prefix_ + key == key_) throw std::invalid_argument("parameter " + key_ + " is not a number list");
+  }
+  std::string key_;
+  const std::vector<double>* write_;
+  std::string prefix_;
+};
+
 }  // namespace
+
+std::vector<double> Params::numbers(const std::string& key) const {
+  FieldByKey f(key, nullptr);
+  inspect(f);
+  if (!f.hit) throw std::invalid_argument("unknown parameter " + key);
+  return f.found;
+}
+
+void Params::set(const std::string& key, const std::vector<double>& values) {
+  FieldByKey f(key, &values);
+  visit(f);
+  if (!f.hit) throw std::invalid_argument("unknown parameter " + key);
+}
 
 bool Params::empty() const {
   FieldCounter c;

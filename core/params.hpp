@@ -119,6 +119,11 @@ class Params {
   void inspect(FieldVisitor& v) const { held_->clone()->visit(v); }
   /// True if visiting finds no field.
   bool empty() const;
+  /// A number or fixed-length list field by key ("a_m", "slip.x" inside a group): its values;
+  /// set() replaces them. Both throw std::invalid_argument for an unknown key, a field that is
+  /// not numbers, or (set) a wrong count. For tests, sweeps and bindings; factories use as<P>().
+  std::vector<double> numbers(const std::string& key) const;
+  void set(const std::string& key, const std::vector<double>& values);
 
  private:
   struct Base {

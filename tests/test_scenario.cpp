@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "core/catalog.hpp"
+#include "core/model/plants.hpp"
 #include "core/seeds/seed003_two_wheel.hpp"
 #include "core/sim/simulator.hpp"
 #include "scenario/build.hpp"
@@ -418,6 +420,30 @@ std::string mixed(const std::string& per_robot, const std::string& default_track
          "formation: {shape: line}\n"
          "leader: {trajectory: line}\n"
          "consensus: {order: double}\n";
+}
+
+// The erased parameters of a kind: typed inside, read and written by key outside.
+TEST(KindParams, TypedInsideAndByKeyOutside) {
+  const PlantKind* slip = find_plant_kind("slip_wmr");
+  ASSERT_NE(slip, nullptr);
+  Params p = slip->defaults;
+  EXPECT_EQ(p.numbers("m_G_kg"), std::vector<double>{10.0});
+  p.set("m_G_kg", {12.5});
+  EXPECT_EQ(p.as<SlipWmrSetup>().model.m_G_kg, 12.5);
+  EXPECT_EQ(slip->defaults.as<SlipWmrSetup>().model.m_G_kg, 10.0);  // a copy, not a view
+  EXPECT_THROW(p.set("m_G_kg", {1.0, 2.0}), std::invalid_argument);
+  EXPECT_THROW(p.set("no_such_key", {1.0}), std::invalid_argument);
+  EXPECT_THROW(p.numbers("slip.eta_rate_mps"), std::invalid_argument);  // a signal
+  EXPECT_THROW(p.as<UnicycleParams>(), std::logic_error);
+  EXPECT_FALSE(p.empty());
+  EXPECT_TRUE(find_tracker_kind("direct")->defaults.empty());
+
+  Params line = find_trajectory_kind("line")->defaults;
+  line.set("velocity_mps", {0.5, -0.25});
+  EXPECT_EQ(line.as<LineParams>().velocity_mps, Vec2(0.5, -0.25));
+  Params lqi = find_tracker_kind("lqi")->defaults;
+  EXPECT_EQ(lqi.numbers("k_r_1ps2"), (std::vector<double>{40.0, 40.0}));
+  EXPECT_EQ(lqi.numbers("m_1ps"), (std::vector<double>{10.0, 10.0}));  // a nested struct's field
 }
 
 TEST(ScenarioCatalog, PerRobotPlantAndTrackerWithParameters) {

@@ -54,14 +54,14 @@ Robot make_robot(
     const std::vector<std::pair<std::string, std::vector<double>>>& tracker_values = {}) {
   const Catalog c = seed002_catalog();
   const PlantKind& pk = c.plants.at(0);
-  ParamValues plant_params = pk.defaults.as<ParamValues>();
+  Params plant_params = pk.defaults;
   plant_params.set("perturbation", {perturbation});
   const TrackerKind& tk = tracker_kind(c, tracker_name);
-  ParamValues params = tk.defaults.as<ParamValues>();
+  Params params = tk.defaults;
   for (const auto& [key, value] : tracker_values) params.set(key, value);
   Robot r;
-  r.plant = pk.make(PlantContext{Params::of(plant_params)});
-  r.tracker = tk.make(TrackerContext{Params::of(params), Params::of(plant_params), *r.plant, kDt});
+  r.plant = pk.make(PlantContext{plant_params});
+  r.tracker = tk.make(TrackerContext{params, plant_params, *r.plant, kDt});
   return r;
 }
 
@@ -569,12 +569,12 @@ TEST(Seed002Catalog, TrackersIgnorePerturbationAndCheckPeriod) {
   const Catalog c = seed002_catalog();
   const PlantKind& pk = c.plants.at(0);
   EXPECT_EQ(pk.name, "dc_motor_wmr");
-  const ParamValues plant_params = pk.defaults.as<ParamValues>();
+  const Params& plant_params = pk.defaults;
   const TrackerKind& mrac = tracker_kind(c, "mrac");
-  const ParamValues params = mrac.defaults.as<ParamValues>();  // K = 1000 1/s
-  const std::unique_ptr<Plant> plant = pk.make(PlantContext{Params::of(plant_params)});
-  EXPECT_NO_THROW(mrac.make(TrackerContext{Params::of(params), Params::of(plant_params), *plant, 1.9e-3}));
-  EXPECT_THROW(mrac.make(TrackerContext{Params::of(params), Params::of(plant_params), *plant, 2e-3}),
+  const Params& params = mrac.defaults;  // K = 1000 1/s
+  const std::unique_ptr<Plant> plant = pk.make(PlantContext{plant_params});
+  EXPECT_NO_THROW(mrac.make(TrackerContext{params, plant_params, *plant, 1.9e-3}));
+  EXPECT_THROW(mrac.make(TrackerContext{params, plant_params, *plant, 2e-3}),
                std::invalid_argument);
 }
 

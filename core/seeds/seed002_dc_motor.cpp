@@ -10,11 +10,6 @@
 namespace formation::seed002 {
 namespace {
 
-Vec2 pair_of(const ParamValues& values, const std::string& key) {
-  const std::vector<double>& v = values.list(key);
-  return Vec2(v.at(0), v.at(1));
-}
-
 // Velocity of h = P_o + a [c, s] for the body velocity [v_b, w_b].
 Vec2 point_velocity(double theta, double a, const Vec2& v) {
   const double c = std::cos(theta);
@@ -22,105 +17,13 @@ Vec2 point_velocity(double theta, double a, const Vec2& v) {
   return Vec2(v(0) * c - a * v(1) * s, v(0) * s + a * v(1) * c);
 }
 
-ParamField field(const char* key, std::vector<double> fallback, double min, double max,
-                 bool min_open, const char* help) {
-  return {key, std::move(fallback), min, max, min_open, help};
-}
-
-KinematicGains kinematic_gains(const ParamValues& values) {
-  KinematicGains g;
-  g.m_1ps = pair_of(values, "m_1ps");
-  g.n_mps = pair_of(values, "n_mps");
-  return g;
-}
-
-std::vector<ParamField> kinematic_fields() {
-  return {
-      field(
-          "m_1ps", {10.0, 10.0}, 0.0, 1e6, true,
-          "kinematic gains m_x, m_y of the saturated law (1/s), seed 002 eq. (39), section V: 10"),
-      field("n_mps", {4.0, 4.0}, 0.0, 1e6, true,
-            "saturation levels n_x, n_y of eq. (39) (m/s), seed 002 section V: 4"),
-  };
-}
-
-std::vector<ParamField> mrac_fields() {
-  std::vector<ParamField> f = kinematic_fields();
-  f.push_back(
-      field("k_ref_1ps", {1000.0, 1000.0}, 0.0, 1e9, true,
-            "reference model x_d' = -K x_d + u_ref, K = diag (1/s), seed 002 eq. (18), section V: "
-            "1000; the discrete loop needs K dt_s < 2 (K dt_s = 1 is deadbeat)"));
-  f.push_back(field("gain_theta", {100.0}, 0.0, 1e9, false,
-                    "adaptation gain a of Theta' = a P e v^T, seed 002 eq. (30), section V: 100"));
-  f.push_back(
-      field("gain_theta_r", {100.0}, 0.0, 1e9, false,
-            "adaptation gain b of Theta_r' = b P e u_ref^T, seed 002 eq. (30), section V: 100"));
-  return f;
-}
-
-std::vector<ParamField> lqi_fields() {
-  std::vector<ParamField> f = kinematic_fields();
-  f.push_back(
-      field("k_x_1ps", {9.0, 9.0}, 0.0, 1e9, false,
-            "LQI state gain K_x per channel [v, w] (1/s), seed 002 eq. (44)-(46), section V: 9"));
-  f.push_back(field(
-      "k_r_1ps2", {40.0, 40.0}, 0.0, 1e9, false,
-      "LQI integral gain K_r per channel [v, w] (1/s^2), seed 002 eq. (44)-(46), section V: 40"));
-  return f;
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // Parameters and model matrices
 
-std::vector<ParamField> dc_motor_wmr_fields() {
-  return {
-      field("r_m", {0.15}, 0.0, 10.0, true, "wheel radius (m), seed 002 section V"),
-      field("b_m", {0.75}, 0.0, 10.0, true,
-            "half track, 2b between the wheels (m), seed 002 section V"),
-      field("d_m", {0.3}, -10.0, 10.0, false,
-            "distance of the centre of mass P_c BEHIND the axle midpoint P_o (m; negative: ahead), "
-            "seed 002 section V, sign from derivations section 5"),
-      field("m_c_kg", {36.0}, 0.0, 1e5, true,
-            "platform mass without wheels (kg), seed 002 section V"),
-      field("m_w_kg", {1.0}, 0.0, 1e4, false,
-            "each wheel + motor rotor mass (kg), seed 002 section V"),
-      field("I_c_kgm2", {15.625}, 0.0, 1e5, true,
-            "platform inertia about the vertical through P_c (kg m^2), seed 002 section V"),
-      field("I_m_kgm2", {0.0025}, 0.0, 1e4, false,
-            "each wheel + rotor inertia about a wheel diameter (kg m^2), seed 002 section V"),
-      field("K1_NmpV", {7.2}, 0.0, 1e5, true,
-            "motor gain K1 = N K_t/R_a of tau = K1 u_c - K2 W v (N m/V), seed 002 eq. (7)"),
-      field("K2_Nms", {2.59}, 0.0, 1e5, false,
-            "back-emf gain K2 = N^2 K_t K_e/R_a (N m s/rad), seed 002 eq. (7), section V"),
-      field("a_m", {0.3}, 0.0, 10.0, true,
-            "controlled point h ahead of P_o (m), seed 002 eq. (39); assumed: the seed has none"),
-      field("perturbation", {0.0}, -0.9, 10.0, false,
-            "model mismatch: simulated Mbar and Fbar = (1 + perturbation) x nominal (all masses, "
-            "inertias and K2); seed 002 section V uses 0.3; trackers do not see it"),
-  };
-}
-
-DcMotorWmrParams nominal_dc_motor_wmr_params(const ParamValues& values) {
-  DcMotorWmrParams p;
-  p.r_m = values.get("r_m");
-  p.b_m = values.get("b_m");
-  p.d_m = values.get("d_m");
-  p.m_c_kg = values.get("m_c_kg");
-  p.m_w_kg = values.get("m_w_kg");
-  p.I_c_kgm2 = values.get("I_c_kgm2");
-  p.I_m_kgm2 = values.get("I_m_kgm2");
-  p.K1_NmpV = values.get("K1_NmpV");
-  p.K2_Nms = values.get("K2_Nms");
-  p.a_m = values.get("a_m");
+DcMotorWmrParams nominal(DcMotorWmrParams p) {
   p.perturbation = 0.0;
-  return p;
-}
-
-DcMotorWmrParams dc_motor_wmr_params(const ParamValues& values) {
-  DcMotorWmrParams p = nominal_dc_motor_wmr_params(values);
-  p.perturbation = values.get("perturbation");
   return p;
 }
 
@@ -304,16 +207,7 @@ PlantInput LqiTracker::compute(const TrackerInput& in) {
 namespace formation {
 namespace {
 
-std::unique_ptr<Plant> make_dc_motor_wmr(const ParamValues& values) {
-  return std::make_unique<seed002::DcMotorWmrPlant>(seed002::dc_motor_wmr_params(values));
-}
-
-std::unique_ptr<Tracker> make_mrac(const TrackerContext& ctx) {
-  seed002::MracParams p;
-  p.kinematic = seed002::kinematic_gains(ctx.table());
-  p.k_ref_1ps = seed002::pair_of(ctx.table(), "k_ref_1ps");
-  p.gain_theta = ctx.table().get("gain_theta");
-  p.gain_theta_r = ctx.table().get("gain_theta_r");
+std::unique_ptr<Tracker> make_mrac(const seed002::MracParams& p, const TrackerContext& ctx) {
   // The sampled nominal loop is e_{k+1} = (1 - K dt) e_k: unstable for K dt >= 2.
   const double k_dt = p.k_ref_1ps.maxCoeff() * ctx.dt_s;
   if (!(k_dt < 2.0)) {
@@ -321,37 +215,31 @@ std::unique_ptr<Tracker> make_mrac(const TrackerContext& ctx) {
                                 " must be < 2 for the sampled reference model to be stable");
   }
   return std::make_unique<seed002::MracTracker>(
-      seed002::nominal_dc_motor_wmr_params(ctx.plant_table()), p);
+      seed002::nominal(ctx.plant_params.as<seed002::DcMotorWmrParams>()), p);
 }
 
-std::unique_ptr<Tracker> make_lqi(const TrackerContext& ctx) {
-  seed002::LqiParams p;
-  p.kinematic = seed002::kinematic_gains(ctx.table());
-  p.k_x_1ps = seed002::pair_of(ctx.table(), "k_x_1ps");
-  p.k_r_1ps2 = seed002::pair_of(ctx.table(), "k_r_1ps2");
+std::unique_ptr<Tracker> make_lqi(const seed002::LqiParams& p, const TrackerContext& ctx) {
   return std::make_unique<seed002::LqiTracker>(
-      seed002::nominal_dc_motor_wmr_params(ctx.plant_table()), p);
+      seed002::nominal(ctx.plant_params.as<seed002::DcMotorWmrParams>()), p);
 }
 
 }  // namespace
 
 void add_seed002_kinds(Catalog& catalog) {
-  catalog.plants.push_back(table_plant_kind("dc_motor_wmr",
-                            "seed 002 eq. (4)-(11): WMR with DC motors, input motor voltages, "
-                            "output point h a_m ahead of the axle midpoint",
-                            seed002::dc_motor_wmr_fields(), make_dc_motor_wmr));
-  catalog.trackers.push_back(table_tracker_kind("mrac",
-                              "seed 002 eq. (39) + (13)-(37): saturated kinematic law and direct "
-                              "MRAC of the velocity loop",
-                              {"dc_motor_wmr"},
-                              seed002::mrac_fields(),
-                              make_mrac));
-  catalog.trackers.push_back(table_tracker_kind("lqi",
-                              "seed 002 eq. (39) + (40)-(46): saturated kinematic law and LQI of "
-                              "the velocity loop",
-                              {"dc_motor_wmr"},
-                              seed002::lqi_fields(),
-                              make_lqi));
+  catalog.plants.push_back(typed_plant_kind<seed002::DcMotorWmrParams>(
+      "dc_motor_wmr",
+      "seed 002 eq. (4)-(11): WMR with DC motors, input motor voltages, output point h a_m ahead "
+      "of the axle midpoint",
+      [](const seed002::DcMotorWmrParams& p, const PlantContext&) {
+        return std::make_unique<seed002::DcMotorWmrPlant>(p);
+      }));
+  catalog.trackers.push_back(typed_tracker_kind<seed002::MracParams>(
+      "mrac",
+      "seed 002 eq. (39) + (13)-(37): saturated kinematic law and direct MRAC of the velocity loop",
+      {"dc_motor_wmr"}, make_mrac));
+  catalog.trackers.push_back(typed_tracker_kind<seed002::LqiParams>(
+      "lqi", "seed 002 eq. (39) + (40)-(46): saturated kinematic law and LQI of the velocity loop",
+      {"dc_motor_wmr"}, make_lqi));
 }
 
 }  // namespace formation

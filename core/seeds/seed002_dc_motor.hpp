@@ -30,13 +30,31 @@ struct DcMotorWmrParams {
   double K2_Nms = 2.59;
   double a_m = 0.3;           // h ahead of P_o (assumed: the seed gives no value)
   double perturbation = 0.0;  // simulated Mbar, Fbar = (1 + perturbation) x nominal
+  void fields(FieldVisitor& v) {
+    v.number("r_m", r_m, {0.0, 10.0, true}, "wheel radius (m), seed 002 section V");
+    v.number("b_m", b_m, {0.0, 10.0, true}, "half track, 2b between the wheels (m), seed 002 section V");
+    v.number("d_m", d_m, {-10.0, 10.0},
+             "distance of the centre of mass P_c BEHIND the axle midpoint P_o (m; negative: ahead), "
+             "seed 002 section V, sign from derivations section 5");
+    v.number("m_c_kg", m_c_kg, {0.0, 1e5, true}, "platform mass without wheels (kg), seed 002 section V");
+    v.number("m_w_kg", m_w_kg, {0.0, 1e4}, "each wheel + motor rotor mass (kg), seed 002 section V");
+    v.number("I_c_kgm2", I_c_kgm2, {0.0, 1e5, true},
+             "platform inertia about the vertical through P_c (kg m^2), seed 002 section V");
+    v.number("I_m_kgm2", I_m_kgm2, {0.0, 1e4},
+             "each wheel + rotor inertia about a wheel diameter (kg m^2), seed 002 section V");
+    v.number("K1_NmpV", K1_NmpV, {0.0, 1e5, true},
+             "motor gain K1 = N K_t/R_a of tau = K1 u_c - K2 W v (N m/V), seed 002 eq. (7)");
+    v.number("K2_Nms", K2_Nms, {0.0, 1e5},
+             "back-emf gain K2 = N^2 K_t K_e/R_a (N m s/rad), seed 002 eq. (7), section V");
+    v.number("a_m", a_m, {0.0, 10.0, true},
+             "controlled point h ahead of P_o (m), seed 002 eq. (39); assumed: the seed has none");
+    v.number("perturbation", perturbation, {-0.9, 10.0},
+             "model mismatch: simulated Mbar and Fbar = (1 + perturbation) x nominal (all masses, "
+             "inertias and K2); seed 002 section V uses 0.3; trackers do not see it");
+  }
 };
-
-std::vector<ParamField> dc_motor_wmr_fields();
-/// Every field, perturbation included (the plant's view).
-DcMotorWmrParams dc_motor_wmr_params(const ParamValues& values);
 /// The nominal model a tracker may know: every field except the perturbation (set to 0).
-DcMotorWmrParams nominal_dc_motor_wmr_params(const ParamValues& values);
+DcMotorWmrParams nominal(DcMotorWmrParams p);
 
 /// Nominal matrices of the velocity form (9)-(10), v = [v_b, w_b]:
 /// Mbar v' + Fbar v = K1 Bbar u_c.
@@ -69,6 +87,12 @@ class DcMotorWmrPlant final : public Plant {
 struct KinematicGains {
   Vec2 m_1ps = Vec2(10.0, 10.0);
   Vec2 n_mps = Vec2(4.0, 4.0);
+  void fields(FieldVisitor& v) {
+    v.vec2("m_1ps", m_1ps, {0.0, 1e6, true},
+           "kinematic gains m_x, m_y of the saturated law (1/s), seed 002 eq. (39), section V: 10");
+    v.vec2("n_mps", n_mps, {0.0, 1e6, true},
+           "saturation levels n_x, n_y of eq. (39) (m/s), seed 002 section V: 4");
+  }
 };
 
 /// [v_d, w_d] and its time derivative.
@@ -103,6 +127,16 @@ struct MracParams {
   Vec2 k_ref_1ps = Vec2(1000.0, 1000.0);  // K = -A_r of the reference model (18)
   double gain_theta = 100.0;              // a of (30)
   double gain_theta_r = 100.0;            // b of (30)
+  void fields(FieldVisitor& v) {
+    kinematic.fields(v);
+    v.vec2("k_ref_1ps", k_ref_1ps, {0.0, 1e9, true},
+           "reference model x_d' = -K x_d + u_ref, K = diag (1/s), seed 002 eq. (18), section V: "
+           "1000; the discrete loop needs K dt_s < 2 (K dt_s = 1 is deadbeat)");
+    v.number("gain_theta", gain_theta, {0.0, 1e9},
+             "adaptation gain a of Theta' = a P e v^T, seed 002 eq. (30), section V: 100");
+    v.number("gain_theta_r", gain_theta_r, {0.0, 1e9},
+             "adaptation gain b of Theta_r' = b P e u_ref^T, seed 002 eq. (30), section V: 100");
+  }
 };
 
 /// Kinematic law (39) + direct MRAC (18)-(30) on the velocity loop + u_c = (K1 Bbar)^-1 u_b with
@@ -137,6 +171,13 @@ struct LqiParams {
   KinematicGains kinematic;
   Vec2 k_x_1ps = Vec2(9.0, 9.0);     // K_x of (44)/(46), per channel [v, w]
   Vec2 k_r_1ps2 = Vec2(40.0, 40.0);  // K_r
+  void fields(FieldVisitor& v) {
+    kinematic.fields(v);
+    v.vec2("k_x_1ps", k_x_1ps, {0.0, 1e9},
+           "LQI state gain K_x per channel [v, w] (1/s), seed 002 eq. (44)-(46), section V: 9");
+    v.vec2("k_r_1ps2", k_r_1ps2, {0.0, 1e9},
+           "LQI integral gain K_r per channel [v, w] (1/s^2), seed 002 eq. (44)-(46), section V: 40");
+  }
 };
 
 /// Kinematic law (39) + LQI (46) on the feedback-linearised velocity loop:
