@@ -76,6 +76,13 @@ class FieldVisitor {
   // Conveniences over numbers().
   void vec2(const std::string& key, Vec2& v, const Bounds& bounds, const std::string& help);
   void vec3(const std::string& key, Vec3& v, const Bounds& bounds, const std::string& help);
+  /// Any fixed-size Eigen vector or std::array of doubles.
+  template <class Vector>
+  void vector(const std::string& key, Vector& v, const Bounds& bounds, const std::string& help) {
+    std::vector<double*> parts;
+    for (std::size_t i = 0; i < static_cast<std::size_t>(v.size()); ++i) parts.push_back(&v[i]);
+    numbers(key, parts, bounds, help);
+  }
 };
 
 /// For kinds without parameters.

@@ -459,12 +459,12 @@ TEST(Seed000AdpCatalog, AddsTheAdpDobTracker) {
   ASSERT_EQ(k.plants.size(), 1u);
   EXPECT_EQ(k.plants[0], "slip_wmr");
 
-  ParamValues params = k.defaults.as<ParamValues>();
+  Params params = k.defaults;
   params.set("observer_gain_1ps", {60.0});
   SlipWmrParams model;
   model.m_G_kg = 12.0;
   const SlipWmrPlant plant(model, derivations_slip());
-  const std::unique_ptr<Tracker> tracker = k.make({Params::of(params), Params(), plant, 0.01});
+  const std::unique_ptr<Tracker> tracker = k.make({params, Params(), plant, 0.01});
   ASSERT_TRUE(tracker);
   EXPECT_STREQ(tracker->type_name(), "adp_dob");
   EXPECT_TRUE(tracker->follows_reference());
@@ -487,7 +487,7 @@ TEST(Seed000AdpCatalog, AddsTheAdpDobTracker) {
   EXPECT_LT((Vec2(tau(0), tau(1)) - expected).norm(), 1e-12);
 
   const DynamicWmrPlant other(DynamicWmrParams{});
-  EXPECT_THROW(k.make({Params::of(params), Params(), other, 0.01}), std::invalid_argument);
+  EXPECT_THROW(k.make({params, Params(), other, 0.01}), std::invalid_argument);
 }
 
 }  // namespace

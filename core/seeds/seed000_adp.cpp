@@ -197,97 +197,20 @@ PlantInput AdpDobTracker::compute(const TrackerInput& in) {
 // ---------------------------------------------------------------------------------------------
 // Catalogue
 
-namespace {
-
-std::vector<ParamField> adp_dob_fields() {
-  const AdpWeights w0 = adp_are_weights_lambda1();
-  return {
-      {"lambda_1ps",
-       {1.0},
-       0.0,
-       100.0,
-       true,
-       "lambda of x2 = e' + lambda e, 1/s (seed 000 eq. 47; derivations section 3 use 1)"},
-      {"observer_gain_1ps",
-       {30.0},
-       0.0,
-       1e4,
-       false,
-       "DOB gain l, 1/s: rho(x) = l x2, dhat' = l (d - dhat) (seed 000 eq. 50); 0 = no DOB"},
-      {"alpha1",
-       {30.0},
-       0.0,
-       1e6,
-       false,
-       "critic learning rate of the normalised-gradient term (update law after seed 000 eq. 62)"},
-      {"alpha2",
-       {0.5},
-       0.0,
-       1e6,
-       false,
-       "rate of the stabilising term switched by Pi (update law after seed 000 eq. 62)"},
-      {"q_weights",
-       {1.0, 1.0, 1.0, 1.0},
-       0.0,
-       1e6,
-       false,
-       "Q = diag(q) on x = [e_x, e_y, x2_x, x2_y] in the cost (53)"},
-      {"r_weights", {1.0, 1.0}, 0.0, 1e6, true, "R = diag(r) on u_r in the cost (53)"},
-      {"critic_weights_init", std::vector<double>(w0.data(), w0.data() + kAdpBasisSize), -1e6, 1e6,
-       false,
-       "initial critic weights W(0) of the basis x_i x_j (i <= j) over [e_x, e_y, x2_x, x2_y]; "
-       "default: the ARE weights for lambda = 1, Q = I, R = I (derivations section 3)"},
-      {"probe_amplitude_mps2",
-       {0.0},
-       0.0,
-       100.0,
-       false,
-       "amplitude of each of the 4 probing sines per channel, m/s^2 (derivations section 3: 1)"},
-      {"probe_end_s", {0.0}, 0.0, 1e7, false, "probing for t < probe_end_s, s"},
-  };
-}
-
-AdpDobParams adp_dob_params(const ParamValues& v) {
-  AdpDobParams p;
-  p.lambda_1ps = v.get("lambda_1ps");
-  p.observer_gain_1ps = v.get("observer_gain_1ps");
-  p.alpha1 = v.get("alpha1");
-  p.alpha2 = v.get("alpha2");
-  const std::vector<double>& q = v.list("q_weights");
-  const std::vector<double>& r = v.list("r_weights");
-  const std::vector<double>& w = v.list("critic_weights_init");
-  if (q.size() != 4 || r.size() != 2 || w.size() != kAdpBasisSize) {
-    throw std::invalid_argument(
-        "adp_dob: q_weights takes 4 values, r_weights 2, critic_weights_init 10");
-  }
-  p.q_weights = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
-  p.r_weights = Vec2(r[0], r[1]);
-  for (int k = 0; k < kAdpBasisSize; ++k) p.initial_weights(k) = w[k];
-  p.probe_amplitude_mps2 = v.get("probe_amplitude_mps2");
-  p.probe_end_s = v.get("probe_end_s");
-  return p;
-}
-
-}  // namespace
-
 void add_seed000_kinds(Catalog& catalog) {
-  TrackerKind k;
-  k.name = "adp_dob";
-  k.summary =
+  catalog.trackers.push_back(typed_tracker_kind<AdpDobParams>(
+      "adp_dob",
       "seed 000 section 4C: ADP critic (eq. 52-62) + nonlinear disturbance observer (50)-(51), "
-      "torque (46), on the slip WMR";
-  k.plants = {"slip_wmr"};
-  k.defaults = Params::of(ParamValues(adp_dob_fields()));
-  k.make = [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
-    const auto* plant = dynamic_cast<const SlipWmrPlant*>(&ctx.plant);
-    if (plant == nullptr) {
-      throw std::invalid_argument(std::string("adp_dob drives slip_wmr, got plant ") +
-                                  ctx.plant.model_name());
-    }
-    // Nominal model only: the slip signals stay inside the plant.
-    return std::make_unique<AdpDobTracker>(plant->params(), adp_dob_params(ctx.table()));
-  };
-  catalog.trackers.push_back(std::move(k));
+      "torque (46), on the slip WMR",
+      {"slip_wmr"}, [](const AdpDobParams& p, const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
+        const auto* plant = dynamic_cast<const SlipWmrPlant*>(&ctx.plant);
+        if (plant == nullptr) {
+          throw std::invalid_argument(std::string("adp_dob drives slip_wmr, got plant ") +
+                                      ctx.plant.model_name());
+        }
+        // Nominal model only: the slip signals stay inside the plant.
+        return std::make_unique<AdpDobTracker>(plant->params(), p);
+      }));
 }
 
 }  // namespace formation
