@@ -56,13 +56,16 @@ PlantKind table_plant_kind(std::string name, std::string summary, std::vector<Pa
   k.name = std::move(name);
   k.summary = std::move(summary);
   k.defaults = Params::of(ParamValues(fields));
-  k.make = [make = std::move(make)](const PlantContext& c) { return make(c.params.as<ParamValues>()); };
+  k.make = [make = std::move(make)](const PlantContext& c) {
+    return make(c.params.as<ParamValues>());
+  };
   return k;
 }
 
-TrackerKind table_tracker_kind(std::string name, std::string summary,
-                               std::vector<std::string> plants, std::vector<ParamField> fields,
-                               std::function<std::unique_ptr<Tracker>(const TrackerContext&)> make) {
+TrackerKind table_tracker_kind(
+    std::string name, std::string summary, std::vector<std::string> plants,
+    std::vector<ParamField> fields,
+    std::function<std::unique_ptr<Tracker>(const TrackerContext&)> make) {
   TrackerKind k;
   k.name = std::move(name);
   k.summary = std::move(summary);

@@ -119,9 +119,9 @@ PlantKind table_plant_kind(std::string name, std::string summary, std::vector<Pa
 TrackerKind table_tracker_kind(std::string name, std::string summary,
                                std::vector<std::string> plants, std::vector<ParamField> fields,
                                std::function<std::unique_ptr<Tracker>(const TrackerContext&)> make);
-TrajectoryKind table_trajectory_kind(std::string name, std::string summary,
-                                     std::vector<ParamField> fields,
-                                     std::function<std::unique_ptr<Trajectory>(const ParamValues&)> make);
+TrajectoryKind table_trajectory_kind(
+    std::string name, std::string summary, std::vector<ParamField> fields,
+    std::function<std::unique_ptr<Trajectory>(const ParamValues&)> make);
 
 /// Every kind, in a fixed order. Lookups return nullptr for an unknown name.
 const std::vector<PlantKind>& plant_kinds();
@@ -139,7 +139,7 @@ struct Catalog {
 };
 void add_seed000_robot_kinds(Catalog& catalog);  // point robots, unicycle, WMRs, their
                                                  // trackers, the trajectories
-void add_seed000_kinds(Catalog& catalog);  // the ADP + DOB tracker on the slip WMR
+void add_seed000_kinds(Catalog& catalog);        // the ADP + DOB tracker on the slip WMR
 void add_seed001_kinds(Catalog& catalog);  // platform, SMC / PFSMC (+ Kanayama)
 void add_seed002_kinds(Catalog& catalog);  // DC-motor WMR, MRAC / LQI
 void add_seed003_kinds(Catalog& catalog);  // two-wheeled robot, computed torque, programmed motion

@@ -68,7 +68,8 @@ class FieldCounter final : public FieldVisitor {
 /// Finds one number field by its key path; reads or writes it.
 class FieldByKey final : public FieldVisitor {
  public:
-  FieldByKey(std::string key, const std::vector<double>* write) : key_(std::move(key)), write_(write) {}
+  FieldByKey(std::string key, const std::vector<double>* write)
+      : key_(std::move(key)), write_(write) {}
   std::vector<double> found;
   bool hit = false;
 
@@ -81,10 +82,13 @@ class FieldByKey final : public FieldVisitor {
     visit_numbers(key, parts);
   }
   void flag(const std::string& key, bool&, const std::string&) override { not_numbers(key); }
-  void points(const std::string& key, std::vector<Vec2>&, std::size_t, const std::string&) override {
+  void points(const std::string& key, std::vector<Vec2>&, std::size_t,
+              const std::string&) override {
     not_numbers(key);
   }
-  void signal(const std::string& key, SignalSpec&, const std::string&) override { not_numbers(key); }
+  void signal(const std::string& key, SignalSpec&, const std::string&) override {
+    not_numbers(key);
+  }
   void begin_group(const std::string& key, const std::string&) override { prefix_ += key + "."; }
   void end_group() override {
     prefix_.pop_back();
@@ -105,7 +109,8 @@ class FieldByKey final : public FieldVisitor {
     for (double* p : parts) found.push_back(*p);
   }
   void not_numbers(const std::string& key) {
-    if (prefix_ + key == key_) throw std::invalid_argument("parameter " + key_ + " is not a number list");
+    if (prefix_ + key == key_)
+      throw std::invalid_argument("parameter " + key_ + " is not a number list");
   }
   std::string key_;
   const std::vector<double>* write_;

@@ -62,8 +62,8 @@ class FieldVisitor {
   virtual void number(const std::string& key, double& value, const Bounds& bounds,
                       const std::string& help) = 0;
   /// A fixed-length list of numbers, written [a, b, ...]; `parts` point at the entries.
-  virtual void numbers(const std::string& key, std::span<double* const> parts,
-                       const Bounds& bounds, const std::string& help) = 0;
+  virtual void numbers(const std::string& key, std::span<double* const> parts, const Bounds& bounds,
+                       const std::string& help) = 0;
   virtual void flag(const std::string& key, bool& value, const std::string& help) = 0;
   /// A list of at least `min_points` points [x, y] (m); required when the default is empty.
   virtual void points(const std::string& key, std::vector<Vec2>& value, std::size_t min_points,

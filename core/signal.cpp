@@ -98,7 +98,8 @@ namespace formation {
 
 Signal make_signal(const SignalSpec& c, std::uint64_t seed, std::uint64_t stream) {
   if (c.kind == "constant") return Signal::constant(c.offset);
-  if (c.kind == "sinusoid") return Signal::sinusoid(c.offset, c.amplitude, c.frequency_hz, c.phase_rad);
+  if (c.kind == "sinusoid")
+    return Signal::sinusoid(c.offset, c.amplitude, c.frequency_hz, c.phase_rad);
   if (c.kind == "random") {
     return Signal::random(c.offset, c.rms, c.max_frequency_hz, static_cast<int>(c.terms), seed,
                           stream);

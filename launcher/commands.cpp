@@ -62,7 +62,6 @@ std::string python_interpreter() {
   return "python3";
 }
 
-
 /// Bytes the kernel says a new process can have without swapping (MemAvailable); nothing if
 /// /proc/meminfo does not say.
 std::optional<double> available_memory_bytes() {
@@ -311,7 +310,8 @@ int run_python_tool(const std::string& script, std::vector<std::string> args, co
                     bool quiet) {
   const fs::path path = tools_dir() / script;
   if (!fs::is_regular_file(path)) {
-    std::fprintf(stderr, "formation %s: %s is missing (it is installed with formation, beside bin/)\n",
+    std::fprintf(stderr,
+                 "formation %s: %s is missing (it is installed with formation, beside bin/)\n",
                  command, path.c_str());
     return kExitFailure;
   }
@@ -344,7 +344,8 @@ int run_plot(const std::string& run_dir, int snapshots) {
     std::fprintf(stderr, "formation plot: %s is not a directory\n", run_dir.c_str());
     return kExitBadInput;
   }
-  return run_python_tool("plot_run.py", {run_dir, "--snapshots", std::to_string(snapshots)}, "plot");
+  return run_python_tool("plot_run.py", {run_dir, "--snapshots", std::to_string(snapshots)},
+                         "plot");
 }
 
 namespace {
@@ -376,7 +377,8 @@ std::string signal_text(const SignalSpec& s) {
 class FieldTable final : public FieldVisitor {
  public:
   std::vector<std::string> rows;
-  void number(const std::string& key, double& v, const Bounds& b, const std::string& help) override {
+  void number(const std::string& key, double& v, const Bounds& b,
+              const std::string& help) override {
     add(key, number_text(v), range_text(b), help);
   }
   void numbers(const std::string& key, std::span<double* const> parts, const Bounds& b,

@@ -18,7 +18,8 @@ std::unique_ptr<Tracker> make_tracker(const Scenario& sc, int robot) {
   const PlantConfig& plant = sc.plant_of(robot);
   const TrackerConfig& tracker = sc.tracker_of(robot);
   const std::unique_ptr<Plant> p = make_plant(sc, robot);
-  return find_tracker_kind(tracker.type)->make(TrackerContext{tracker.params, plant.params, *p, sc.dt_s});
+  return find_tracker_kind(tracker.type)
+      ->make(TrackerContext{tracker.params, plant.params, *p, sc.dt_s});
 }
 
 std::unique_ptr<AgentController> make_agent(const Scenario& sc, int robot) {

@@ -1,7 +1,7 @@
 #pragma once
 /// Turns a validated Scenario into core objects (through the catalogue's factories; random
-/// signals draw from (scenario seed, 16 * robot + channel)). Every process (and `formation sim`) builds its
-/// pieces here, so they all run the same models with the same parameters and seeds.
+/// signals draw from (scenario seed, 16 * robot + channel)). Every process (and `formation sim`)
+/// builds its pieces here, so they all run the same models with the same parameters and seeds.
 
 #include <memory>
 

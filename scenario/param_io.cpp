@@ -42,7 +42,8 @@ class Reader final : public FieldVisitor {
     value.clear();
     for (std::size_t i = 0; i < pts.size(); ++i) {
       const std::string ip = path + "." + std::to_string(i);
-      if (!pts[i].IsSequence() || pts[i].size() != 2) fail_at(pts[i], ip, *m.source(), "expected [x, y] in m");
+      if (!pts[i].IsSequence() || pts[i].size() != 2)
+        fail_at(pts[i], ip, *m.source(), "expected [x, y] in m");
       value.emplace_back(read_number(pts[i][0], ip + ".0", *m.source(), Range::any()),
                          read_number(pts[i][1], ip + ".1", *m.source(), Range::any()));
     }
@@ -84,7 +85,8 @@ class Writer final : public FieldVisitor {
   void points(const std::string& key, std::vector<Vec2>& value, std::size_t,
               const std::string&) override {
     e_ << YAML::Key << key << YAML::Value << YAML::BeginSeq;
-    for (const Vec2& p : value) e_ << YAML::Flow << YAML::BeginSeq << p.x() << p.y() << YAML::EndSeq;
+    for (const Vec2& p : value)
+      e_ << YAML::Flow << YAML::BeginSeq << p.x() << p.y() << YAML::EndSeq;
     e_ << YAML::EndSeq;
   }
   void signal(const std::string& key, SignalSpec& value, const std::string&) override {
@@ -148,13 +150,13 @@ void emit_signal(YAML::Emitter& e, const std::string& key, const SignalSpec& s) 
   if (s.kind == "constant") {
     e << YAML::Key << "value" << YAML::Value << s.offset;
   } else if (s.kind == "sinusoid") {
-    e << YAML::Key << "offset" << YAML::Value << s.offset << YAML::Key << "amplitude"
-      << YAML::Value << s.amplitude << YAML::Key << "frequency_hz" << YAML::Value
-      << s.frequency_hz << YAML::Key << "phase_rad" << YAML::Value << s.phase_rad;
+    e << YAML::Key << "offset" << YAML::Value << s.offset << YAML::Key << "amplitude" << YAML::Value
+      << s.amplitude << YAML::Key << "frequency_hz" << YAML::Value << s.frequency_hz << YAML::Key
+      << "phase_rad" << YAML::Value << s.phase_rad;
   } else {
     e << YAML::Key << "offset" << YAML::Value << s.offset << YAML::Key << "rms" << YAML::Value
-      << s.rms << YAML::Key << "max_frequency_hz" << YAML::Value << s.max_frequency_hz
-      << YAML::Key << "terms" << YAML::Value << s.terms;
+      << s.rms << YAML::Key << "max_frequency_hz" << YAML::Value << s.max_frequency_hz << YAML::Key
+      << "terms" << YAML::Value << s.terms;
   }
   e << YAML::EndMap;
 }

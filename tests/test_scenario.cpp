@@ -454,10 +454,12 @@ TEST(ScenarioCatalog, PerRobotPlantAndTrackerWithParameters) {
   EXPECT_EQ(sc.plant_of(0).model, "two_wheel");
   EXPECT_EQ(sc.tracker_of(0).type, "computed_torque");
   EXPECT_EQ(sc.tracker_of(0).params.as<ComputedTorqueParams>().sigma1_1ps, 15.0);
-  EXPECT_EQ(sc.tracker_of(0).params.as<ComputedTorqueParams>().sigma2_1ps, 20.0);  // the paper's value by default
+  EXPECT_EQ(sc.tracker_of(0).params.as<ComputedTorqueParams>().sigma2_1ps,
+            20.0);  // the paper's value by default
   EXPECT_EQ(sc.plant_of(1).model, "pioneer");
   EXPECT_EQ(sc.plant_of(1).params.as<ParamValues>().get("a_m"), 0.25);
-  EXPECT_EQ(sc.tracker_of(1).params.as<ParamValues>().list("kappa_per_s"), (std::vector<double>{3.0, 4.0}));
+  EXPECT_EQ(sc.tracker_of(1).params.as<ParamValues>().list("kappa_per_s"),
+            (std::vector<double>{3.0, 4.0}));
   SimSetup setup = make_sim_setup(sc);
   EXPECT_STREQ(setup.robots[0].plant->model_name(), "two_wheel");
   EXPECT_STREQ(setup.robots[1].plant->model_name(), "pioneer");
@@ -471,7 +473,8 @@ TEST(ScenarioCatalog, PlantWithoutTrackerGetsItsFirstTracker) {
   EXPECT_EQ(sc.tracker_of(1).type, "fl_smc");
   // Default and bare-name trackers get their parameters' defaults and build.
   EXPECT_EQ(sc.tracker_of(0).params.as<ComputedTorqueParams>().sigma1_1ps, 20.0);
-  EXPECT_EQ(sc.tracker_of(1).params.as<ParamValues>().list("kappa_per_s"), (std::vector<double>{2.0, 2.0}));
+  EXPECT_EQ(sc.tracker_of(1).params.as<ParamValues>().list("kappa_per_s"),
+            (std::vector<double>{2.0, 2.0}));
   SimSetup setup = make_sim_setup(sc);
   EXPECT_STREQ(setup.robots[1].agent->tracker().type_name(), "fl_smc");
   const Scenario named = parse_scenario(

@@ -339,8 +339,10 @@ TEST(Seed001Catalog, KindsBuildAndTrackersIgnoreThePayload) {
   EXPECT_EQ(c.plants[0].name, "platform");
   EXPECT_EQ(c.trajectories[0].name, "line_arc");
   std::set<std::string> smc_keys, pfsmc_keys;
-  for (const auto& [key, value] : tracker_kind(c, "smc").defaults.as<ParamValues>().items()) smc_keys.insert(key);
-  for (const auto& [key, value] : tracker_kind(c, "pfsmc").defaults.as<ParamValues>().items()) pfsmc_keys.insert(key);
+  for (const auto& [key, value] : tracker_kind(c, "smc").defaults.as<ParamValues>().items())
+    smc_keys.insert(key);
+  for (const auto& [key, value] : tracker_kind(c, "pfsmc").defaults.as<ParamValues>().items())
+    pfsmc_keys.insert(key);
   EXPECT_EQ(smc_keys.count("k_vo3"), 0u);
   EXPECT_EQ(pfsmc_keys.count("k_vo3"), 1u);
   EXPECT_EQ(pfsmc_keys.size(), smc_keys.size() + 4);  // k_vo3, gamma_vo, k_vi3, gamma_vi

@@ -319,10 +319,12 @@ TEST(Seed003ComputedTorque, PayloadUnknownToTrackerStillConverges) {
   ComputedTorqueParams tracker_params;
   tracker_params.theta_p0_offset_rad = 0.5;
   const std::unique_ptr<Plant> plant = plant_kind.make(PlantContext{Params::of(plant_params)});
-  const std::unique_ptr<Plant> nominal_plant = plant_kind.make(PlantContext{Params::of(nominal_params)});
-  auto tracker = tracker_kind.make(TrackerContext{Params::of(tracker_params), Params::of(plant_params), *plant, kDt});
-  auto reference_tracker =
-      tracker_kind.make(TrackerContext{Params::of(tracker_params), Params::of(nominal_params), *nominal_plant, kDt});
+  const std::unique_ptr<Plant> nominal_plant =
+      plant_kind.make(PlantContext{Params::of(nominal_params)});
+  auto tracker = tracker_kind.make(
+      TrackerContext{Params::of(tracker_params), Params::of(plant_params), *plant, kDt});
+  auto reference_tracker = tracker_kind.make(
+      TrackerContext{Params::of(tracker_params), Params::of(nominal_params), *nominal_plant, kDt});
   auto* ct = dynamic_cast<ComputedTorqueTracker*>(tracker.get());
   ASSERT_NE(ct, nullptr);
 
@@ -450,8 +452,8 @@ TEST(Seed003Catalog, KindsBuildFromTheirTables) {
   EXPECT_NEAR(dx(5), 1.0, 1e-12);
 
   const ComputedTorqueParams tracker_params;
-  const auto tracker =
-      catalog.trackers[0].make(TrackerContext{Params::of(tracker_params), Params::of(plant_params), *plant, kDt});
+  const auto tracker = catalog.trackers[0].make(
+      TrackerContext{Params::of(tracker_params), Params::of(plant_params), *plant, kDt});
   EXPECT_TRUE(tracker->follows_reference());
   EXPECT_STREQ(tracker->type_name(), "computed_torque");
 

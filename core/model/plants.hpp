@@ -139,7 +139,8 @@ struct SlipWmrSetup {
   SignalSpec torque_left;
   void fields(FieldVisitor& v) {
     model.fields(v);
-    v.begin_group("slip", "slip rates and torque disturbances, each a signal (constant 0 if absent)");
+    v.begin_group("slip",
+                  "slip rates and torque disturbances, each a signal (constant 0 if absent)");
     v.signal("gamma_rate_right_mps", gamma_rate_right, "longitudinal slip rate gamma_R' (m/s)");
     v.signal("gamma_rate_left_mps", gamma_rate_left, "longitudinal slip rate gamma_L' (m/s)");
     v.signal("eta_rate_mps", eta_rate, "lateral slip rate eta' of M (m/s)");

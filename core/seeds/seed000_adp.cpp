@@ -202,7 +202,8 @@ void add_seed000_kinds(Catalog& catalog) {
       "adp_dob",
       "seed 000 section 4C: ADP critic (eq. 52-62) + nonlinear disturbance observer (50)-(51), "
       "torque (46), on the slip WMR",
-      {"slip_wmr"}, [](const AdpDobParams& p, const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
+      {"slip_wmr"},
+      [](const AdpDobParams& p, const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
         const auto* plant = dynamic_cast<const SlipWmrPlant*>(&ctx.plant);
         if (plant == nullptr) {
           throw std::invalid_argument(std::string("adp_dob drives slip_wmr, got plant ") +

@@ -42,18 +42,21 @@ struct AdpDobParams {
              "lambda of x2 = e' + lambda e, 1/s (seed 000 eq. 47; derivations section 3 use 1)");
     v.number("observer_gain_1ps", observer_gain_1ps, {0.0, 1e4},
              "DOB gain l, 1/s: rho(x) = l x2, dhat' = l (d - dhat) (seed 000 eq. 50); 0 = no DOB");
-    v.number("alpha1", alpha1, {0.0, 1e6},
-             "critic learning rate of the normalised-gradient term (update law after seed 000 eq. 62)");
+    v.number(
+        "alpha1", alpha1, {0.0, 1e6},
+        "critic learning rate of the normalised-gradient term (update law after seed 000 eq. 62)");
     v.number("alpha2", alpha2, {0.0, 1e6},
              "rate of the stabilising term switched by Pi (update law after seed 000 eq. 62)");
     v.vector("q_weights", q_weights, {0.0, 1e6},
              "Q = diag(q) on x = [e_x, e_y, x2_x, x2_y] in the cost (53)");
     v.vector("r_weights", r_weights, {0.0, 1e6, true}, "R = diag(r) on u_r in the cost (53)");
-    v.vector("critic_weights_init", initial_weights, {-1e6, 1e6},
-             "initial critic weights W(0) of the basis x_i x_j (i <= j) over [e_x, e_y, x2_x, x2_y]; "
-             "default: the ARE weights for lambda = 1, Q = I, R = I (derivations section 3)");
-    v.number("probe_amplitude_mps2", probe_amplitude_mps2, {0.0, 100.0},
-             "amplitude of each of the 4 probing sines per channel, m/s^2 (derivations section 3: 1)");
+    v.vector(
+        "critic_weights_init", initial_weights, {-1e6, 1e6},
+        "initial critic weights W(0) of the basis x_i x_j (i <= j) over [e_x, e_y, x2_x, x2_y]; "
+        "default: the ARE weights for lambda = 1, Q = I, R = I (derivations section 3)");
+    v.number(
+        "probe_amplitude_mps2", probe_amplitude_mps2, {0.0, 100.0},
+        "amplitude of each of the 4 probing sines per channel, m/s^2 (derivations section 3: 1)");
     v.number("probe_end_s", probe_end_s, {0.0, 1e7}, "probing for t < probe_end_s, s");
   }
 };

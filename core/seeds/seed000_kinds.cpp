@@ -37,19 +37,27 @@ void add_seed000_robot_kinds(Catalog& c) {
   const auto kDouble = ConsensusOrder::kDouble;
   c.plants.push_back(typed_plant_kind<NoParams>(
       "single_integrator", "seed 000 eq. (24): p' = u (m/s)",
-      [](const NoParams&, const PlantContext&) { return std::make_unique<SingleIntegratorPlant>(); },
+      [](const NoParams&, const PlantContext&) {
+        return std::make_unique<SingleIntegratorPlant>();
+      },
       kSingle));
   c.plants.push_back(typed_plant_kind<NoParams>(
       "double_integrator", "seed 000 eq. (30): p'' = u (m/s^2)",
-      [](const NoParams&, const PlantContext&) { return std::make_unique<DoubleIntegratorPlant>(); },
+      [](const NoParams&, const PlantContext&) {
+        return std::make_unique<DoubleIntegratorPlant>();
+      },
       kDouble));
   c.plants.push_back(typed_plant_kind<UnicycleParams>(
       "unicycle", "seed 000 eq. (2), (13): kinematic WMR, point G a_m ahead, input (Theta, Omega)",
-      [](const UnicycleParams& p, const PlantContext&) { return std::make_unique<UnicyclePlant>(p); },
+      [](const UnicycleParams& p, const PlantContext&) {
+        return std::make_unique<UnicyclePlant>(p);
+      },
       kSingle));
   c.plants.push_back(typed_plant_kind<DynamicWmrParams>(
       "dynamic_wmr", "seed 000 eq. (16), (33): dynamic WMR, input wheel torques (N m)",
-      [](const DynamicWmrParams& p, const PlantContext&) { return std::make_unique<DynamicWmrPlant>(p); },
+      [](const DynamicWmrParams& p, const PlantContext&) {
+        return std::make_unique<DynamicWmrPlant>(p);
+      },
       kDouble));
   c.plants.push_back(typed_plant_kind<SlipWmrSetup>(
       "slip_wmr",
@@ -75,15 +83,17 @@ void add_seed000_robot_kinds(Catalog& c) {
                                  return std::make_unique<KinematicFlTracker>(
                                      plant_as<UnicyclePlant>(p, "kinematic_fl").params());
                                }));
-  c.trackers.push_back(tracker(
-      "dynamic_fl",
-      "seed 000 eq. (37): dynamic feedback linearisation (on slip_wmr: the slip-free nominal model)",
-      {"dynamic_wmr", "slip_wmr"}, [](const Plant& p) -> std::unique_ptr<Tracker> {
-        if (const auto* slip = dynamic_cast<const SlipWmrPlant*>(&p)) {
-          return std::make_unique<SlipWmrFlTracker>(slip->params());
-        }
-        return std::make_unique<DynamicFlTracker>(plant_as<DynamicWmrPlant>(p, "dynamic_fl").params());
-      }));
+  c.trackers.push_back(tracker("dynamic_fl",
+                               "seed 000 eq. (37): dynamic feedback linearisation (on slip_wmr: "
+                               "the slip-free nominal model)",
+                               {"dynamic_wmr", "slip_wmr"},
+                               [](const Plant& p) -> std::unique_ptr<Tracker> {
+                                 if (const auto* slip = dynamic_cast<const SlipWmrPlant*>(&p)) {
+                                   return std::make_unique<SlipWmrFlTracker>(slip->params());
+                                 }
+                                 return std::make_unique<DynamicFlTracker>(
+                                     plant_as<DynamicWmrPlant>(p, "dynamic_fl").params());
+                               }));
 
   c.trajectories.push_back(typed_trajectory_kind<LineParams>(
       "line", "seed 000 section 5: p(t) = p0 + v t", [](const LineParams& p) {
@@ -92,20 +102,26 @@ void add_seed000_robot_kinds(Catalog& c) {
   c.trajectories.push_back(typed_trajectory_kind<CircleParams>(
       "circle", "seed 000 section 5: p(t) = c + r [cos(w t + phase), sin(w t + phase)]",
       [](const CircleParams& p) {
-        return std::make_unique<CircleTrajectory>(p.centre_m, p.radius_m, p.rate_radps, p.phase_rad);
+        return std::make_unique<CircleTrajectory>(p.centre_m, p.radius_m, p.rate_radps,
+                                                  p.phase_rad);
       }));
   c.trajectories.push_back(typed_trajectory_kind<NoParams>(
       "curve", "seed 000 section 5B: x = -t, y = sin(0.5 t) + 0.5 t + 1",
       [](const NoParams&) { return std::make_unique<SeedCurveTrajectory>(); }));
   c.trajectories.push_back(typed_trajectory_kind<SquareParams>(
       "square", "seed 002: square traversed counter-clockwise from its lower-left corner",
-      [](const SquareParams& p) { return make_square_trajectory(p.centre_m, p.side_m, p.speed_mps); }));
+      [](const SquareParams& p) {
+        return make_square_trajectory(p.centre_m, p.side_m, p.speed_mps);
+      }));
   c.trajectories.push_back(typed_trajectory_kind<HexagonParams>(
-      "hexagon", "seed 004: regular hexagon, first vertex at angle 0",
-      [](const HexagonParams& p) { return make_hexagon_trajectory(p.centre_m, p.radius_m, p.speed_mps); }));
+      "hexagon", "seed 004: regular hexagon, first vertex at angle 0", [](const HexagonParams& p) {
+        return make_hexagon_trajectory(p.centre_m, p.radius_m, p.speed_mps);
+      }));
   c.trajectories.push_back(typed_trajectory_kind<GrowingCircleParams>(
-      "growing_circle", "seed 003: spiral on x^2 + y^2 = c0 + c1 t", [](const GrowingCircleParams& p) {
-        return std::make_unique<GrowingCircleTrajectory>(p.c0_m2, p.c1_m2ps, p.rate_radps, p.phase_rad);
+      "growing_circle", "seed 003: spiral on x^2 + y^2 = c0 + c1 t",
+      [](const GrowingCircleParams& p) {
+        return std::make_unique<GrowingCircleTrajectory>(p.c0_m2, p.c1_m2ps, p.rate_radps,
+                                                         p.phase_rad);
       }));
   c.trajectories.push_back(typed_trajectory_kind<WaypointsParams>(
       "waypoints", "constant speed along straight segments through the waypoints",

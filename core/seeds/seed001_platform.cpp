@@ -653,31 +653,29 @@ std::vector<ParamField> line_arc_fields() {
 }  // namespace
 
 void add_seed001_kinds(Catalog& catalog) {
-  catalog.plants.push_back(
-      table_plant_kind("platform",
-                "seed 001 eq. (30)-(32): mobile platform of the mobile manipulator, point C, "
-                "payload and F'_dv",
-                platform_fields(), [](const ParamValues& v) -> std::unique_ptr<Plant> {
-                  return std::make_unique<PlatformPlant>(platform_params_of(v));
-                }));
+  catalog.plants.push_back(table_plant_kind(
+      "platform",
+      "seed 001 eq. (30)-(32): mobile platform of the mobile manipulator, point C, "
+      "payload and F'_dv",
+      platform_fields(), [](const ParamValues& v) -> std::unique_ptr<Plant> {
+        return std::make_unique<PlatformPlant>(platform_params_of(v));
+      }));
 
   // Tracker factories read only the nominal r_m, d_m of the plant (B'_v^-1 of eq. (39)); the
   // assumed model K_mv, K_cv, K_dv is the tracker's own.
   // The paper's comparison: the same dual loop with (pfsmc) and without (smc) the finite-time
   // terms.
   const auto sliding_mode_kind = [](const char* name, const char* summary, bool finite_time) {
-    return table_tracker_kind(name,
-                       summary,
-                       {"platform"},
-                       concat(outer_smc_fields(finite_time), inner_smc_fields(finite_time)),
-                       [name, finite_time](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
-                         return std::make_unique<PlatformDualLoopTracker>(
-                             name, PlatformOuterLaw::kSlidingMode,
-                             outer_gains_of(ctx.table(), finite_time), KanayamaGains{},
-                             inner_gains_of(ctx.table(), finite_time), limits_of(ctx.table()),
-                             ctx.plant_table().get("r_m"), ctx.plant_table().get("d_m"),
-                             ctx.table().get("min_speed_mps"));
-                       });
+    return table_tracker_kind(
+        name, summary, {"platform"},
+        concat(outer_smc_fields(finite_time), inner_smc_fields(finite_time)),
+        [name, finite_time](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
+          return std::make_unique<PlatformDualLoopTracker>(
+              name, PlatformOuterLaw::kSlidingMode, outer_gains_of(ctx.table(), finite_time),
+              KanayamaGains{}, inner_gains_of(ctx.table(), finite_time), limits_of(ctx.table()),
+              ctx.plant_table().get("r_m"), ctx.plant_table().get("d_m"),
+              ctx.table().get("min_speed_mps"));
+        });
   };
   catalog.trackers.push_back(sliding_mode_kind(
       "pfsmc",
@@ -691,13 +689,12 @@ void add_seed001_kinds(Catalog& catalog) {
   catalog.trackers.push_back(table_tracker_kind(
       "kanayama_smc",
       "seed 001 eq. (22) Kanayama backstepping (outer) + (35)-(39) finite-time SMC (inner)",
-      {"platform"},
-      concat(kanayama_fields(), inner_smc_fields(true)),
+      {"platform"}, concat(kanayama_fields(), inner_smc_fields(true)),
       [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
         return std::make_unique<PlatformDualLoopTracker>(
             "kanayama_smc", PlatformOuterLaw::kKanayama, PlatformOuterSmcGains{},
-            kanayama_gains_of(ctx.table()), inner_gains_of(ctx.table(), true), limits_of(ctx.table()),
-            ctx.plant_table().get("r_m"), ctx.plant_table().get("d_m"),
+            kanayama_gains_of(ctx.table()), inner_gains_of(ctx.table(), true),
+            limits_of(ctx.table()), ctx.plant_table().get("r_m"), ctx.plant_table().get("d_m"),
             ctx.table().get("min_speed_mps"));
       }));
 

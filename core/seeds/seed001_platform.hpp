@@ -14,8 +14,6 @@
 
 namespace formation {
 
-
-
 /// value(t) = offset + amplitude sin(rate t + phase): one channel of the disturbance F'_dv.
 struct PlatformDisturbance {
   double offset = 0.0;

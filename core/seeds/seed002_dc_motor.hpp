@@ -32,12 +32,16 @@ struct DcMotorWmrParams {
   double perturbation = 0.0;  // simulated Mbar, Fbar = (1 + perturbation) x nominal
   void fields(FieldVisitor& v) {
     v.number("r_m", r_m, {0.0, 10.0, true}, "wheel radius (m), seed 002 section V");
-    v.number("b_m", b_m, {0.0, 10.0, true}, "half track, 2b between the wheels (m), seed 002 section V");
-    v.number("d_m", d_m, {-10.0, 10.0},
-             "distance of the centre of mass P_c BEHIND the axle midpoint P_o (m; negative: ahead), "
-             "seed 002 section V, sign from derivations section 5");
-    v.number("m_c_kg", m_c_kg, {0.0, 1e5, true}, "platform mass without wheels (kg), seed 002 section V");
-    v.number("m_w_kg", m_w_kg, {0.0, 1e4}, "each wheel + motor rotor mass (kg), seed 002 section V");
+    v.number("b_m", b_m, {0.0, 10.0, true},
+             "half track, 2b between the wheels (m), seed 002 section V");
+    v.number(
+        "d_m", d_m, {-10.0, 10.0},
+        "distance of the centre of mass P_c BEHIND the axle midpoint P_o (m; negative: ahead), "
+        "seed 002 section V, sign from derivations section 5");
+    v.number("m_c_kg", m_c_kg, {0.0, 1e5, true},
+             "platform mass without wheels (kg), seed 002 section V");
+    v.number("m_w_kg", m_w_kg, {0.0, 1e4},
+             "each wheel + motor rotor mass (kg), seed 002 section V");
     v.number("I_c_kgm2", I_c_kgm2, {0.0, 1e5, true},
              "platform inertia about the vertical through P_c (kg m^2), seed 002 section V");
     v.number("I_m_kgm2", I_m_kgm2, {0.0, 1e4},
@@ -175,8 +179,9 @@ struct LqiParams {
     kinematic.fields(v);
     v.vec2("k_x_1ps", k_x_1ps, {0.0, 1e9},
            "LQI state gain K_x per channel [v, w] (1/s), seed 002 eq. (44)-(46), section V: 9");
-    v.vec2("k_r_1ps2", k_r_1ps2, {0.0, 1e9},
-           "LQI integral gain K_r per channel [v, w] (1/s^2), seed 002 eq. (44)-(46), section V: 40");
+    v.vec2(
+        "k_r_1ps2", k_r_1ps2, {0.0, 1e9},
+        "LQI integral gain K_r per channel [v, w] (1/s^2), seed 002 eq. (44)-(46), section V: 40");
   }
 };
 

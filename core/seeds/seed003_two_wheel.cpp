@@ -233,7 +233,9 @@ void add_seed003_kinds(Catalog& catalog) {
   catalog.plants.push_back(typed_plant_kind<TwoWheelParams>(
       "two_wheel",
       "seed 003 eq. (49): 2-wheeled robot (unicycle) driven by rolling and heading torques",
-      [](const TwoWheelParams& p, const PlantContext&) { return std::make_unique<TwoWheelPlant>(p); }));
+      [](const TwoWheelParams& p, const PlantContext&) {
+        return std::make_unique<TwoWheelPlant>(p);
+      }));
   catalog.trackers.push_back(typed_tracker_kind<ComputedTorqueParams>(
       "computed_torque",
       "seed 003 eq. (50): computed torque on the rolling and heading angles, sigma1 = sigma2 = 20",
@@ -247,7 +249,9 @@ void add_seed003_kinds(Catalog& catalog) {
       "programmed_motion",
       "seed 003 eq. (46a), (48): x^2 + y^2 = c0 + c1 t, Phi' + alpha Phi = 0, phi_p = phi_p0 + "
       "w4p0 t",
-      [](const ProgrammedMotionParams& p) { return std::make_unique<ProgrammedMotionTrajectory>(p); }));
+      [](const ProgrammedMotionParams& p) {
+        return std::make_unique<ProgrammedMotionTrajectory>(p);
+      }));
 }
 
 }  // namespace formation

@@ -416,8 +416,8 @@ void add_seed004_kinds(Catalog& catalog) {
     nn.eta = p.get("eta");
     nn.w_init_std = p.get("w_init_std");
     nn.W_init_std = p.get("W_init_std");
-    return std::make_unique<FlSmcNnTracker>(nominal_model(ctx.plant_table()), smc_gains(ctx.table()),
-                                            nn);
+    return std::make_unique<FlSmcNnTracker>(nominal_model(ctx.plant_table()),
+                                            smc_gains(ctx.table()), nn);
   };
   catalog.trackers.push_back(std::move(fl_smc_nn));
 }
