@@ -37,6 +37,9 @@ endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
+# libformation_core.so beside bin/ in the build tree and the installed tree alike.
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR})
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 add_subdirectory(core)
 add_subdirectory(scenario)
@@ -61,7 +64,7 @@ install(FILES LICENSE CITATION.cff README.md DESTINATION ${CMAKE_INSTALL_DATADIR
 install(DIRECTORY core/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/formation/core
         FILES_MATCHING PATTERN "*.hpp")
 install(TARGETS formation_core EXPORT formationTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 set(FORMATION_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/formation)
 install(EXPORT formationTargets NAMESPACE formation:: DESTINATION ${FORMATION_CMAKE_DIR})
 configure_package_config_file(cmake/formationConfig.cmake.in

@@ -1,5 +1,7 @@
-# The mathematics: Eigen only. No DDS, YAML, logging or I/O.
-add_library(formation_core STATIC
+# The mathematics: Eigen only. No DDS, YAML, logging or I/O. A shared library: plugins
+# (core/plugin.hpp) link it too, so the executables and every plugin share one catalogue and
+# one copy of the kinds' base classes.
+add_library(formation_core SHARED
   graph.cpp
   formation.cpp
   trajectory.cpp
@@ -28,4 +30,7 @@ target_include_directories(formation_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/formation>)
 target_link_libraries(formation_core PUBLIC Eigen3::Eigen)
-set_target_properties(formation_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)
+set_target_properties(formation_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+# Calls inside the library may be inlined as in a static one (no symbol interposition).
+target_compile_options(formation_core PRIVATE -fno-semantic-interposition)

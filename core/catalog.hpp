@@ -1,9 +1,11 @@
 #pragma once
-/// The catalogue of every plant, tracker and trajectory kind: each has a name, its parameters
-/// (declared once, core/params.hpp) and a factory. The scenario reader and writer, `formation
-/// sim`, the processes, `formation catalog` and configs/README.md all go through it.
+/// The catalogue of every plant, tracker, trajectory and consensus-law kind: each has a name,
+/// its parameters (declared once, core/params.hpp) and a factory. The scenario reader and
+/// writer, `formation sim`, the processes, `formation catalog` and configs/README.md all go
+/// through it. Plugins (core/plugin.hpp) add kinds of their own.
 
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <string>
@@ -67,6 +69,17 @@ struct TrajectoryKind {
   std::function<std::unique_ptr<Trajectory>(const Params& params)> make;
 };
 
+/// A consensus law (consensus.law). Every law gets the scenario's common consensus parameters
+/// (order, kp per robot, kv, feed-forward) and adds its own; `orders` lists the consensus
+/// orders it implements.
+struct ConsensusLawKind {
+  std::string name;  // consensus.law
+  std::string summary;
+  std::vector<ConsensusOrder> orders = {ConsensusOrder::kSingle, ConsensusOrder::kDouble};
+  Params defaults;
+  std::function<std::unique_ptr<ConsensusLaw>(const Params& params)> make;
+};
+
 /// The consensus order a robot with this plant and tracker needs.
 ConsensusOrder required_order(const PlantKind& plant, const TrackerKind& tracker);
 bool drives(const TrackerKind& tracker, const std::string& plant);
@@ -112,6 +125,19 @@ TrajectoryKind typed_trajectory_kind(std::string name, std::string summary, Make
   return k;
 }
 
+template <class P, class Make>
+ConsensusLawKind typed_consensus_law_kind(std::string name, std::string summary, Make make,
+                                          std::vector<ConsensusOrder> orders = {
+                                              ConsensusOrder::kSingle, ConsensusOrder::kDouble}) {
+  ConsensusLawKind k;
+  k.name = std::move(name);
+  k.summary = std::move(summary);
+  k.orders = std::move(orders);
+  k.defaults = Params::of(P{});
+  k.make = [make](const Params& p) -> std::unique_ptr<ConsensusLaw> { return make(p.as<P>()); };
+  return k;
+}
+
 /// Kinds whose parameters are a table (ParamValues): the seed 001-004 kinds, until they are
 /// typed structs.
 PlantKind table_plant_kind(std::string name, std::string summary, std::vector<ParamField> fields,
@@ -123,22 +149,32 @@ TrajectoryKind table_trajectory_kind(
     std::string name, std::string summary, std::vector<ParamField> fields,
     std::function<std::unique_ptr<Trajectory>(const ParamValues&)> make);
 
-/// Every kind, in a fixed order. Lookups return nullptr for an unknown name.
-const std::vector<PlantKind>& plant_kinds();
-const std::vector<TrackerKind>& tracker_kinds();
-const std::vector<TrajectoryKind>& trajectory_kinds();
+/// A set of kinds: what each seed module (core/seeds/seed00N_*.cpp) and each plugin adds.
+/// Deques: adding kinds never moves the ones already there, so a found kind stays valid.
+struct Catalog {
+  std::deque<PlantKind> plants;
+  std::deque<TrackerKind> trackers;
+  std::deque<TrajectoryKind> trajectories;
+  std::deque<ConsensusLawKind> laws;
+};
+
+/// Every kind: the built-in ones in a fixed order, then those of each plugin in load order.
+/// Lookups return nullptr for an unknown name.
+const std::deque<PlantKind>& plant_kinds();
+const std::deque<TrackerKind>& tracker_kinds();
+const std::deque<TrajectoryKind>& trajectory_kinds();
+const std::deque<ConsensusLawKind>& consensus_law_kinds();
 const PlantKind* find_plant_kind(const std::string& name);
 const TrackerKind* find_tracker_kind(const std::string& name);
 const TrajectoryKind* find_trajectory_kind(const std::string& name);
+const ConsensusLawKind* find_consensus_law_kind(const std::string& name);
 
-/// Each seed module adds its kinds (core/seeds/seed00N_*.cpp).
-struct Catalog {
-  std::vector<PlantKind> plants;
-  std::vector<TrackerKind> trackers;
-  std::vector<TrajectoryKind> trajectories;
-};
+/// Adds kinds to the catalogue (a plugin's). All or nothing: throws std::invalid_argument,
+/// naming `origin`, if a name is taken or empty, a factory is missing, a tracker names a plant
+/// that does not exist, or a law implements no consensus order.
+void extend_catalog(Catalog kinds, const std::string& origin);
 void add_seed000_robot_kinds(Catalog& catalog);  // point robots, unicycle, WMRs, their
-                                                 // trackers, the trajectories
+                                                 // trackers, the trajectories, the linear law
 void add_seed000_kinds(Catalog& catalog);        // the ADP + DOB tracker on the slip WMR
 void add_seed001_kinds(Catalog& catalog);  // platform, SMC / PFSMC (+ Kanayama)
 void add_seed002_kinds(Catalog& catalog);  // DC-motor WMR, MRAC / LQI

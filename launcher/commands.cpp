@@ -21,6 +21,7 @@
 #include "core/sim/simulator.hpp"
 #include "io/run_dir.hpp"
 #include "scenario/build.hpp"
+#include "scenario/plugins.hpp"
 #include "scenario/scenario.hpp"
 
 extern char** environ;
@@ -428,7 +429,15 @@ void print_fields(const Params& params) {
 
 }  // namespace
 
-int run_catalog() {
+int run_catalog(const std::vector<std::string>& plugins) {
+  for (const std::string& p : plugins) {
+    try {
+      scenario::load_plugin(std::filesystem::canonical(p).string());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation catalog: %s\n", e.what());
+      return kExitBadInput;
+    }
+  }
   for (const PlantKind& k : plant_kinds()) {
     std::printf("#### plant `%s`\n\n%s\n\n", k.name.c_str(), k.summary.c_str());
     print_fields(k.defaults);
@@ -442,6 +451,14 @@ int run_catalog() {
   }
   for (const TrajectoryKind& k : trajectory_kinds()) {
     std::printf("#### trajectory `%s`\n\n%s\n\n", k.name.c_str(), k.summary.c_str());
+    print_fields(k.defaults);
+  }
+  for (const ConsensusLawKind& k : consensus_law_kinds()) {
+    std::string orders;
+    for (ConsensusOrder o : k.orders)
+      orders += std::string(orders.empty() ? "" : ", ") + consensus_order_name(o);
+    std::printf("#### consensus law `%s` (orders: %s)\n\n%s\n\n", k.name.c_str(), orders.c_str(),
+                k.summary.c_str());
     print_fields(k.defaults);
   }
   return kExitOk;

@@ -43,9 +43,10 @@ std::filesystem::path tools_dir();
 int run_python_tool(const std::string& script, std::vector<std::string> args, const char* command,
                     bool quiet = false);
 
-/// Prints the catalogue's plant, tracker and trajectory kinds with their parameter tables
-/// (markdown; configs/README.md holds the same text).
-int run_catalog();
+/// Prints the catalogue's plant, tracker, trajectory and consensus-law kinds with their
+/// parameter tables (markdown; configs/README.md holds the built-in ones' text), after loading
+/// `plugins`.
+int run_catalog(const std::vector<std::string>& plugins = {});
 
 /// tools/plot_compare.py on a `formation compare` directory.
 int run_compare_plot(const std::string& compare_dir);

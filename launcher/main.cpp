@@ -172,9 +172,16 @@ int main(int argc, char** argv) {
   compare_cmd->add_flag("--no-plot", compare_no_plot, "Do not write plots/compare.png");
   compare_cmd->add_flag("--quiet", compare.quiet, "No progress lines");
 
+  std::vector<std::string> catalog_plugins;
   auto* catalog_cmd = app.add_subcommand(
       "catalog",
-      "Print the seeds' plant, tracker and trajectory kinds with every parameter (markdown)");
+      "Print every plant, tracker, trajectory and consensus-law kind with its parameters "
+      "(markdown): the built-in ones, then those of --plugin");
+  catalog_cmd
+      ->add_option("--plugin", catalog_plugins,
+                   "Also load this plugin (a shared library, core/plugin.hpp) and list "
+                   "its kinds (repeatable)")
+      ->check(CLI::ExistingFile);
 
   std::string validate_file;
   std::vector<std::string> validate_set;
@@ -224,7 +231,7 @@ int main(int argc, char** argv) {
       return cli::kExitFailure;
     }
   }
-  if (*catalog_cmd) return cli::run_catalog();
+  if (*catalog_cmd) return cli::run_catalog(catalog_plugins);
   if (*compare_cmd) {
     compare.plot = !compare_no_plot;
     compare.command_line = command_line;

@@ -345,6 +345,7 @@ int run_sweep(const SweepOptions& o) {
   // links only, nothing random, no other fault, single-integrator points.
   const auto& net = base.network;
   const bool model_is_theory = base.consensus.order == ConsensusOrder::kSingle && base.consensus.kp == 0.0 &&
+                               base.consensus_law == "linear" &&
                                net.symmetric_delay &&
                                net.applies_to == std::vector<std::string>{"neighbour"} && net.defaults.jitter == "none" &&
                                net.defaults.loss == "none" && net.defaults.outages.empty() && net.links.empty() &&

@@ -5,6 +5,7 @@ add_library(formation_scenario STATIC
   param_io.cpp
   build.cpp
   fault.cpp
+  plugins.cpp
 )
 target_include_directories(formation_scenario PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(formation_scenario PUBLIC formation_core PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+target_link_libraries(formation_scenario PUBLIC formation_core PRIVATE yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})

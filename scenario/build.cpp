@@ -25,8 +25,10 @@ std::unique_ptr<Tracker> make_tracker(const Scenario& sc, int robot) {
 std::unique_ptr<AgentController> make_agent(const Scenario& sc, int robot) {
   ConsensusParams params = sc.consensus;
   params.kp = sc.pinning()(robot);
+  std::shared_ptr<const ConsensusLaw> law =
+      find_consensus_law_kind(sc.consensus_law)->make(sc.consensus_law_params);
   return std::make_unique<AgentController>(params, sc.offsets.at(robot), sc.rotate_with_leader,
-                                           make_tracker(sc, robot));
+                                           make_tracker(sc, robot), std::move(law));
 }
 
 std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& l) {

@@ -12,6 +12,7 @@
 #include "core/catalog.hpp"
 #include "core/graph.hpp"
 #include "scenario/param_io.hpp"
+#include "scenario/plugins.hpp"
 
 namespace formation::scenario {
 
@@ -265,6 +266,36 @@ void read_leader(MapReader& root, Scenario& sc) {
   l.finish();
 }
 
+/// plugins: a list of shared-library paths (relative ones are relative to the scenario file),
+/// each loaded into the catalogue here. Returns the absolute paths.
+std::vector<std::string> read_plugins(MapReader& top, const std::string& file) {
+  std::vector<std::string> paths;
+  if (!top.has("plugins")) return paths;
+  const YAML::Node list = top.node("plugins");
+  const std::string path = top.path_of("plugins");
+  if (!list.IsSequence()) fail_at(list, path, *top.source(), "must be a list of plugin files");
+  namespace fs = std::filesystem;
+  const fs::path base = fs::path(file).parent_path();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string at = path + "." + std::to_string(i);
+    if (!list[i].IsScalar() || list[i].Scalar().empty()) {
+      fail_at(list[i], at, *top.source(), "must be the path of a plugin file");
+    }
+    fs::path p = list[i].Scalar();
+    if (p.is_relative()) p = base / p;
+    std::error_code ec;
+    const fs::path absolute = fs::canonical(p, ec);
+    if (ec) fail_at(list[i], at, *top.source(), "no plugin file " + p.string());
+    try {
+      load_plugin(absolute.string());
+    } catch (const std::runtime_error& e) {
+      fail_at(list[i], at, *top.source(), e.what());
+    }
+    paths.push_back(absolute.string());
+  }
+  return paths;
+}
+
 void read_consensus(MapReader& root, Scenario& sc) {
   MapReader c = root.map("consensus", true);
   const ConsensusOrder needed = required_order(sc.plant_of(0), sc.tracker_of(0));
@@ -279,6 +310,13 @@ void read_consensus(MapReader& root, Scenario& sc) {
                           consensus_order_name(required_order(plant, tracker)) + ", got " + order);
     }
   }
+  sc.consensus_law = c.choice("law", "linear", names_of(consensus_law_kinds()));
+  const ConsensusLawKind& law = *find_consensus_law_kind(sc.consensus_law);
+  if (std::find(law.orders.begin(), law.orders.end(), sc.consensus.order) == law.orders.end()) {
+    c.fail("law", "consensus law " + law.name + " does not implement consensus.order: " + order);
+  }
+  sc.consensus_law_params = law.defaults;
+  read_params(c, sc.consensus_law_params);
   sc.consensus.kp = c.number("kp", 1.0, Range::non_negative());
   if (sc.consensus.order == ConsensusOrder::kSingle) {
     for (const char* k : {"kv", "acceleration_feedforward", "reference_start"}) {
@@ -563,6 +601,8 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   Scenario sc;
   sc.file = file;
   MapReader top(root, "", source);
+  // First: the kinds the rest of the file may name.
+  sc.plugins = read_plugins(top, file);
   sc.name = top.text("name", std::filesystem::path(file).stem().string());
   sc.description = top.text("description", "");
   sc.seed = static_cast<std::uint64_t>(top.integer("seed", 1, Range::closed(0, 9007199254740992.0)));
@@ -669,6 +709,7 @@ std::string to_yaml(const Scenario& sc) {
   e << YAML::BeginMap;
   e << YAML::Key << "name" << YAML::Value << sc.name;
   e << YAML::Key << "description" << YAML::Value << sc.description;
+  e << YAML::Key << "plugins" << YAML::Value << YAML::Flow << sc.plugins;
   e << YAML::Key << "seed" << YAML::Value << sc.seed;
 
   e << YAML::Key << "time" << YAML::Value << YAML::BeginMap;
@@ -743,6 +784,8 @@ std::string to_yaml(const Scenario& sc) {
 
   e << YAML::Key << "consensus" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "order" << YAML::Value << consensus_order_name(sc.consensus.order);
+  e << YAML::Key << "law" << YAML::Value << sc.consensus_law;
+  emit_params(e, sc.consensus_law_params);
   e << YAML::Key << "kp" << YAML::Value << sc.consensus.kp;
   if (sc.consensus.order == ConsensusOrder::kDouble) {
     e << YAML::Key << "kv" << YAML::Value << sc.consensus.kv;

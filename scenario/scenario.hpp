@@ -102,6 +102,9 @@ struct Scenario {
   std::string name;
   std::string description;
   std::uint64_t seed = 1;
+  /// Shared libraries that add kinds (core/plugin.hpp), absolute paths, loaded in this order
+  /// before anything else is read (a relative path in the file is relative to the file).
+  std::vector<std::string> plugins;
 
   double dt_s = 0.01;
   double duration_s = 0.0;
@@ -133,7 +136,9 @@ struct Scenario {
   std::vector<Vec2> offsets;  // resolved
 
   LeaderConfig leader;
-  ConsensusParams consensus;
+  ConsensusParams consensus;             // the common parameters of every law
+  std::string consensus_law = "linear";  // a ConsensusLawKind
+  Params consensus_law_params;           // that kind's own
   NetworkConfig network;
   std::vector<FaultEvent> faults;
   bool has_process_faults() const;

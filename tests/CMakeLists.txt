@@ -32,6 +32,24 @@ formation_add_test(test_cli test_cli.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli formation)
 
+# Plugins: the example plugin (examples/plugin) built in the tree, and two that must be
+# refused (another API version, a name clash). The test may run beside others: it only loads
+# libraries into its own process.
+add_library(example_kinds MODULE ${PROJECT_SOURCE_DIR}/examples/plugin/example_kinds.cpp)
+target_link_libraries(example_kinds PRIVATE formation_core)
+foreach(p wrong_version clash)
+  add_library(test_plugin_${p} MODULE plugins/${p}.cpp)
+  target_link_libraries(test_plugin_${p} PRIVATE formation_core)
+endforeach()
+formation_add_test(test_plugins test_plugins.cpp)
+target_link_libraries(test_plugins PRIVATE formation_scenario)
+target_compile_definitions(test_plugins PRIVATE
+  EXAMPLE_PLUGIN="$<TARGET_FILE:example_kinds>"
+  WRONG_VERSION_PLUGIN="$<TARGET_FILE:test_plugin_wrong_version>"
+  CLASH_PLUGIN="$<TARGET_FILE:test_plugin_clash>"
+  CORE_LIBRARY="$<TARGET_FILE:formation_core>")
+add_dependencies(test_plugins example_kinds test_plugin_wrong_version test_plugin_clash)
+
 # The plot script's own test (Debian's python3 with matplotlib).
 add_test(NAME plot_script COMMAND /usr/bin/python3 -m unittest -v test_plot_run
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools)

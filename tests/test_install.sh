@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # `cmake --install` into a fresh prefix, then the installed package used from a directory that
 # is neither the source nor the build tree: `formation sim`, `formation plot` (the plot script
-# found beside bin/), a lockstep `formation run` of the installed default scenario, and a
-# project of its own built with find_package(formation).
+# found beside bin/), a lockstep `formation run` of the installed default scenario, a project
+# of its own built with find_package(formation), and the out-of-tree example plugin
+# (examples/plugin) built against the package and used in sim, lockstep and realtime runs, a
+# sweep and a compare.
 # usage: test_install.sh BUILD_DIR SOURCE_DIR DOMAIN
 set -euo pipefail
 build=$1 src=$2 domain=$3
@@ -19,8 +21,8 @@ fail() { echo "test_install: $*" >&2; exit 1; }
 for f in bin/formation bin/formation-agent bin/formation-plant bin/formation-leader \
          bin/formation-monitor share/formation/tools/plot_run.py share/formation/tools/plot_sweep.py \
          share/formation/tools/plot_compare.py share/doc/formation/LICENSE \
-         share/doc/formation/CITATION.cff include/formation/core/catalog.hpp \
-         lib/libformation_core.a lib/cmake/formation/formationConfig.cmake; do
+         share/doc/formation/CITATION.cff include/formation/core/catalog.hpp include/formation/core/plugin.hpp \
+         lib/libformation_core.so lib/cmake/formation/formationConfig.cmake; do
   [[ -e $prefix/$f ]] || fail "$f was not installed"
 done
 
@@ -40,4 +42,32 @@ cmake --build consumer -j2 >> consumer.log
 ./consumer/consumer > consumer.out
 grep -qx "ring6 lambda_max 4" consumer.out || fail "consumer printed $(head -1 consumer.out)"
 grep -qx "tracker adp_dob" consumer.out || fail "consumer lists no adp_dob tracker"
+cmake -S "$src/examples/plugin" -B plugin -DCMAKE_PREFIX_PATH="$prefix" > plugin.log
+cmake --build plugin -j2 >> plugin.log
+lib=$tmp/plugin/libexample_kinds.so
+[[ -f $lib ]] || fail "the example plugin did not build: $(tail -3 plugin.log)"
+"$bin/formation" catalog --plugin "$lib" > catalog.md
+grep -q '^#### tracker `pd_reference` (plants: double_integrator)' catalog.md ||
+  fail "formation catalog --plugin lists no pd_reference tracker"
+grep -q '^#### consensus law `saturated`' catalog.md ||
+  fail "formation catalog --plugin lists no saturated law"
+example=$src/examples/plugin/scenario.yaml
+with_plugin=(--set "plugins=[$lib]" --set time.duration_s=2)
+"$bin/formation" sim "$example" "${with_plugin[@]}" --out psim --quiet
+"$bin/formation" run "$example" "${with_plugin[@]}" --domain "$domain" --out prun --quiet
+for f in states.csv metrics.csv links.csv; do
+  cmp prun/$f psim/$f || fail "the plugin's lockstep run's $f differs from formation sim's"
+done
+grep -q "law: saturated" prun/scenario.yaml || fail "the run's scenario.yaml names no saturated law"
+"$bin/formation" run "$example" "${with_plugin[@]}" --mode realtime --domain "$domain" --out prt \
+  --quiet || fail "the plugin's realtime run failed"
+[[ $(wc -l < prt/states.csv) -gt 100 ]] || fail "the plugin's realtime run wrote too few rows"
+"$bin/formation" sweep "$example" "${with_plugin[@]}" --vary consensus.max_norm=0.8,2 \
+  --out psweep --no-plot --quiet
+[[ $(wc -l < psweep/sweep.csv) -eq 3 ]] || fail "the plugin's sweep has $(wc -l < psweep/sweep.csv) lines"
+"$bin/formation" compare "$src/examples/plugin/compare" --set "plugins=[$lib]" --out pcmp \
+  --no-plot --quiet
+[[ $(grep -c "| pd_reference |" pcmp/compare.md) -eq 2 ]] ||
+  fail "formation compare of the plugin's scenarios: $(cat pcmp/compare.md)"
+
 echo "test_install: the installed formation works from $tmp"

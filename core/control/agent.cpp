@@ -5,8 +5,13 @@
 namespace formation {
 
 AgentController::AgentController(ConsensusParams params, Vec2 offset_m, bool rotate_formation,
-                                 std::unique_ptr<Tracker> tracker)
-    : params_(params), offset_(offset_m), rotate_(rotate_formation), tracker_(std::move(tracker)) {
+                                 std::unique_ptr<Tracker> tracker,
+                                 std::shared_ptr<const ConsensusLaw> law)
+    : params_(params),
+      law_(law ? std::move(law) : std::make_shared<const LinearConsensusLaw>()),
+      offset_(offset_m),
+      rotate_(rotate_formation),
+      tracker_(std::move(tracker)) {
   if (!tracker_) throw std::invalid_argument("AgentController needs a tracker");
   if (!(params_.kp >= 0.0) || !(params_.kv >= 0.0)) {
     throw std::invalid_argument("consensus gains must be >= 0 (kp = " + std::to_string(params_.kp) +
@@ -44,7 +49,7 @@ Vec2 AgentController::consensus_command(const AgentShared& self,
   c.p = self.p;
   c.v = self.v;
   c.desired = self.desired;
-  return consensus_input(params_, c, neighbours);
+  return law_->input(params_, c, neighbours);
 }
 
 PlantInput AgentController::plant_input(double t_s, double dt_s, const PlantState& x,

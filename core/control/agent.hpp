@@ -30,10 +30,12 @@ struct AgentShared {
 ///   at the first share() and is integrated exactly over each step with u_i held.
 class AgentController {
  public:
-  /// params.kp is this agent's pinning gain. Throws std::invalid_argument for negative gains,
-  /// a null tracker, or a reference tracker with single-integrator consensus.
+  /// params.kp is this agent's pinning gain; `law` computes u_i (null: the linear law, seed 000
+  /// eq. 25 / 31). Throws std::invalid_argument for negative gains, a null tracker, or a
+  /// reference tracker with single-integrator consensus.
   AgentController(ConsensusParams params, Vec2 offset_m, bool rotate_formation,
-                  std::unique_ptr<Tracker> tracker);
+                  std::unique_ptr<Tracker> tracker,
+                  std::shared_ptr<const ConsensusLaw> law = nullptr);
 
   /// Desired state of this robot for a leader state, eq. (39).
   DesiredState desired(const LeaderState& leader) const {
@@ -43,8 +45,8 @@ class AgentController {
   /// The consensus state to share at this step (see the class comment).
   AgentShared share(const LeaderState& leader, const PlantOutput& output);
 
-  /// Consensus command u_i (eq. 25 or 31) from this agent's shared state and its
-  /// in-neighbours' terms.
+  /// Consensus command u_i (the law's; eq. 25 or 31 for the linear one) from this agent's
+  /// shared state and its in-neighbours' terms.
   Vec2 consensus_command(const AgentShared& self, std::span<const NeighbourTerm> neighbours) const;
 
   /// Plant input for the command; advances the tracker's state and the virtual reference by
@@ -59,6 +61,7 @@ class AgentController {
 
  private:
   ConsensusParams params_;
+  std::shared_ptr<const ConsensusLaw> law_;
   Vec2 offset_;
   bool rotate_;
   std::unique_ptr<Tracker> tracker_;

@@ -56,4 +56,24 @@ struct NeighbourTerm {
 Vec2 consensus_input(const ConsensusParams& params, const ConsensusSelf& self,
                      std::span<const NeighbourTerm> neighbours);
 
+/// A consensus law (a catalogue kind, consensus.law): u_i from the agent's own state and its
+/// in-neighbours' terms. `common` holds the scenario's consensus parameters, with kp this
+/// robot's pinning gain; a law's own parameters are its kind's. input() is const: a law keeps
+/// no state between steps, so every agent can evaluate it for any step.
+class ConsensusLaw {
+ public:
+  virtual ~ConsensusLaw() = default;
+  virtual Vec2 input(const ConsensusParams& common, const ConsensusSelf& self,
+                     std::span<const NeighbourTerm> neighbours) const = 0;
+};
+
+/// The seeds' law, seed 000 eq. (25) / (31): consensus_input.
+class LinearConsensusLaw final : public ConsensusLaw {
+ public:
+  Vec2 input(const ConsensusParams& common, const ConsensusSelf& self,
+             std::span<const NeighbourTerm> neighbours) const override {
+    return consensus_input(common, self, neighbours);
+  }
+};
+
 }  // namespace formation

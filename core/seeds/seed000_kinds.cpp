@@ -128,6 +128,11 @@ void add_seed000_robot_kinds(Catalog& c) {
       [](const WaypointsParams& p) {
         return std::make_unique<PolylineTrajectory>(p.points_m, p.speed_mps, p.closed);
       }));
+
+  c.laws.push_back(typed_consensus_law_kind<NoParams>(
+      "linear",
+      "seed 000 eq. (25) (single) / (31) (double): leader pinning, neighbour coupling, damping",
+      [](const NoParams&) { return std::make_unique<LinearConsensusLaw>(); }));
 }
 
 }  // namespace formation
