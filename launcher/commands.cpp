@@ -23,6 +23,7 @@
 #include "scenario/build.hpp"
 #include "scenario/plugins.hpp"
 #include "scenario/scenario.hpp"
+#include "scenario/schema.hpp"
 
 extern char** environ;
 
@@ -429,15 +430,30 @@ void print_fields(const Params& params) {
 
 }  // namespace
 
-int run_catalog(const std::vector<std::string>& plugins) {
+namespace {
+
+bool load_plugins(const std::vector<std::string>& plugins, const char* command) {
   for (const std::string& p : plugins) {
     try {
       scenario::load_plugin(std::filesystem::canonical(p).string());
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "formation catalog: %s\n", e.what());
-      return kExitBadInput;
+      std::fprintf(stderr, "formation %s: %s\n", command, e.what());
+      return false;
     }
   }
+  return true;
+}
+
+}  // namespace
+
+int run_schema(const std::vector<std::string>& plugins) {
+  if (!load_plugins(plugins, "schema")) return kExitBadInput;
+  std::fputs(scenario::scenario_schema().c_str(), stdout);
+  return kExitOk;
+}
+
+int run_catalog(const std::vector<std::string>& plugins) {
+  if (!load_plugins(plugins, "catalog")) return kExitBadInput;
   for (const PlantKind& k : plant_kinds()) {
     std::printf("#### plant `%s`\n\n%s\n\n", k.name.c_str(), k.summary.c_str());
     print_fields(k.defaults);

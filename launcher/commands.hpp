@@ -48,6 +48,9 @@ int run_python_tool(const std::string& script, std::vector<std::string> args, co
 /// `plugins`.
 int run_catalog(const std::vector<std::string>& plugins = {});
 
+/// Prints the scenario's JSON Schema (scenario/schema.hpp) after loading `plugins`.
+int run_schema(const std::vector<std::string>& plugins = {});
+
 /// tools/plot_compare.py on a `formation compare` directory.
 int run_compare_plot(const std::string& compare_dir);
 

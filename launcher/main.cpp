@@ -183,6 +183,16 @@ int main(int argc, char** argv) {
                    "its kinds (repeatable)")
       ->check(CLI::ExistingFile);
 
+  std::vector<std::string> schema_plugins;
+  auto* schema_cmd = app.add_subcommand(
+      "schema",
+      "Print the JSON Schema (draft 2020-12) of a scenario file, every kind's keys included, "
+      "for editors to complete and check scenarios");
+  schema_cmd
+      ->add_option("--plugin", schema_plugins,
+                   "Also load this plugin and include its kinds (repeatable)")
+      ->check(CLI::ExistingFile);
+
   std::string validate_file;
   std::vector<std::string> validate_set;
   bool print_resolved = false;
@@ -232,6 +242,7 @@ int main(int argc, char** argv) {
     }
   }
   if (*catalog_cmd) return cli::run_catalog(catalog_plugins);
+  if (*schema_cmd) return cli::run_schema(schema_plugins);
   if (*compare_cmd) {
     compare.plot = !compare_no_plot;
     compare.command_line = command_line;

@@ -6,6 +6,7 @@ add_library(formation_scenario STATIC
   build.cpp
   fault.cpp
   plugins.cpp
+  schema.cpp
 )
 target_include_directories(formation_scenario PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(formation_scenario PUBLIC formation_core PRIVATE yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})

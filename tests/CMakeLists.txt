@@ -50,6 +50,13 @@ target_compile_definitions(test_plugins PRIVATE
   CORE_LIBRARY="$<TARGET_FILE:formation_core>")
 add_dependencies(test_plugins example_kinds test_plugin_wrong_version test_plugin_clash)
 
+# `formation schema` against Debian's JSON Schema validator: every shipped and resolved
+# scenario valid, what the reader refuses invalid (tests/test_schema.py).
+add_test(NAME scenario_schema
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_schema.py $<TARGET_FILE:formation>
+                 ${PROJECT_SOURCE_DIR} $<TARGET_FILE:example_kinds>)
+set_tests_properties(scenario_schema PROPERTIES TIMEOUT 300)
+
 # The plot script's own test (Debian's python3 with matplotlib).
 add_test(NAME plot_script COMMAND /usr/bin/python3 -m unittest -v test_plot_run
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools)
