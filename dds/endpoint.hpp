@@ -112,14 +112,19 @@ class Writer {
   /// step must not silently lose a publication.
   bool write(Msg& m) {
     if (lose_ && lose_(m)) return true;
+    eprosima::fastrtps::types::ReturnCode_t last = eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
     for (int attempt = 0; attempt < 400; ++attempt) {
-      if (writer_->write(&m)) {
+      last = writer_->write(&m, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+      if (last == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
         if (attempt > 0) spdlog::warn("{}: write succeeded after {} retries", topic_, attempt);
         return true;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    spdlog::error("{}: the middleware refused the sample", topic_);
+    // The return code and the matched readers: what tells a full history (a reader that does
+    // not acknowledge) from a refused payload or an instance limit.
+    spdlog::error("{}: the middleware refused the sample (return code {}, {} matched readers)",
+                  topic_, last(), listener_.matched());
     return false;
   }
   int matched() const { return listener_.matched(); }
