@@ -56,6 +56,7 @@ class FieldCounter final : public FieldVisitor {
                const std::string&) override {
     ++count;
   }
+  void integer(const std::string&, long&, const Bounds&, const std::string&) override { ++count; }
   void flag(const std::string&, bool&, const std::string&) override { ++count; }
   void points(const std::string&, std::vector<Vec2>&, std::size_t, const std::string&) override {
     ++count;
@@ -80,6 +81,15 @@ class FieldByKey final : public FieldVisitor {
   void numbers(const std::string& key, std::span<double* const> parts, const Bounds&,
                const std::string&) override {
     visit_numbers(key, parts);
+  }
+  void integer(const std::string& key, long& v, const Bounds&, const std::string&) override {
+    double d = static_cast<double>(v);
+    double* const parts[] = {&d};
+    visit_numbers(key, parts);
+    if (hit && prefix_ + key == key_ && write_ != nullptr) {
+      if (d != std::floor(d)) throw std::invalid_argument("parameter " + key_ + " is an integer");
+      v = static_cast<long>(d);
+    }
   }
   void flag(const std::string& key, bool&, const std::string&) override { not_numbers(key); }
   void points(const std::string& key, std::vector<Vec2>&, std::size_t,

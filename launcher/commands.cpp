@@ -389,6 +389,9 @@ class FieldTable final : public FieldVisitor {
     for (std::size_t i = 0; i < parts.size(); ++i) d += (i ? ", " : "") + number_text(*parts[i]);
     add(key, d + "]", range_text(b), help);
   }
+  void integer(const std::string& key, long& v, const Bounds& b, const std::string& help) override {
+    add(key, number_text(static_cast<double>(v)), range_text(b), help);
+  }
   void flag(const std::string& key, bool& v, const std::string& help) override {
     add(key, v ? "true" : "false", "true, false", help);
   }

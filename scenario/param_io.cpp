@@ -23,6 +23,9 @@ class Reader final : public FieldVisitor {
     const std::vector<double> v = top().numbers(key, parts.size(), fallback, b);
     for (std::size_t i = 0; i < parts.size(); ++i) *parts[i] = v[i];
   }
+  void integer(const std::string& key, long& value, const Bounds& b, const std::string&) override {
+    value = top().integer(key, value, b);
+  }
   void flag(const std::string& key, bool& value, const std::string&) override {
     value = top().boolean(key, value);
   }
@@ -78,6 +81,9 @@ class Writer final : public FieldVisitor {
     e_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
     for (double* p : parts) e_ << *p;
     e_ << YAML::EndSeq;
+  }
+  void integer(const std::string& key, long& value, const Bounds&, const std::string&) override {
+    e_ << YAML::Key << key << YAML::Value << value;
   }
   void flag(const std::string& key, bool& value, const std::string&) override {
     e_ << YAML::Key << key << YAML::Value << value;

@@ -102,6 +102,13 @@ class SchemaWriter final : public FieldVisitor {
     j["default"] = d;
     add(key, j);
   }
+  void integer(const std::string& key, long& value, const Bounds& b,
+               const std::string& help) override {
+    json j = scenario::number(b, help);
+    j["type"] = "integer";
+    j["default"] = value;
+    add(key, j);
+  }
   void flag(const std::string& key, bool& value, const std::string& help) override {
     json j = boolean(help);
     j["default"] = value;

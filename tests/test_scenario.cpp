@@ -457,9 +457,8 @@ TEST(ScenarioCatalog, PerRobotPlantAndTrackerWithParameters) {
   EXPECT_EQ(sc.tracker_of(0).params.as<ComputedTorqueParams>().sigma2_1ps,
             20.0);  // the paper's value by default
   EXPECT_EQ(sc.plant_of(1).model, "pioneer");
-  EXPECT_EQ(sc.plant_of(1).params.as<ParamValues>().get("a_m"), 0.25);
-  EXPECT_EQ(sc.tracker_of(1).params.as<ParamValues>().list("kappa_per_s"),
-            (std::vector<double>{3.0, 4.0}));
+  EXPECT_EQ(sc.plant_of(1).params.numbers("a_m"), std::vector<double>{0.25});
+  EXPECT_EQ(sc.tracker_of(1).params.numbers("kappa_per_s"), (std::vector<double>{3.0, 4.0}));
   SimSetup setup = make_sim_setup(sc);
   EXPECT_STREQ(setup.robots[0].plant->model_name(), "two_wheel");
   EXPECT_STREQ(setup.robots[1].plant->model_name(), "pioneer");
@@ -473,13 +472,12 @@ TEST(ScenarioCatalog, PlantWithoutTrackerGetsItsFirstTracker) {
   EXPECT_EQ(sc.tracker_of(1).type, "fl_smc");
   // Default and bare-name trackers get their parameters' defaults and build.
   EXPECT_EQ(sc.tracker_of(0).params.as<ComputedTorqueParams>().sigma1_1ps, 20.0);
-  EXPECT_EQ(sc.tracker_of(1).params.as<ParamValues>().list("kappa_per_s"),
-            (std::vector<double>{2.0, 2.0}));
+  EXPECT_EQ(sc.tracker_of(1).params.numbers("kappa_per_s"), (std::vector<double>{2.0, 2.0}));
   SimSetup setup = make_sim_setup(sc);
   EXPECT_STREQ(setup.robots[1].agent->tracker().type_name(), "fl_smc");
   const Scenario named = parse_scenario(
       mixed("    - {robot: 1, plant: {model: pioneer}, tracker: fl_smc_nn}\n", "  tracker: computed_torque\n"), kFile);
-  EXPECT_EQ(named.tracker_of(1).params.as<ParamValues>().get("nn_on_s"), 75.0);
+  EXPECT_EQ(named.tracker_of(1).params.numbers("nn_on_s"), std::vector<double>{75.0});
   EXPECT_NO_THROW(make_sim_setup(named));
   // The round trip keeps them.
   const Scenario again = parse_scenario(to_yaml(named), kFile);

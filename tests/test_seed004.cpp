@@ -394,10 +394,10 @@ TEST(Seed004Pioneer3dx, PlantAcceptsAlternativeTheta) {
   ASSERT_EQ(catalog.trackers.size(), 2u);
   const PlantKind& kind = catalog.plants[0];
   ASSERT_EQ(kind.name, "pioneer");
-  ParamValues plant_params = kind.defaults.as<ParamValues>();
+  Params plant_params = kind.defaults;
   plant_params.set("theta", {kPioneer3dxTheta.begin(), kPioneer3dxTheta.end()});
   plant_params.set("payload_theta_scale", {1.0, 1.0, 1.0, 1.0, 1.0, 1.0});
-  const std::unique_ptr<Plant> plant = kind.make(PlantContext{Params::of(plant_params)});
+  const std::unique_ptr<Plant> plant = kind.make(PlantContext{plant_params});
   const auto* pioneer = dynamic_cast<const PioneerPlant*>(plant.get());
   ASSERT_NE(pioneer, nullptr);
   EXPECT_EQ(pioneer->theta_at(100.0)[4], 0.00263);
@@ -405,10 +405,7 @@ TEST(Seed004Pioneer3dx, PlantAcceptsAlternativeTheta) {
 
   const TrackerKind& smc_kind = catalog.trackers[0];
   ASSERT_EQ(smc_kind.name, "fl_smc");
-  const ParamValues tracker_params = smc_kind.defaults.as<ParamValues>();
-  const Params tracker_p = Params::of(tracker_params);
-  const Params plant_p = Params::of(plant_params);
-  const TrackerContext ctx{tracker_p, plant_p, *plant, 0.01};
+  const TrackerContext ctx{smc_kind.defaults, plant_params, *plant, 0.01};
   const std::unique_ptr<Tracker> tracker = smc_kind.make(ctx);
   EXPECT_TRUE(tracker->follows_reference());
   LoopSetup setup;
@@ -419,7 +416,7 @@ TEST(Seed004Pioneer3dx, PlantAcceptsAlternativeTheta) {
 
   // A non-positive th1 is refused at setup.
   plant_params.set("theta", {0.0, 0.25, 0.0, 1.0, 0.0, 1.0});
-  EXPECT_THROW(kind.make(PlantContext{Params::of(plant_params)}), std::invalid_argument);
+  EXPECT_THROW(kind.make(PlantContext{plant_params}), std::invalid_argument);
 }
 
 TEST(Seed004Flnn, PayloadMseLowerAfterSwitchOnThanFlSmc) {

@@ -209,32 +209,35 @@ PlantInput FlSmcNnTracker::compute(const TrackerInput& in) {
   return make_plant_input(fl_smc_input(model_, gains_, x, in.reference, err, nu_hat_));
 }
 
+void FlnnParams::fields(FieldVisitor& v) {
+  v.number("nn_on_s", on_s, {0.0, 1e7}, "time (s) the FLNN is switched on (seed 004 section 7.1: 75 s)");
+  long m = hidden;  // int and uint64 members, visited as long
+  v.integer("hidden_neurons", m, {1.0, double(kFlnnMaxHidden)},
+            "m, hidden tanh neurons (integer; seed 004 section 7.1: 5)");
+  hidden = static_cast<int>(m);
+  v.number("Gamma_w", gamma_w, {0.0, 1e6, true},
+           "Gamma_w = value * I, output-layer adaptation gain, seed 004 eq. (37); not given, 20");
+  v.number("H", h_gain, {0.0, 1e6, true},
+           "H = value * I, input-layer adaptation gain, seed 004 eq. (37); not given, 2");
+  v.number("eta", eta, {0.0, 1e3},
+           "e-modification gain, seed 004 eq. (37) (\"very small\"); not given, 0.01");
+  v.number("w_init_std", w_init_std, {0.0, 1e3},
+           "std of the random initial output weights w (seed 004: \"set randomly\")");
+  v.number("W_init_std", W_init_std, {0.0, 1e3}, "std of the random initial input weights W");
+  long s = static_cast<long>(seed);
+  v.integer("nn_seed", s, {0.0, 9007199254740992.0},
+            "integer seed of the initial weights (core/random.hpp)");
+  seed = static_cast<std::uint64_t>(s);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Catalogue
 
 namespace {
 
-std::array<double, 6> six(const std::vector<double>& v, const char* key) {
-  if (v.size() != 6) {
-    throw std::invalid_argument(std::string("seed 004: ") + key + " needs 6 values, got " +
-                                std::to_string(v.size()));
-  }
-  return {v[0], v[1], v[2], v[3], v[4], v[5]};
-}
-
-Vec2 two(const std::vector<double>& v, const char* key) {
-  if (v.size() != 2) {
-    throw std::invalid_argument(std::string("seed 004: ") + key + " needs 2 values, got " +
-                                std::to_string(v.size()));
-  }
-  return Vec2(v[0], v[1]);
-}
-
 // Only the nominal fields: the tracker does not know the payload.
-PioneerModel nominal_model(const ParamValues& plant_params) {
-  PioneerModel model;
-  model.theta = six(plant_params.list("theta"), "theta");
-  model.a_m = plant_params.get("a_m");
+PioneerModel nominal_model(const PioneerParams& p) {
+  const PioneerModel& model = p.model;
   if (!(model.theta[0] > 0.0) || !(model.theta[1] > 0.0) || !(model.a_m > 0.0)) {
     throw std::invalid_argument("seed 004 pioneer: theta_1 = " + std::to_string(model.theta[0]) +
                                 ", theta_2 = " + std::to_string(model.theta[1]) +
@@ -243,183 +246,35 @@ PioneerModel nominal_model(const ParamValues& plant_params) {
   return model;
 }
 
-SmcGains smc_gains(const ParamValues& p) {
-  SmcGains g;
-  g.kappa = two(p.list("kappa_per_s"), "kappa_per_s");
-  g.gamma = two(p.list("gamma_per_s"), "gamma_per_s");
-  g.kappa_sigma = two(p.list("kappa_sigma_mps2"), "kappa_sigma_mps2");
-  return g;
-}
-
-std::vector<ParamField> smc_fields() {
-  return {
-      {"kappa_per_s",
-       {2.0, 2.0},
-       0.0,
-       1e3,
-       true,
-       "kappa_1, kappa_2 (1/s): sigma' = -kappa sigma, seed 004 eq. (14); section 7.1: 2"},
-      {"gamma_per_s",
-       {1.0, 1.0},
-       0.0,
-       1e3,
-       true,
-       "gamma_1, gamma_2 (1/s): sigma = e' + gamma e, seed 004 eq. (10); not legible, assumed 1"},
-      {"kappa_sigma_mps2",
-       {0.02, 0.02},
-       0.0,
-       1e3,
-       false,
-       "kappa_sigma_1, _2 (m/s^2): switching gain, seed 004 Definition 1; not given, assumed 0.02"},
-  };
-}
-
 }  // namespace
 
 void add_seed004_kinds(Catalog& catalog) {
-  const PioneerParams defaults;
-  PlantKind pioneer;
-  pioneer.name = "pioneer";
-  pioneer.summary =
+  catalog.plants.push_back(typed_plant_kind<PioneerParams>(
+      "pioneer",
       "seed 004 eq. (1)-(3): Pioneer velocity-input model, h a ahead of the axle, payload scales "
-      "theta";
-  const std::vector<ParamField> pioneer_fields = {
-      {"theta",
-       {defaults.model.theta.begin(), defaults.model.theta.end()},
-       -100.0,
-       100.0,
-       false,
-       "theta_1..6 (s, s, s m/rad^2, 1, s/m, 1), seed 004 Table 1 (th5 sign as printed); "
-       "Pioneer 3-DX: [0.2604, 0.2509, -0.000499, 0.9965, 0.00263, 1.0768]; th1, th2 > 0"},
-      {"a_m",
-       {defaults.model.a_m},
-       0.0,
-       2.0,
-       true,
-       "offset (m) of the controlled point h ahead of the axle centre; not in seed 004, assumed"},
-      {"payload_at_s",
-       {defaults.payload_at_s},
-       0.0,
-       1e7,
-       false,
-       "time (s) from which the payload acts (seed 004 section 7.1: present the whole run)"},
-      {"payload_theta_scale",
-       {defaults.payload_theta_scale.begin(), defaults.payload_theta_scale.end()},
-       0.0,
-       100.0,
-       true,
-       "factors on theta_1..6 with the payload (mass: th1, th2, th3, th5; friction: th4, th6; "
-       "seed 004 section 7.1, App. B); all 1 = no payload; unknown to the tracker"},
-  };
-  pioneer.make = [](const PlantContext& c) -> std::unique_ptr<Plant> {
-    const ParamValues& p = c.params.as<ParamValues>();
-    PioneerParams params;
-    params.model = nominal_model(p);
-    params.payload_at_s = p.get("payload_at_s");
-    params.payload_theta_scale = six(p.list("payload_theta_scale"), "payload_theta_scale");
-    for (double k : params.payload_theta_scale) {
-      if (!(k > 0.0)) {
-        throw std::invalid_argument(
-            "seed 004 pioneer: payload_theta_scale entries must be > 0, got " + std::to_string(k));
-      }
-    }
-    return std::make_unique<PioneerPlant>(params);
-  };
-  pioneer.defaults = Params::of(ParamValues(pioneer_fields));
-  catalog.plants.push_back(std::move(pioneer));
-
-  TrackerKind fl_smc;
-  fl_smc.name = "fl_smc";
-  fl_smc.summary = "seed 004 eq. (9)-(14): feedback linearisation of h + SMC on the nominal model";
-  fl_smc.plants = {"pioneer"};
-  fl_smc.defaults = Params::of(ParamValues(smc_fields()));
-  fl_smc.make = [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
-    return std::make_unique<FlSmcTracker>(nominal_model(ctx.plant_table()), smc_gains(ctx.table()));
-  };
-  catalog.trackers.push_back(std::move(fl_smc));
-
-  const FlnnParams nn_defaults;
-  TrackerKind fl_smc_nn;
-  fl_smc_nn.name = "fl_smc_nn";
-  fl_smc_nn.summary =
-      "seed 004 eq. (21)-(37): FL + SMC + two-layer tanh FLNN with e-modification, on at nn_on_s";
-  fl_smc_nn.plants = {"pioneer"};
-  const std::vector<ParamField> nn_fields = {
-      {"nn_on_s",
-       {nn_defaults.on_s},
-       0.0,
-       1e7,
-       false,
-       "time (s) the FLNN is switched on (seed 004 section 7.1: 75 s)"},
-      {"hidden_neurons",
-       {double(nn_defaults.hidden)},
-       1.0,
-       double(kFlnnMaxHidden),
-       false,
-       "m, hidden tanh neurons (integer; seed 004 section 7.1: 5)"},
-      {"Gamma_w",
-       {nn_defaults.gamma_w},
-       0.0,
-       1e6,
-       true,
-       "Gamma_w = value * I, output-layer adaptation gain, seed 004 eq. (37); not given, 20"},
-      {"H",
-       {nn_defaults.h_gain},
-       0.0,
-       1e6,
-       true,
-       "H = value * I, input-layer adaptation gain, seed 004 eq. (37); not given, 2"},
-      {"eta",
-       {nn_defaults.eta},
-       0.0,
-       1e3,
-       false,
-       "e-modification gain, seed 004 eq. (37) (\"very small\"); not given, 0.01"},
-      {"w_init_std",
-       {nn_defaults.w_init_std},
-       0.0,
-       1e3,
-       false,
-       "std of the random initial output weights w (seed 004: \"set randomly\")"},
-      {"W_init_std",
-       {nn_defaults.W_init_std},
-       0.0,
-       1e3,
-       false,
-       "std of the random initial input weights W"},
-      {"nn_seed",
-       {double(nn_defaults.seed)},
-       0.0,
-       9007199254740992.0,
-       false,
-       "integer seed of the initial weights (core/random.hpp)"},
-  };
-  std::vector<ParamField> fl_smc_nn_fields = smc_fields();
-  fl_smc_nn_fields.insert(fl_smc_nn_fields.end(), nn_fields.begin(), nn_fields.end());
-  fl_smc_nn.defaults = Params::of(ParamValues(fl_smc_nn_fields));
-  fl_smc_nn.make = [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
-    const ParamValues& p = ctx.table();
-    FlnnParams nn;
-    const double hidden = p.get("hidden_neurons");
-    const double seed = p.get("nn_seed");
-    if (hidden != std::floor(hidden) || hidden < 1 || hidden > kFlnnMaxHidden ||
-        seed != std::floor(seed) || seed < 0) {
-      throw std::invalid_argument("seed 004 fl_smc_nn: hidden_neurons = " + std::to_string(hidden) +
-                                  " (integer in [1, " + std::to_string(kFlnnMaxHidden) +
-                                  "]), nn_seed = " + std::to_string(seed) + " (integer >= 0)");
-    }
-    nn.hidden = static_cast<int>(hidden);
-    nn.seed = static_cast<std::uint64_t>(seed);
-    nn.on_s = p.get("nn_on_s");
-    nn.gamma_w = p.get("Gamma_w");
-    nn.h_gain = p.get("H");
-    nn.eta = p.get("eta");
-    nn.w_init_std = p.get("w_init_std");
-    nn.W_init_std = p.get("W_init_std");
-    return std::make_unique<FlSmcNnTracker>(nominal_model(ctx.plant_table()),
-                                            smc_gains(ctx.table()), nn);
-  };
-  catalog.trackers.push_back(std::move(fl_smc_nn));
+      "theta",
+      [](const PioneerParams& p, const PlantContext&) {
+        nominal_model(p);  // checks theta_1, theta_2, a_m
+        for (double k : p.payload_theta_scale) {
+          if (!(k > 0.0)) {
+            throw std::invalid_argument(
+                "seed 004 pioneer: payload_theta_scale entries must be > 0, got " + std::to_string(k));
+          }
+        }
+        return std::make_unique<PioneerPlant>(p);
+      }));
+  catalog.trackers.push_back(typed_tracker_kind<SmcGains>(
+      "fl_smc", "seed 004 eq. (9)-(14): feedback linearisation of h + SMC on the nominal model",
+      {"pioneer"}, [](const SmcGains& g, const TrackerContext& ctx) {
+        return std::make_unique<FlSmcTracker>(nominal_model(ctx.plant_params.as<PioneerParams>()), g);
+      }));
+  catalog.trackers.push_back(typed_tracker_kind<FlSmcNnParams>(
+      "fl_smc_nn",
+      "seed 004 eq. (21)-(37): FL + SMC + two-layer tanh FLNN with e-modification, on at nn_on_s",
+      {"pioneer"}, [](const FlSmcNnParams& p, const TrackerContext& ctx) {
+        return std::make_unique<FlSmcNnTracker>(nominal_model(ctx.plant_params.as<PioneerParams>()),
+                                                p.smc, p.nn);
+      }));
 }
 
 }  // namespace formation

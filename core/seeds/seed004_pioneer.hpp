@@ -9,6 +9,7 @@
 
 #include "core/control/tracker.hpp"
 #include "core/model/plant.hpp"
+#include "core/params.hpp"
 
 namespace formation {
 
@@ -35,6 +36,18 @@ struct PioneerParams {
   PioneerModel model;
   double payload_at_s = 0.0;
   std::array<double, 6> payload_theta_scale = {1.5, 1.5, 1.5, 1.2, 1.5, 1.2};
+  void fields(FieldVisitor& v) {
+    v.vector("theta", model.theta, {-100.0, 100.0},
+             "theta_1..6 (s, s, s m/rad^2, 1, s/m, 1), seed 004 Table 1 (th5 sign as printed); "
+             "Pioneer 3-DX: [0.2604, 0.2509, -0.000499, 0.9965, 0.00263, 1.0768]; th1, th2 > 0");
+    v.number("a_m", model.a_m, {0.0, 2.0, true},
+             "offset (m) of the controlled point h ahead of the axle centre; not in seed 004, assumed");
+    v.number("payload_at_s", payload_at_s, {0.0, 1e7},
+             "time (s) from which the payload acts (seed 004 section 7.1: present the whole run)");
+    v.vector("payload_theta_scale", payload_theta_scale, {0.0, 100.0, true},
+             "factors on theta_1..6 with the payload (mass: th1, th2, th3, th5; friction: th4, th6; "
+             "seed 004 section 7.1, App. B); all 1 = no payload; unknown to the tracker");
+  }
 };
 
 /// Seed 004 eq. (1)-(3): state [r_x, r_y, Psi, v, w] (m, m, rad, m/s, rad/s), where h = (r_x, r_y)
@@ -77,6 +90,14 @@ struct SmcGains {
   Vec2 kappa = Vec2(2.0, 2.0);          // 1/s; seed 004 section 7.1: kappa_1 = kappa_2 = 2
   Vec2 gamma = Vec2(1.0, 1.0);          // 1/s; not legible in the seed (derivations: 1)
   Vec2 kappa_sigma = Vec2(0.02, 0.02);  // m/s^2; not given (derivations' check value)
+  void fields(FieldVisitor& v) {
+    v.vec2("kappa_per_s", kappa, {0.0, 1e3, true},
+           "kappa_1, kappa_2 (1/s): sigma' = -kappa sigma, seed 004 eq. (14); section 7.1: 2");
+    v.vec2("gamma_per_s", gamma, {0.0, 1e3, true},
+           "gamma_1, gamma_2 (1/s): sigma = e' + gamma e, seed 004 eq. (10); not legible, assumed 1");
+    v.vec2("kappa_sigma_mps2", kappa_sigma, {0.0, 1e3},
+           "kappa_sigma_1, _2 (m/s^2): switching gain, seed 004 Definition 1; not given, assumed 0.02");
+  }
 };
 
 /// e = y - y_ref, e', sigma = e' + Gamma e (seed 004 eq. (9)-(10)).
@@ -132,6 +153,17 @@ struct FlnnParams {
   double W_init_std = 0.1;   // initial W ~ N(0, std^2)
   std::uint64_t seed = 1;    // core/random.hpp seed of the initial weights
   double on_s = 75.0;        // FLNN switched on (seed 004 section 7.1: 75 s)
+  void fields(FieldVisitor& v);  // seed004_pioneer.cpp
+};
+
+/// fl_smc_nn: the SMC gains and the network's.
+struct FlSmcNnParams {
+  SmcGains smc;
+  FlnnParams nn;
+  void fields(FieldVisitor& v) {
+    smc.fields(v);
+    nn.fields(v);
+  }
 };
 
 /// Random initial weights from (seed, stream 0 for w, stream 1 for W).
