@@ -106,40 +106,4 @@ bool drives(const TrackerKind& tracker, const std::string& plant) {
   return std::find(tracker.plants.begin(), tracker.plants.end(), plant) != tracker.plants.end();
 }
 
-PlantKind table_plant_kind(std::string name, std::string summary, std::vector<ParamField> fields,
-                           std::function<std::unique_ptr<Plant>(const ParamValues&)> make) {
-  PlantKind k;
-  k.name = std::move(name);
-  k.summary = std::move(summary);
-  k.defaults = Params::of(ParamValues(fields));
-  k.make = [make = std::move(make)](const PlantContext& c) {
-    return make(c.params.as<ParamValues>());
-  };
-  return k;
-}
-
-TrackerKind table_tracker_kind(
-    std::string name, std::string summary, std::vector<std::string> plants,
-    std::vector<ParamField> fields,
-    std::function<std::unique_ptr<Tracker>(const TrackerContext&)> make) {
-  TrackerKind k;
-  k.name = std::move(name);
-  k.summary = std::move(summary);
-  k.plants = std::move(plants);
-  k.defaults = Params::of(ParamValues(fields));
-  k.make = std::move(make);
-  return k;
-}
-
-TrajectoryKind table_trajectory_kind(
-    std::string name, std::string summary, std::vector<ParamField> fields,
-    std::function<std::unique_ptr<Trajectory>(const ParamValues&)> make) {
-  TrajectoryKind k;
-  k.name = std::move(name);
-  k.summary = std::move(summary);
-  k.defaults = Params::of(ParamValues(fields));
-  k.make = [make = std::move(make)](const Params& p) { return make(p.as<ParamValues>()); };
-  return k;
-}
-
 }  // namespace formation

@@ -46,9 +46,6 @@ struct TrackerContext {
   const Params& plant_params;
   const Plant& plant;
   double dt_s;
-  // The parameter tables of the seed 001-004 kinds (until they are typed structs).
-  const ParamValues& table() const { return params.as<ParamValues>(); }
-  const ParamValues& plant_table() const { return plant_params.as<ParamValues>(); }
 };
 
 struct TrackerKind {
@@ -137,17 +134,6 @@ ConsensusLawKind typed_consensus_law_kind(std::string name, std::string summary,
   k.make = [make](const Params& p) -> std::unique_ptr<ConsensusLaw> { return make(p.as<P>()); };
   return k;
 }
-
-/// Kinds whose parameters are a table (ParamValues): the seed 001-004 kinds, until they are
-/// typed structs.
-PlantKind table_plant_kind(std::string name, std::string summary, std::vector<ParamField> fields,
-                           std::function<std::unique_ptr<Plant>(const ParamValues&)> make);
-TrackerKind table_tracker_kind(std::string name, std::string summary,
-                               std::vector<std::string> plants, std::vector<ParamField> fields,
-                               std::function<std::unique_ptr<Tracker>(const TrackerContext&)> make);
-TrajectoryKind table_trajectory_kind(
-    std::string name, std::string summary, std::vector<ParamField> fields,
-    std::function<std::unique_ptr<Trajectory>(const ParamValues&)> make);
 
 /// A set of kinds: what each seed module (core/seeds/seed00N_*.cpp) and each plugin adds.
 /// Deques: adding kinds never moves the ones already there, so a found kind stays valid.

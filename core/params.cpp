@@ -148,49 +148,4 @@ bool Params::empty() const {
   return c.count == 0;
 }
 
-ParamValues::ParamValues(const std::vector<ParamField>& fields) : fields_(fields) {
-  for (const ParamField& f : fields) items_.emplace_back(f.key, f.fallback);
-}
-
-void ParamValues::fields(FieldVisitor& v) {
-  for (std::size_t i = 0; i < fields_.size(); ++i) {
-    const ParamField& f = fields_[i];
-    const Bounds b{f.min, f.max, f.min_open, false};
-    std::vector<double>& value = items_[i].second;
-    if (value.size() == 1) {
-      v.number(f.key, value[0], b, f.help);
-    } else {
-      std::vector<double*> parts;
-      for (double& x : value) parts.push_back(&x);
-      v.numbers(f.key, parts, b, f.help);
-    }
-  }
-}
-
-void ParamValues::set(const std::string& key, std::vector<double> value) {
-  for (auto& [k, v] : items_) {
-    if (k != key) continue;
-    if (v.size() != value.size()) {
-      throw std::invalid_argument("parameter " + key + " takes " + std::to_string(v.size()) +
-                                  " values, got " + std::to_string(value.size()));
-    }
-    v = std::move(value);
-    return;
-  }
-  throw std::invalid_argument("unknown parameter " + key);
-}
-
-const std::vector<double>& ParamValues::list(const std::string& key) const {
-  for (const auto& [k, v] : items_) {
-    if (k == key) return v;
-  }
-  throw std::invalid_argument("unknown parameter " + key);
-}
-
-double ParamValues::get(const std::string& key) const {
-  const std::vector<double>& v = list(key);
-  if (v.size() != 1) throw std::invalid_argument("parameter " + key + " is a list, not a number");
-  return v[0];
-}
-
 }  // namespace formation

@@ -44,8 +44,8 @@ PlantInput torque(double tau_r, double tau_l) {
 // The claim setup: 4x link-3 mass (0.5 -> 2.0 kg, seed 001 section 4.1) carried 0.3 m ahead of C
 // from 5 s on, and the derivations' check disturbance F'_dv = [0.1 + 0.05 sin t, 0.005 cos 0.5t]
 // standing in for the arm's coupling.
-ParamValues claim_plant_values(const Catalog& c) {
-  ParamValues v = c.plants.at(0).defaults.as<ParamValues>();
+Params claim_plant_values(const Catalog& c) {
+  Params v = c.plants.at(0).defaults;
   v.set("payload_kg", {1.5});
   v.set("payload_at_s", {5.0});
   v.set("payload_offset_m", {0.3, 0.0});
@@ -75,15 +75,14 @@ struct RunResult {
 
 // One robot following the raw trajectory (it is C1 in velocity, so no consensus smoothing is
 // needed): sample -> TrackingReference -> tracker -> rk4_step. Errors at each step end.
-RunResult run_closed_loop(const std::string& tracker_name, const ParamValues& plant_values,
+RunResult run_closed_loop(const std::string& tracker_name, const Params& plant_values,
                           const Trajectory& path, const Pose2& start, double duration_s,
                           double dt_s) {
   const Catalog c = seed001_catalog();
-  const std::unique_ptr<Plant> plant = c.plants.at(0).make(PlantContext{Params::of(plant_values)});
+  const std::unique_ptr<Plant> plant = c.plants.at(0).make(PlantContext{plant_values});
   const TrackerKind& kind = tracker_kind(c, tracker_name);
-  const ParamValues tracker_values = kind.defaults.as<ParamValues>();
   const std::unique_ptr<Tracker> tracker =
-      kind.make(TrackerContext{Params::of(tracker_values), Params::of(plant_values), *plant, dt_s});
+      kind.make(TrackerContext{kind.defaults, plant_values, *plant, dt_s});
 
   PlantState x = plant->initial_state(start);
   const int steps = static_cast<int>(std::lround(duration_s / dt_s));
@@ -338,26 +337,23 @@ TEST(Seed001Catalog, KindsBuildAndTrackersIgnoreThePayload) {
   ASSERT_EQ(c.trajectories.size(), 1u);
   EXPECT_EQ(c.plants[0].name, "platform");
   EXPECT_EQ(c.trajectories[0].name, "line_arc");
-  std::set<std::string> smc_keys, pfsmc_keys;
-  for (const auto& [key, value] : tracker_kind(c, "smc").defaults.as<ParamValues>().items())
-    smc_keys.insert(key);
-  for (const auto& [key, value] : tracker_kind(c, "pfsmc").defaults.as<ParamValues>().items())
-    pfsmc_keys.insert(key);
-  EXPECT_EQ(smc_keys.count("k_vo3"), 0u);
-  EXPECT_EQ(pfsmc_keys.count("k_vo3"), 1u);
-  EXPECT_EQ(pfsmc_keys.size(), smc_keys.size() + 4);  // k_vo3, gamma_vo, k_vi3, gamma_vi
+  // The finite-time terms' keys are pfsmc's only.
+  for (const char* key : {"k_vo3", "gamma_vo", "k_vi3", "gamma_vi"}) {
+    EXPECT_THROW(tracker_kind(c, "smc").defaults.numbers(key), std::invalid_argument) << key;
+    EXPECT_FALSE(tracker_kind(c, "pfsmc").defaults.numbers(key).empty()) << key;
+  }
+  EXPECT_EQ(tracker_kind(c, "pfsmc").defaults.numbers("k_vo3"), (std::vector<double>{4, 4, 4}));
 
   // Two trackers built against plants with and without payload give the same torques.
-  ParamValues nominal = c.plants[0].defaults.as<ParamValues>();
-  ParamValues loaded = nominal;
+  const Params nominal = c.plants[0].defaults;
+  Params loaded = nominal;
   loaded.set("payload_kg", {3.0});
   loaded.set("disturbance_force_N", {0.5, 0.0, 0.0, 0.0});
-  const std::unique_ptr<Plant> plant = c.plants[0].make(PlantContext{Params::of(nominal)});
+  const std::unique_ptr<Plant> plant = c.plants[0].make(PlantContext{nominal});
   for (const TrackerKind& kind : c.trackers) {
     EXPECT_EQ(kind.plants.size(), 1u);
-    const ParamValues tv = kind.defaults.as<ParamValues>();
-    auto a = kind.make(TrackerContext{Params::of(tv), Params::of(nominal), *plant, 1e-3});
-    auto b = kind.make(TrackerContext{Params::of(tv), Params::of(loaded), *plant, 1e-3});
+    auto a = kind.make(TrackerContext{kind.defaults, nominal, *plant, 1e-3});
+    auto b = kind.make(TrackerContext{kind.defaults, loaded, *plant, 1e-3});
     EXPECT_TRUE(a->follows_reference());
     EXPECT_EQ(std::string(a->type_name()), kind.name);
     const PlantState x = state(0.01, -0.02, 0.1, 0.05, 0.0);
@@ -372,7 +368,7 @@ TEST(Seed001Catalog, KindsBuildAndTrackersIgnoreThePayload) {
     EXPECT_EQ((ua - ub).norm(), 0.0) << kind.name;
   }
   const std::unique_ptr<Trajectory> t =
-      c.trajectories[0].make(Params::of(c.trajectories[0].defaults.as<ParamValues>()));
+      c.trajectories[0].make(c.trajectories[0].defaults);
   EXPECT_NEAR(t->sample(100.0).p.norm(), 0.0, 10.0);  // fallbacks build a finite path
 }
 
@@ -384,7 +380,7 @@ TEST(Seed001Catalog, KindsBuildAndTrackersIgnoreThePayload) {
 // mass at 4x, the finite-time variant has lower RMS x, y and heading errors.
 TEST(Seed001Claim, PfsmcBeatsSmcOnLineAndRotaryWith4xPayload) {
   const Catalog c = seed001_catalog();
-  const ParamValues plant_values = claim_plant_values(c);
+  const Params plant_values = claim_plant_values(c);
   const LineArcTrajectory path(claim_path());
   const RunResult smc = run_closed_loop("smc", plant_values, path, Pose2{}, 40.0, 1e-3);
   const RunResult pfsmc = run_closed_loop("pfsmc", plant_values, path, Pose2{}, 40.0, 1e-3);
@@ -410,7 +406,7 @@ TEST(Seed001Claim, PfsmcBeatsSmcOnLineAndRotaryWith4xPayload) {
 // amplitude ~ k_vo3^2 dt, and at 5 ms PFSMC is worse than SMC.
 TEST(Seed001Claim, FiniteTimeTermsLoseAtFiveMillisecondSteps) {
   const Catalog c = seed001_catalog();
-  const ParamValues plant_values = claim_plant_values(c);
+  const Params plant_values = claim_plant_values(c);
   const LineArcTrajectory path(claim_path());
   const RunResult smc = run_closed_loop("smc", plant_values, path, Pose2{}, 40.0, 5e-3);
   const RunResult pfsmc = run_closed_loop("pfsmc", plant_values, path, Pose2{}, 40.0, 5e-3);
@@ -424,7 +420,7 @@ TEST(Seed001Claim, FiniteTimeTermsLoseAtFiveMillisecondSteps) {
 // decides, and the finite-time terms do not help the lateral channel.
 TEST(Seed001Claim, SmallInitialOffsetMixesTheResult) {
   const Catalog c = seed001_catalog();
-  const ParamValues plant_values = claim_plant_values(c);
+  const Params plant_values = claim_plant_values(c);
   const LineArcTrajectory path(claim_path());
   const Pose2 start{-0.01, 0.0, 0.02};
   const RunResult smc = run_closed_loop("smc", plant_values, path, start, 40.0, 1e-3);
@@ -441,7 +437,7 @@ TEST(Seed001Claim, SmallInitialOffsetMixesTheResult) {
 // Derivations section 4: (29) cannot remove a lateral offset (J_v J_v^+ != I); Kanayama can.
 TEST(Seed001Claim, OuterSmcKeepsLateralOffsetKanayamaRemovesIt) {
   const Catalog c = seed001_catalog();
-  const ParamValues plant_values = c.plants[0].defaults.as<ParamValues>();
+  const Params plant_values = c.plants[0].defaults;
   LineArcParams straight = claim_path();
   straight.line_m = 100.0;
   const LineArcTrajectory path(straight);

@@ -313,352 +313,134 @@ TrajectorySample LineArcTrajectory::sample(double t_s) const {
 
 namespace {
 
-Vec2 vec2_of(const ParamValues& v, const std::string& key) {
-  const std::vector<double>& l = v.list(key);
-  return Vec2(l.at(0), l.at(1));
-}
-
-Vec3 vec3_of(const ParamValues& v, const std::string& key) {
-  const std::vector<double>& l = v.list(key);
-  return Vec3(l.at(0), l.at(1), l.at(2));
-}
-
-PlatformDisturbance disturbance_of(const ParamValues& v, const std::string& key) {
-  const std::vector<double>& l = v.list(key);
-  return PlatformDisturbance{l.at(0), l.at(1), l.at(2), l.at(3)};
-}
-
 constexpr double kBig = 1e300;
+const Bounds kPositive{0.0, kBig, true};
+const Bounds kNonNegative{0.0, kBig};
 
-std::vector<ParamField> platform_fields() {
-  const PlatformParams d;
-  return {
-      {"m_p_kg", {d.m_p_kg}, 0.0, kBig, true, "platform body mass (kg), seed 001 Table 1"},
-      {"m_w_kg", {d.m_w_kg}, 0.0, kBig, false, "mass of each driving wheel (kg), seed 001 Table 1"},
-      {"d_m", {d.d_m}, 0.0, kBig, true, "distance from C to each wheel (m), seed 001 Table 1"},
-      {"r_m", {d.r_m}, 0.0, kBig, true, "wheel radius (m), seed 001 Table 1"},
-      {"I_z_kgm2",
-       {d.I_z_kgm2},
-       0.0,
-       kBig,
-       false,
-       "body inertia about the vertical through C (kg m^2); not in seed 001, derivations section 4 "
-       "assumption"},
-      {"I_w_kgm2",
-       {d.I_w_kgm2},
-       0.0,
-       kBig,
-       false,
-       "wheel spin inertia (kg m^2); assumed m_w r^2 / 2 (derivations section 4)"},
-      {"I_zw_kgm2",
-       {d.I_zw_kgm2},
-       0.0,
-       kBig,
-       false,
-       "wheel inertia about its vertical diameter (kg m^2); assumed m_w r^2 / 4 (derivations "
-       "section 4)"},
-      {"m_arm_kg",
-       {d.m_arm_kg},
-       0.0,
-       kBig,
-       false,
-       "arm mass carried rigidly at C (kg); m_2 + m_3 of seed 001 Table 1 (derivations section 4)"},
-      {"payload_kg",
-       {d.payload_kg},
-       0.0,
-       kBig,
-       false,
-       "extra mass added from payload_at_s (kg), unknown to the tracker; 1.5 = link 3 at 4x its "
-       "0.5 kg (seed 001 section 4.1)"},
-      {"payload_at_s", {d.payload_at_s}, 0.0, kBig, false, "time the payload is added (s)"},
-      {"payload_offset_m",
-       {0.0, 0.0},
-       -10.0,
-       10.0,
-       false,
-       "payload position from C in the body frame [forward, left] (m)"},
-      {"payload_I_kgm2",
-       {d.payload_I_kgm2},
-       0.0,
-       kBig,
-       false,
-       "payload inertia about its own vertical axis (kg m^2)"},
-      {"disturbance_force_N",
-       {0.0, 0.0, 0.0, 0.0},
-       -kBig,
-       kBig,
-       false,
-       "F'_dv(1) = offset + amplitude sin(rate t + phase): [offset N, amplitude N, rate rad/s, "
-       "phase rad], opposes the forward force (seed 001 eq. (32)); derivations check: [0.1, 0.05, "
-       "1, 0]"},
-      {"disturbance_torque_Nm",
-       {0.0, 0.0, 0.0, 0.0},
-       -kBig,
-       kBig,
-       false,
-       "F'_dv(2) the same for the yaw torque: [offset N m, amplitude N m, rate rad/s, phase rad]; "
-       "derivations check: [0, 0.005, 0.5, 1.5708]"},
-  };
+void disturbance_field(FieldVisitor& v, const char* key, PlatformDisturbance& d,
+                       const std::string& help) {
+  double* const parts[] = {&d.offset, &d.amplitude, &d.rate_radps, &d.phase_rad};
+  v.numbers(key, parts, Bounds::any(), help);
 }
 
-PlatformParams platform_params_of(const ParamValues& v) {
-  PlatformParams p;
-  p.m_p_kg = v.get("m_p_kg");
-  p.m_w_kg = v.get("m_w_kg");
-  p.d_m = v.get("d_m");
-  p.r_m = v.get("r_m");
-  p.I_z_kgm2 = v.get("I_z_kgm2");
-  p.I_w_kgm2 = v.get("I_w_kgm2");
-  p.I_zw_kgm2 = v.get("I_zw_kgm2");
-  p.m_arm_kg = v.get("m_arm_kg");
-  p.payload_kg = v.get("payload_kg");
-  p.payload_at_s = v.get("payload_at_s");
-  p.payload_offset_m = vec2_of(v, "payload_offset_m");
-  p.payload_I_kgm2 = v.get("payload_I_kgm2");
-  p.force_N = disturbance_of(v, "disturbance_force_N");
-  p.torque_Nm = disturbance_of(v, "disturbance_torque_Nm");
-  return p;
-}
-
-std::vector<ParamField> outer_smc_fields(bool finite_time) {
-  const PlatformOuterSmcGains g;
-  std::vector<ParamField> f = {
-      {"k_voe",
-       {0.5, 0.5, 0.5},
-       0.0,
-       kBig,
-       true,
-       "integral gain of the outer surface (25), [x, y, phi] (1/s); seed 001 section 4"},
-      {"k_vo1",
-       {2.0, 2.0, 2.0},
-       0.0,
-       kBig,
-       true,
-       "linear reaching gain of (29), [x, y, phi] (1/s); seed 001 section 4"},
-      {"k_vo2",
-       {10.0, 10.0, 5.0},
-       0.0,
-       kBig,
-       false,
-       "smoothed switching gain of (29), [x, y, phi] (m/s, m/s, rad/s); seed 001 section 4"},
-      {"eps_vo",
-       {g.eps_vo},
-       0.0,
-       kBig,
-       true,
-       "boundary layer of s/(|s| + eps) in (29); seed 001 section 4"},
-  };
+/// The inner SMC's keys, shared by the three trackers (the finite-time ones last).
+void inner_smc_fields(FieldVisitor& v, PlatformInnerSmcGains& g, PlatformVelocityLimits& lim,
+                      double& min_speed_mps, bool finite_time) {
+  v.vec2("k_vi1", g.k_vi1, kPositive,
+         "linear gain of (39), [v, omega] (N s/m, N m s/rad); seed 001 section 4");
+  v.vec2("k_vi2", g.k_vi2, kNonNegative,
+         "smoothed switching gain of (39), [v, omega] (N, N m); seed 001 section 4");
+  v.vec2("lambda_vi", g.lambda_vi, kPositive,
+         "integral gain of (36), [v, omega] (1/s); seed 001 section 4");
+  v.number("eps_vi", g.eps_vi, kPositive,
+           "boundary layer of s/(|s| + eps) in (39); seed 001 section 4");
+  v.vec2("K_mv", g.K_mv, kNonNegative,
+         "assumed-model inertia feed-forward diag (kg, kg m^2), seed 001 section 4; signed K_mv r' "
+         "(derivations section 4)");
+  v.vec2("K_cv", g.K_cv, kNonNegative,
+         "assumed-model velocity feed-forward diag (N s/m, N m s/rad); seed 001 section 4");
+  v.vec2("K_dv", g.K_dv, Bounds::any(),
+         "assumed-model constant disturbance feed-forward (N, N m); seed 001 section 4");
+  v.number("v_max_mps", lim.v_max_mps, kPositive,
+           "saturation of the virtual command v_vc (m/s); not in seed 001 (derivations section 4: "
+           "saturate)");
+  v.number("omega_max_radps", lim.omega_max_radps, kPositive,
+           "saturation of the virtual command omega_vc (rad/s); not in seed 001");
+  v.number("min_speed_mps", min_speed_mps, kPositive,
+           "below this reference speed the reference heading is held (m/s)");
+  v.number("rate_filter_s", g.rate_filter_s, kNonNegative,
+           "time constant of a first-order low-pass on the backward difference v_vc' (s); 0: plain "
+           "backward difference (derivations section 4 allows either)");
   if (finite_time) {
-    f.push_back({"k_vo3",
-                 {4.0, 4.0, 4.0},
-                 0.0,
-                 kBig,
-                 false,
-                 "finite-time gain of sig(s)^gamma in (29), [x, y, phi]; seed 001 section 4"});
-    f.push_back({"gamma_vo",
-                 {g.gamma_vo},
-                 0.0,
-                 1.0,
-                 true,
-                 "exponent of the finite-time term of (29), (0, 1]; seed 001 section 4: 0.5"});
+    v.vec2("k_vi3", g.k_vi3, kNonNegative,
+           "finite-time gain of sig(s)^gamma in (39), [v, omega]; seed 001 section 4");
+    v.number("gamma_vi", g.gamma_vi, {0.0, 1.0, true},
+             "exponent of the finite-time term of (39), (0, 1]; seed 001 section 4: 0.5");
   }
-  return f;
-}
-
-std::vector<ParamField> inner_smc_fields(bool finite_time) {
-  const PlatformInnerSmcGains g;
-  const PlatformVelocityLimits lim;
-  std::vector<ParamField> f = {
-      {"k_vi1",
-       {1.0, 1.0},
-       0.0,
-       kBig,
-       true,
-       "linear gain of (39), [v, omega] (N s/m, N m s/rad); seed 001 section 4"},
-      {"k_vi2",
-       {2.5, 2.5},
-       0.0,
-       kBig,
-       false,
-       "smoothed switching gain of (39), [v, omega] (N, N m); seed 001 section 4"},
-      {"lambda_vi",
-       {0.5, 0.5},
-       0.0,
-       kBig,
-       true,
-       "integral gain of (36), [v, omega] (1/s); seed 001 section 4"},
-      {"eps_vi",
-       {g.eps_vi},
-       0.0,
-       kBig,
-       true,
-       "boundary layer of s/(|s| + eps) in (39); seed 001 section 4"},
-      {"K_mv",
-       {8.16, 0.33},
-       0.0,
-       kBig,
-       false,
-       "assumed-model inertia feed-forward diag (kg, kg m^2), seed 001 section 4; signed K_mv r' "
-       "(derivations section 4)"},
-      {"K_cv",
-       {1.0, 0.0},
-       0.0,
-       kBig,
-       false,
-       "assumed-model velocity feed-forward diag (N s/m, N m s/rad); seed 001 section 4"},
-      {"K_dv",
-       {0.15, 0.01},
-       -kBig,
-       kBig,
-       false,
-       "assumed-model constant disturbance feed-forward (N, N m); seed 001 section 4"},
-      {"v_max_mps",
-       {lim.v_max_mps},
-       0.0,
-       kBig,
-       true,
-       "saturation of the virtual command v_vc (m/s); not in seed 001 (derivations section 4: "
-       "saturate)"},
-      {"omega_max_radps",
-       {lim.omega_max_radps},
-       0.0,
-       kBig,
-       true,
-       "saturation of the virtual command omega_vc (rad/s); not in seed 001"},
-      {"min_speed_mps",
-       {1e-3},
-       0.0,
-       kBig,
-       true,
-       "below this reference speed the reference heading is held (m/s)"},
-      {"rate_filter_s",
-       {g.rate_filter_s},
-       0.0,
-       kBig,
-       false,
-       "time constant of a first-order low-pass on the backward difference v_vc' (s); 0: plain "
-       "backward difference (derivations section 4 allows either)"},
-  };
-  if (finite_time) {
-    f.push_back({"k_vi3",
-                 {2.0, 2.0},
-                 0.0,
-                 kBig,
-                 false,
-                 "finite-time gain of sig(s)^gamma in (39), [v, omega]; seed 001 section 4"});
-    f.push_back({"gamma_vi",
-                 {g.gamma_vi},
-                 0.0,
-                 1.0,
-                 true,
-                 "exponent of the finite-time term of (39), (0, 1]; seed 001 section 4: 0.5"});
-  }
-  return f;
-}
-
-std::vector<ParamField> kanayama_fields() {
-  const KanayamaGains g;
-  return {
-      {"k_v1",
-       {g.k_v1},
-       0.0,
-       kBig,
-       true,
-       "longitudinal gain of (22) (1/s); not in seed 001 (chosen: 2)"},
-      {"k_v2",
-       {g.k_v2},
-       0.0,
-       kBig,
-       true,
-       "lateral gain of (22) (1/m^2); not in seed 001 (chosen: 25, critical damping at 0.1 m/s)"},
-      {"k_v3",
-       {g.k_v3},
-       0.0,
-       kBig,
-       true,
-       "heading gain of (22) (1/m); not in seed 001 (chosen: 10)"},
-  };
-}
-
-std::vector<ParamField> concat(std::vector<ParamField> a, const std::vector<ParamField>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
-PlatformOuterSmcGains outer_gains_of(const ParamValues& v, bool finite_time) {
-  PlatformOuterSmcGains g;
-  g.k_voe = vec3_of(v, "k_voe");
-  g.k_vo1 = vec3_of(v, "k_vo1");
-  g.k_vo2 = vec3_of(v, "k_vo2");
-  g.eps_vo = v.get("eps_vo");
-  if (finite_time) {
-    g.k_vo3 = vec3_of(v, "k_vo3");
-    g.gamma_vo = v.get("gamma_vo");
-  } else {
-    g.k_vo3 = Vec3::Zero();  // seed 001 Remark 3: the plain SMC drops the finite-time term
-  }
-  return g;
-}
-
-PlatformInnerSmcGains inner_gains_of(const ParamValues& v, bool finite_time) {
-  PlatformInnerSmcGains g;
-  g.k_vi1 = vec2_of(v, "k_vi1");
-  g.k_vi2 = vec2_of(v, "k_vi2");
-  g.lambda_vi = vec2_of(v, "lambda_vi");
-  g.eps_vi = v.get("eps_vi");
-  g.K_mv = vec2_of(v, "K_mv");
-  g.K_cv = vec2_of(v, "K_cv");
-  g.K_dv = vec2_of(v, "K_dv");
-  g.rate_filter_s = v.get("rate_filter_s");
-  if (finite_time) {
-    g.k_vi3 = vec2_of(v, "k_vi3");
-    g.gamma_vi = v.get("gamma_vi");
-  } else {
-    g.k_vi3 = Vec2::Zero();
-  }
-  return g;
-}
-
-PlatformVelocityLimits limits_of(const ParamValues& v) {
-  return PlatformVelocityLimits{v.get("v_max_mps"), v.get("omega_max_radps")};
-}
-
-KanayamaGains kanayama_gains_of(const ParamValues& v) {
-  return KanayamaGains{v.get("k_v1"), v.get("k_v2"), v.get("k_v3")};
-}
-
-std::vector<ParamField> line_arc_fields() {
-  const LineArcParams d;
-  return {
-      {"start_m", {0.0, 0.0}, -kBig, kBig, false, "start point (m)"},
-      {"heading_rad", {d.heading_rad}, -kBig, kBig, false, "direction of the first line (rad)"},
-      {"speed_mps", {d.speed_mps}, 0.0, kBig, false, "cruise speed (m/s)"},
-      {"ramp_s",
-       {d.ramp_s},
-       0.0,
-       kBig,
-       false,
-       "smooth start from rest over this time (s); 0: none"},
-      {"line_m", {d.line_m}, 0.0, kBig, false, "length of the first straight segment (m)"},
-      {"radius_m", {d.radius_m}, 0.0, kBig, true, "radius of the arc (m)"},
-      {"turn_rad",
-       {d.turn_rad},
-       -kBig,
-       kBig,
-       false,
-       "turn angle of the arc (rad, > 0 left); then straight on"},
-  };
 }
 
 }  // namespace
 
+void PlatformParams::fields(FieldVisitor& v) {
+  v.number("m_p_kg", m_p_kg, kPositive, "platform body mass (kg), seed 001 Table 1");
+  v.number("m_w_kg", m_w_kg, kNonNegative, "mass of each driving wheel (kg), seed 001 Table 1");
+  v.number("d_m", d_m, kPositive, "distance from C to each wheel (m), seed 001 Table 1");
+  v.number("r_m", r_m, kPositive, "wheel radius (m), seed 001 Table 1");
+  v.number("I_z_kgm2", I_z_kgm2, kNonNegative,
+           "body inertia about the vertical through C (kg m^2); not in seed 001, derivations "
+           "section 4 assumption");
+  v.number("I_w_kgm2", I_w_kgm2, kNonNegative,
+           "wheel spin inertia (kg m^2); assumed m_w r^2 / 2 (derivations section 4)");
+  v.number("I_zw_kgm2", I_zw_kgm2, kNonNegative,
+           "wheel inertia about its vertical diameter (kg m^2); assumed m_w r^2 / 4 (derivations "
+           "section 4)");
+  v.number("m_arm_kg", m_arm_kg, kNonNegative,
+           "arm mass carried rigidly at C (kg); m_2 + m_3 of seed 001 Table 1 (derivations section "
+           "4)");
+  v.number("payload_kg", payload_kg, kNonNegative,
+           "extra mass added from payload_at_s (kg), unknown to the tracker; 1.5 = link 3 at 4x "
+           "its 0.5 kg (seed 001 section 4.1)");
+  v.number("payload_at_s", payload_at_s, kNonNegative, "time the payload is added (s)");
+  v.vec2("payload_offset_m", payload_offset_m, {-10.0, 10.0},
+         "payload position from C in the body frame [forward, left] (m)");
+  v.number("payload_I_kgm2", payload_I_kgm2, kNonNegative,
+           "payload inertia about its own vertical axis (kg m^2)");
+  disturbance_field(v, "disturbance_force_N", force_N,
+                    "F'_dv(1) = offset + amplitude sin(rate t + phase): [offset N, amplitude N, "
+                    "rate rad/s, phase rad], opposes the forward force (seed 001 eq. (32)); "
+                    "derivations check: [0.1, 0.05, 1, 0]");
+  disturbance_field(v, "disturbance_torque_Nm", torque_Nm,
+                    "F'_dv(2) the same for the yaw torque: [offset N m, amplitude N m, rate "
+                    "rad/s, phase rad]; derivations check: [0, 0.005, 0.5, 1.5708]");
+}
+
+void PlatformSmcParams::fields(FieldVisitor& v) {
+  v.vec3("k_voe", outer.k_voe, kPositive,
+         "integral gain of the outer surface (25), [x, y, phi] (1/s); seed 001 section 4");
+  v.vec3("k_vo1", outer.k_vo1, kPositive,
+         "linear reaching gain of (29), [x, y, phi] (1/s); seed 001 section 4");
+  v.vec3("k_vo2", outer.k_vo2, kNonNegative,
+         "smoothed switching gain of (29), [x, y, phi] (m/s, m/s, rad/s); seed 001 section 4");
+  v.number("eps_vo", outer.eps_vo, kPositive,
+           "boundary layer of s/(|s| + eps) in (29); seed 001 section 4");
+  if (finite_time) {
+    v.vec3("k_vo3", outer.k_vo3, kNonNegative,
+           "finite-time gain of sig(s)^gamma in (29), [x, y, phi]; seed 001 section 4");
+    v.number("gamma_vo", outer.gamma_vo, {0.0, 1.0, true},
+             "exponent of the finite-time term of (29), (0, 1]; seed 001 section 4: 0.5");
+  }
+  inner_smc_fields(v, inner, limits, min_speed_mps, finite_time);
+}
+
+void PlatformKanayamaSmcParams::fields(FieldVisitor& v) {
+  v.number("k_v1", kanayama.k_v1, kPositive,
+           "longitudinal gain of (22) (1/s); not in seed 001 (chosen: 2)");
+  v.number("k_v2", kanayama.k_v2, kPositive,
+           "lateral gain of (22) (1/m^2); not in seed 001 (chosen: 25, critical damping at 0.1 "
+           "m/s)");
+  v.number("k_v3", kanayama.k_v3, kPositive,
+           "heading gain of (22) (1/m); not in seed 001 (chosen: 10)");
+  inner_smc_fields(v, inner, limits, min_speed_mps, true);
+}
+
+void LineArcParams::fields(FieldVisitor& v) {
+  v.vec2("start_m", start_m, Bounds::any(), "start point (m)");
+  v.number("heading_rad", heading_rad, Bounds::any(), "direction of the first line (rad)");
+  v.number("speed_mps", speed_mps, kNonNegative, "cruise speed (m/s)");
+  v.number("ramp_s", ramp_s, kNonNegative, "smooth start from rest over this time (s); 0: none");
+  v.number("line_m", line_m, kNonNegative, "length of the first straight segment (m)");
+  v.number("radius_m", radius_m, kPositive, "radius of the arc (m)");
+  v.number("turn_rad", turn_rad, Bounds::any(),
+           "turn angle of the arc (rad, > 0 left); then straight on");
+}
+
 void add_seed001_kinds(Catalog& catalog) {
-  catalog.plants.push_back(table_plant_kind(
+  catalog.plants.push_back(typed_plant_kind<PlatformParams>(
       "platform",
       "seed 001 eq. (30)-(32): mobile platform of the mobile manipulator, point C, "
       "payload and F'_dv",
-      platform_fields(), [](const ParamValues& v) -> std::unique_ptr<Plant> {
-        return std::make_unique<PlatformPlant>(platform_params_of(v));
+      [](const PlatformParams& p, const PlantContext&) {
+        return std::make_unique<PlatformPlant>(p);
       }));
 
   // Tracker factories read only the nominal r_m, d_m of the plant (B'_v^-1 of eq. (39)); the
@@ -666,16 +448,24 @@ void add_seed001_kinds(Catalog& catalog) {
   // The paper's comparison: the same dual loop with (pfsmc) and without (smc) the finite-time
   // terms.
   const auto sliding_mode_kind = [](const char* name, const char* summary, bool finite_time) {
-    return table_tracker_kind(
+    TrackerKind k = typed_tracker_kind<PlatformSmcParams>(
         name, summary, {"platform"},
-        concat(outer_smc_fields(finite_time), inner_smc_fields(finite_time)),
-        [name, finite_time](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
+        [name](const PlatformSmcParams& p, const TrackerContext& ctx) {
+          const auto& plant = ctx.plant_params.as<PlatformParams>();
+          PlatformOuterSmcGains outer = p.outer;
+          PlatformInnerSmcGains inner = p.inner;
+          if (!p.finite_time) {
+            outer.k_vo3 = Vec3::Zero();  // seed 001 Remark 3: the plain SMC drops the term
+            inner.k_vi3 = Vec2::Zero();
+          }
           return std::make_unique<PlatformDualLoopTracker>(
-              name, PlatformOuterLaw::kSlidingMode, outer_gains_of(ctx.table(), finite_time),
-              KanayamaGains{}, inner_gains_of(ctx.table(), finite_time), limits_of(ctx.table()),
-              ctx.plant_table().get("r_m"), ctx.plant_table().get("d_m"),
-              ctx.table().get("min_speed_mps"));
+              name, PlatformOuterLaw::kSlidingMode, outer, KanayamaGains{}, inner, p.limits,
+              plant.r_m, plant.d_m, p.min_speed_mps);
         });
+    PlatformSmcParams defaults;
+    defaults.finite_time = finite_time;
+    k.defaults = Params::of(defaults);
+    return k;
   };
   catalog.trackers.push_back(sliding_mode_kind(
       "pfsmc",
@@ -686,32 +476,20 @@ void add_seed001_kinds(Catalog& catalog) {
       "smc",
       "seed 001 eq. (29) + (39) without the finite-time terms (Remark 3): dual closed-loop SMC",
       false));
-  catalog.trackers.push_back(table_tracker_kind(
+  catalog.trackers.push_back(typed_tracker_kind<PlatformKanayamaSmcParams>(
       "kanayama_smc",
       "seed 001 eq. (22) Kanayama backstepping (outer) + (35)-(39) finite-time SMC (inner)",
-      {"platform"}, concat(kanayama_fields(), inner_smc_fields(true)),
-      [](const TrackerContext& ctx) -> std::unique_ptr<Tracker> {
+      {"platform"}, [](const PlatformKanayamaSmcParams& p, const TrackerContext& ctx) {
+        const auto& plant = ctx.plant_params.as<PlatformParams>();
         return std::make_unique<PlatformDualLoopTracker>(
-            "kanayama_smc", PlatformOuterLaw::kKanayama, PlatformOuterSmcGains{},
-            kanayama_gains_of(ctx.table()), inner_gains_of(ctx.table(), true),
-            limits_of(ctx.table()), ctx.plant_table().get("r_m"), ctx.plant_table().get("d_m"),
-            ctx.table().get("min_speed_mps"));
+            "kanayama_smc", PlatformOuterLaw::kKanayama, PlatformOuterSmcGains{}, p.kanayama,
+            p.inner, p.limits, plant.r_m, plant.d_m, p.min_speed_mps);
       }));
 
-  catalog.trajectories.push_back(table_trajectory_kind(
+  catalog.trajectories.push_back(typed_trajectory_kind<LineArcParams>(
       "line_arc",
       "seed 001 Fig. 5: linear then rotary command (line, arc, line) with a smooth start",
-      line_arc_fields(), [](const ParamValues& v) -> std::unique_ptr<Trajectory> {
-        LineArcParams p;
-        p.start_m = vec2_of(v, "start_m");
-        p.heading_rad = v.get("heading_rad");
-        p.speed_mps = v.get("speed_mps");
-        p.ramp_s = v.get("ramp_s");
-        p.line_m = v.get("line_m");
-        p.radius_m = v.get("radius_m");
-        p.turn_rad = v.get("turn_rad");
-        return std::make_unique<LineArcTrajectory>(p);
-      }));
+      [](const LineArcParams& p) { return std::make_unique<LineArcTrajectory>(p); }));
 }
 
 }  // namespace formation

@@ -10,6 +10,7 @@
 
 #include "core/control/tracker.hpp"
 #include "core/model/plant.hpp"
+#include "core/params.hpp"
 #include "core/trajectory.hpp"
 
 namespace formation {
@@ -44,6 +45,7 @@ struct PlatformParams {
   double payload_I_kgm2 = 0.0;           // payload about its own vertical axis
   PlatformDisturbance force_N;           // F'_dv(1), opposes the longitudinal force
   PlatformDisturbance torque_Nm;         // F'_dv(2), opposes the yaw torque
+  void fields(FieldVisitor& v);          // seed001_platform.cpp
 };
 
 /// m_v = m_p + 2 m_w + 2 I_w / r^2 (+ m_arm) and I_v = I_z + 2 I_zw + 2 d^2 (m_w + I_w / r^2)
@@ -126,6 +128,27 @@ struct PlatformInnerSmcGains {
 struct PlatformVelocityLimits {
   double v_max_mps = 1.0;
   double omega_max_radps = 3.0;
+};
+
+/// The parameters of the smc / pfsmc trackers: outer SMC (29) and inner SMC (39) gains. The
+/// finite-time terms' keys (k_vo3, gamma_vo, k_vi3, gamma_vi) exist for pfsmc only; smc runs
+/// with k_vo3 = k_vi3 = 0 (seed 001 Remark 3).
+struct PlatformSmcParams {
+  bool finite_time = true;  // which kind: not a key
+  PlatformOuterSmcGains outer;
+  PlatformInnerSmcGains inner;
+  PlatformVelocityLimits limits;
+  double min_speed_mps = 1e-3;
+  void fields(FieldVisitor& v);  // seed001_platform.cpp
+};
+
+/// The parameters of kanayama_smc: Kanayama's law (22) outside, the finite-time SMC (39) inside.
+struct PlatformKanayamaSmcParams {
+  KanayamaGains kanayama;
+  PlatformInnerSmcGains inner;
+  PlatformVelocityLimits limits;
+  double min_speed_mps = 1e-3;
+  void fields(FieldVisitor& v);  // seed001_platform.cpp
 };
 
 /// sig(z)^g = |z|^g sign(z), element-wise.
@@ -221,6 +244,7 @@ struct LineArcParams {
   double line_m = 1.0;
   double radius_m = 0.5;
   double turn_rad = 3.14159265358979323846;
+  void fields(FieldVisitor& v);  // seed001_platform.cpp
 };
 
 class LineArcTrajectory final : public Trajectory {
