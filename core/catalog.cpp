@@ -7,15 +7,25 @@
 namespace formation {
 namespace {
 
+struct Builtin {
+  int rank;
+  std::string name;
+  AddKinds add;
+};
+
+std::vector<Builtin>& builtins() {
+  static std::vector<Builtin> modules;
+  return modules;
+}
+
 Catalog& catalog() {
   static Catalog c = [] {
+    std::vector<Builtin> modules = builtins();
+    std::sort(modules.begin(), modules.end(), [](const Builtin& a, const Builtin& b) {
+      return a.rank != b.rank ? a.rank < b.rank : a.name < b.name;
+    });
     Catalog k;
-    add_seed000_robot_kinds(k);
-    add_seed000_kinds(k);
-    add_seed001_kinds(k);
-    add_seed002_kinds(k);
-    add_seed003_kinds(k);
-    add_seed004_kinds(k);
+    for (const Builtin& m : modules) m.add(k);
     return k;
   }();
   return c;
@@ -67,6 +77,11 @@ const TrajectoryKind* find_trajectory_kind(const std::string& name) {
 }
 const ConsensusLawKind* find_consensus_law_kind(const std::string& name) {
   return find_by_name(consensus_law_kinds(), name);
+}
+
+bool register_builtin_kinds(int rank, const char* name, AddKinds add) {
+  builtins().push_back({rank, name, add});
+  return true;
 }
 
 void extend_catalog(Catalog kinds, const std::string& origin) {

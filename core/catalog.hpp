@@ -159,6 +159,17 @@ const ConsensusLawKind* find_consensus_law_kind(const std::string& name);
 /// naming `origin`, if a name is taken or empty, a factory is missing, a tracker names a plant
 /// that does not exist, or a law implements no consensus order.
 void extend_catalog(Catalog kinds, const std::string& origin);
+/// Built-in kinds register themselves: a module of core/ adds its kinds in a function and ends
+/// with FORMATION_BUILTIN_KINDS(rank, function); the catalogue calls every such function once,
+/// by rank (then name), before its first use. The seeds' modules use ranks 0-50; a new module
+/// needs only its file (and its line in core/CMakeLists.txt).
+using AddKinds = void (*)(Catalog&);
+bool register_builtin_kinds(int rank, const char* name, AddKinds add);
+#define FORMATION_BUILTIN_KINDS(rank, add)                        \
+  [[maybe_unused]] static const bool formation_builtin_##add = \
+      ::formation::register_builtin_kinds(rank, #add, add)
+
+// The seeds' modules (core/seeds/), also called by their tests on a catalogue of their own.
 void add_seed000_robot_kinds(Catalog& catalog);  // point robots, unicycle, WMRs, their
                                                  // trackers, the trajectories, the linear law
 void add_seed000_kinds(Catalog& catalog);        // the ADP + DOB tracker on the slip WMR

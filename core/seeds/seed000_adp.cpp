@@ -214,4 +214,6 @@ void add_seed000_kinds(Catalog& catalog) {
       }));
 }
 
+FORMATION_BUILTIN_KINDS(10, add_seed000_kinds);
+
 }  // namespace formation

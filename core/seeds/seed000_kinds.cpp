@@ -135,4 +135,6 @@ void add_seed000_robot_kinds(Catalog& c) {
       [](const NoParams&) { return std::make_unique<LinearConsensusLaw>(); }));
 }
 
+FORMATION_BUILTIN_KINDS(0, add_seed000_robot_kinds);
+
 }  // namespace formation

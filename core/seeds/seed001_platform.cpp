@@ -492,4 +492,6 @@ void add_seed001_kinds(Catalog& catalog) {
       [](const LineArcParams& p) { return std::make_unique<LineArcTrajectory>(p); }));
 }
 
+FORMATION_BUILTIN_KINDS(20, add_seed001_kinds);
+
 }  // namespace formation

@@ -242,4 +242,6 @@ void add_seed002_kinds(Catalog& catalog) {
       {"dc_motor_wmr"}, make_lqi));
 }
 
+FORMATION_BUILTIN_KINDS(30, add_seed002_kinds);
+
 }  // namespace formation

@@ -254,4 +254,6 @@ void add_seed003_kinds(Catalog& catalog) {
       }));
 }
 
+FORMATION_BUILTIN_KINDS(40, add_seed003_kinds);
+
 }  // namespace formation

@@ -277,4 +277,6 @@ void add_seed004_kinds(Catalog& catalog) {
       }));
 }
 
+FORMATION_BUILTIN_KINDS(50, add_seed004_kinds);
+
 }  // namespace formation
