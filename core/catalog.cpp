@@ -66,6 +66,7 @@ const std::deque<PlantKind>& plant_kinds() { return catalog().plants; }
 const std::deque<TrackerKind>& tracker_kinds() { return catalog().trackers; }
 const std::deque<TrajectoryKind>& trajectory_kinds() { return catalog().trajectories; }
 const std::deque<ConsensusLawKind>& consensus_law_kinds() { return catalog().laws; }
+const std::deque<ShapeKind>& shape_kinds() { return catalog().shapes; }
 const PlantKind* find_plant_kind(const std::string& name) {
   return find_by_name(plant_kinds(), name);
 }
@@ -77,6 +78,9 @@ const TrajectoryKind* find_trajectory_kind(const std::string& name) {
 }
 const ConsensusLawKind* find_consensus_law_kind(const std::string& name) {
   return find_by_name(consensus_law_kinds(), name);
+}
+const ShapeKind* find_shape_kind(const std::string& name) {
+  return find_by_name(shape_kinds(), name);
 }
 
 bool register_builtin_kinds(int rank, const char* name, AddKinds add) {
@@ -90,6 +94,7 @@ void extend_catalog(Catalog kinds, const std::string& origin) {
   check_new_kinds(c.trackers, kinds.trackers, "tracker", origin);
   check_new_kinds(c.trajectories, kinds.trajectories, "trajectory", origin);
   check_new_kinds(c.laws, kinds.laws, "consensus law", origin);
+  check_new_kinds(c.shapes, kinds.shapes, "shape", origin);
   for (const TrackerKind& t : kinds.trackers) {
     if (t.plants.empty()) {
       throw std::invalid_argument(origin + ": tracker '" + t.name + "' drives no plant");
@@ -111,6 +116,7 @@ void extend_catalog(Catalog kinds, const std::string& origin) {
   append(c.trackers, kinds.trackers);
   append(c.trajectories, kinds.trajectories);
   append(c.laws, kinds.laws);
+  append(c.shapes, kinds.shapes);
 }
 
 ConsensusOrder required_order(const PlantKind& plant, const TrackerKind& tracker) {

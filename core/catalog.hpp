@@ -1,6 +1,6 @@
 #pragma once
-/// The catalogue of every plant, tracker, trajectory and consensus-law kind: each has a name,
-/// its parameters (declared once, core/params.hpp) and a factory. The scenario reader and
+/// The catalogue of every plant, tracker, trajectory, consensus-law and shape kind: each has a
+/// name, its parameters (declared once, core/params.hpp) and a factory. The scenario reader and
 /// writer, `formation sim`, the processes, `formation catalog` and configs/README.md all go
 /// through it. Plugins (core/plugin.hpp) add kinds of their own.
 
@@ -77,6 +77,16 @@ struct ConsensusLawKind {
   std::function<std::unique_ptr<ConsensusLaw>(const Params& params)> make;
 };
 
+/// A formation shape (formation.shape): the offsets p_iF^d of seed 000 eq. (39) for n robots.
+/// make throws std::invalid_argument (the message names what is wrong) for a robot count or
+/// parameters the shape does not allow.
+struct ShapeKind {
+  std::string name;  // formation.shape
+  std::string summary;
+  Params defaults;
+  std::function<std::vector<Vec2>(const Params& params, int robots)> make;
+};
+
 /// The consensus order a robot with this plant and tracker needs.
 ConsensusOrder required_order(const PlantKind& plant, const TrackerKind& tracker);
 bool drives(const TrackerKind& tracker, const std::string& plant);
@@ -135,6 +145,16 @@ ConsensusLawKind typed_consensus_law_kind(std::string name, std::string summary,
   return k;
 }
 
+template <class P, class Make>
+ShapeKind typed_shape_kind(std::string name, std::string summary, Make make) {
+  ShapeKind k;
+  k.name = std::move(name);
+  k.summary = std::move(summary);
+  k.defaults = Params::of(P{});
+  k.make = [make](const Params& p, int robots) { return make(p.as<P>(), robots); };
+  return k;
+}
+
 /// A set of kinds: what each seed module (core/seeds/seed00N_*.cpp) and each plugin adds.
 /// Deques: adding kinds never moves the ones already there, so a found kind stays valid.
 struct Catalog {
@@ -142,6 +162,7 @@ struct Catalog {
   std::deque<TrackerKind> trackers;
   std::deque<TrajectoryKind> trajectories;
   std::deque<ConsensusLawKind> laws;
+  std::deque<ShapeKind> shapes;
 };
 
 /// Every kind: the built-in ones in a fixed order, then those of each plugin in load order.
@@ -150,10 +171,12 @@ const std::deque<PlantKind>& plant_kinds();
 const std::deque<TrackerKind>& tracker_kinds();
 const std::deque<TrajectoryKind>& trajectory_kinds();
 const std::deque<ConsensusLawKind>& consensus_law_kinds();
+const std::deque<ShapeKind>& shape_kinds();
 const PlantKind* find_plant_kind(const std::string& name);
 const TrackerKind* find_tracker_kind(const std::string& name);
 const TrajectoryKind* find_trajectory_kind(const std::string& name);
 const ConsensusLawKind* find_consensus_law_kind(const std::string& name);
+const ShapeKind* find_shape_kind(const std::string& name);
 
 /// Adds kinds to the catalogue (a plugin's). All or nothing: throws std::invalid_argument,
 /// naming `origin`, if a name is taken or empty, a factory is missing, a tracker names a plant

@@ -472,6 +472,10 @@ int run_catalog(const std::vector<std::string>& plugins) {
     std::printf("#### trajectory `%s`\n\n%s\n\n", k.name.c_str(), k.summary.c_str());
     print_fields(k.defaults);
   }
+  for (const ShapeKind& k : shape_kinds()) {
+    std::printf("#### shape `%s`\n\n%s\n\n", k.name.c_str(), k.summary.c_str());
+    print_fields(k.defaults);
+  }
   for (const ConsensusLawKind& k : consensus_law_kinds()) {
     std::string orders;
     for (ConsensusOrder o : k.orders)

@@ -25,7 +25,6 @@ std::vector<std::string> names_of(const Kinds& kinds) {
   return names;
 }
 const std::vector<std::string> kTopologies = {"complete", "ring", "path", "star", "explicit"};
-const std::vector<std::string> kShapes = {"triangle", "square", "polygon", "line", "explicit"};
 
 /// The trackers that can drive a plant model, the first being its default.
 std::vector<std::string> trackers_for(const std::string& model) {
@@ -220,38 +219,15 @@ void read_graph(MapReader& root, Scenario& sc) {
 
 void read_formation(MapReader& root, Scenario& sc) {
   MapReader f = root.map("formation");
-  sc.shape = f.choice("shape", kShapes);
+  sc.shape = f.choice("shape", names_of(shape_kinds()));
   sc.rotate_with_leader = f.boolean("rotate_with_leader", true);
-  const long n = sc.robot_count;
-  if (sc.shape == "explicit") {
-    const YAML::Node o = f.node("offsets");
-    const std::string path = f.path_of("offsets");
-    if (!o.IsDefined()) f.fail("offsets", "required with shape: explicit (a list of [x, y] in m)");
-    if (!o.IsSequence() || static_cast<long>(o.size()) != n) {
-      fail_at(o, path, *f.source(), "expected " + std::to_string(n) + " offsets (robots.count)");
-    }
-    for (long i = 0; i < n; ++i) {
-      const YAML::Node xy = o[i];
-      const std::string ip = path + "." + std::to_string(i);
-      if (!xy.IsSequence() || xy.size() != 2) fail_at(xy, ip, *f.source(), "expected [x, y] in m");
-      sc.offsets.emplace_back(read_number(xy[0], ip + ".0", *f.source(), Range::any()),
-                              read_number(xy[1], ip + ".1", *f.source(), Range::any()));
-    }
-  } else {
-    if (sc.shape == "line") {
-      sc.formation_spacing_m = f.number("spacing_m", 1.0, Range::positive());
-    } else {
-      sc.formation_radius_m = f.number("radius_m", 1.0, Range::positive());
-    }
-    const Shape shape = parse_shape(sc.shape);
-    if (shape == Shape::kTriangle && n != 3) {
-      f.fail("shape", "triangle needs robots.count = 3, got " + std::to_string(n));
-    }
-    if (shape == Shape::kSquare && n != 4) {
-      f.fail("shape", "square needs robots.count = 4, got " + std::to_string(n));
-    }
-    sc.offsets = formation_offsets(shape, static_cast<int>(n), sc.formation_radius_m,
-                                   sc.formation_spacing_m);
+  const ShapeKind& kind = *find_shape_kind(sc.shape);
+  sc.shape_params = kind.defaults;
+  read_params(f, sc.shape_params);
+  try {
+    sc.offsets = kind.make(sc.shape_params, static_cast<int>(sc.robot_count));
+  } catch (const std::invalid_argument& e) {
+    f.fail(f.has("offsets") ? "offsets" : "shape", e.what());
   }
   f.finish();
 }

@@ -129,9 +129,8 @@ struct Scenario {
   std::vector<long> pinned;      // agents that hear the leader (all by default)
   bool pinned_all = true;
 
-  std::string shape;  // triangle | square | polygon | line | explicit
-  double formation_radius_m = 1.0;
-  double formation_spacing_m = 1.0;
+  std::string shape;    // a ShapeKind: triangle | square | polygon | line | explicit | ...
+  Params shape_params;  // that kind's (radius_m, spacing_m, offsets)
   bool rotate_with_leader = true;
   std::vector<Vec2> offsets;  // resolved
 

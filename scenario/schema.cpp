@@ -182,6 +182,15 @@ json tracker() {
   return one_of(kinds, "a tracker that drives the plant: a name, or {type: name, <its keys>}");
 }
 
+json formation() {
+  std::vector<json> kinds;
+  for (const ShapeKind& k : shape_kinds()) {
+    json common = {{"rotate_with_leader", boolean("offsets turn with the leader's heading")}};
+    kinds.push_back(kind_branch("shape", k.name, k.summary, k.defaults, common));
+  }
+  return one_of(kinds, "the formation's shape, seed 000 eq. (39)");
+}
+
 json leader() {
   std::vector<json> kinds;
   for (const TrajectoryKind& k : trajectory_kinds()) {
@@ -318,13 +327,7 @@ std::string scenario_schema() {
                 {"pinned", one_of({{{"const", "all"}}, list_of(integer(0, 1e9), "", 1)},
                                   "robots that hear the leader")}},
                {"topology"})},
-       {"formation",
-        object({{"shape", choice({"triangle", "square", "polygon", "line", "explicit"}, "")},
-                {"rotate_with_leader", boolean("offsets turn with the leader's heading")},
-                {"offsets", list_of(point(), "shape explicit: one offset per robot")},
-                {"radius_m", number(Bounds::positive())},
-                {"spacing_m", number(Bounds::positive())}},
-               {"shape"})},
+       {"formation", formation()},
        {"leader", leader()},
        {"consensus", consensus()},
        {"network", network()},

@@ -144,7 +144,7 @@ TEST(ScenarioParse, MinimalScenarioFillsDefaults) {
   EXPECT_TRUE(sc.pinned.empty());
 
   EXPECT_EQ(sc.shape, "line");
-  EXPECT_DOUBLE_EQ(sc.formation_spacing_m, 1.0);
+  EXPECT_EQ(sc.shape_params.numbers("spacing_m"), std::vector<double>{1.0});
   EXPECT_TRUE(sc.rotate_with_leader);
   ASSERT_EQ(sc.offsets.size(), 2u);
   EXPECT_NEAR((sc.offsets[0] - sc.offsets[1]).norm(), 1.0, 1e-12);

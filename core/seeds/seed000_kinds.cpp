@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "core/catalog.hpp"
+#include "core/formation.hpp"
 #include "core/model/plants.hpp"
 
 namespace formation {
@@ -28,6 +29,43 @@ const PlantType& plant_as(const Plant& plant, const char* tracker) {
     throw std::invalid_argument(std::string(tracker) + " cannot drive plant " + plant.model_name());
   }
   return *p;
+}
+
+/// triangle, square, polygon: every robot at radius_m from the centre.
+struct RingShapeParams {
+  double radius_m = 1.0;
+  void fields(FieldVisitor& v) {
+    v.number("radius_m", radius_m, Bounds::positive(),
+             "distance l_i of every robot from the formation centre (m), eq. (39)");
+  }
+};
+
+struct LineShapeParams {
+  double spacing_m = 1.0;
+  void fields(FieldVisitor& v) {
+    v.number("spacing_m", spacing_m, Bounds::positive(), "distance between neighbours (m)");
+  }
+};
+
+struct ExplicitShapeParams {
+  std::vector<Vec2> offsets;
+  void fields(FieldVisitor& v) {
+    v.points("offsets", offsets, 1,
+             "one offset p_iF^d [x, y] per robot (m), formation frame (x along the leader's "
+             "heading)");
+  }
+};
+
+/// A ring shape that needs exactly `count` robots (0: any number).
+ShapeKind ring_shape(const char* name, const char* summary, Shape shape, int count) {
+  return typed_shape_kind<RingShapeParams>(
+      name, summary, [name, shape, count](const RingShapeParams& p, int n) {
+        if (count > 0 && n != count) {
+          throw std::invalid_argument(std::string(name) + " needs robots.count = " +
+                                      std::to_string(count) + ", got " + std::to_string(n));
+        }
+        return formation_offsets(shape, n, p.radius_m, 0.0);
+      });
 }
 
 }  // namespace
@@ -127,6 +165,27 @@ void add_seed000_robot_kinds(Catalog& c) {
       "waypoints", "constant speed along straight segments through the waypoints",
       [](const WaypointsParams& p) {
         return std::make_unique<PolylineTrajectory>(p.points_m, p.speed_mps, p.closed);
+      }));
+
+  c.shapes.push_back(ring_shape("triangle", "seed 000 eq. (39): 3 robots at phi_i = 2 pi (i-1)/3",
+                                Shape::kTriangle, 3));
+  c.shapes.push_back(
+      ring_shape("square", "seed 000 eq. (39): 4 robots at phi_i = pi/2 (i-1)", Shape::kSquare, 4));
+  c.shapes.push_back(ring_shape("polygon", "seed 000 eq. (39): n robots at phi_i = 2 pi (i-1)/n",
+                                Shape::kPolygon, 0));
+  c.shapes.push_back(typed_shape_kind<LineShapeParams>(
+      "line", "n robots abreast along the formation y axis, centred on the leader",
+      [](const LineShapeParams& p, int n) {
+        return formation_offsets(Shape::kLine, n, 0.0, p.spacing_m);
+      }));
+  c.shapes.push_back(typed_shape_kind<ExplicitShapeParams>(
+      "explicit", "the offsets as given, one per robot", [](const ExplicitShapeParams& p, int n) {
+        if (static_cast<int>(p.offsets.size()) != n) {
+          throw std::invalid_argument("expected " + std::to_string(n) +
+                                      " offsets (robots.count), got " +
+                                      std::to_string(p.offsets.size()));
+        }
+        return p.offsets;
       }));
 
   c.laws.push_back(typed_consensus_law_kind<NoParams>(
