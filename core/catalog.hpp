@@ -182,6 +182,7 @@ const ShapeKind* find_shape_kind(const std::string& name);
 /// naming `origin`, if a name is taken or empty, a factory is missing, a tracker names a plant
 /// that does not exist, or a law implements no consensus order.
 void extend_catalog(Catalog kinds, const std::string& origin);
+
 /// Built-in kinds register themselves: a module of core/ adds its kinds in a function and ends
 /// with FORMATION_BUILTIN_KINDS(rank, function); the catalogue calls every such function once,
 /// by rank (then name), before its first use. The seeds' modules use ranks 0-50; a new module

@@ -1,6 +1,6 @@
 #pragma once
-/// The plugin API: a shared library that adds plants, trackers, trajectories and consensus
-/// laws to the catalogue. A scenario names it (`plugins: [path/to/libmine.so]`), and `formation
+/// The plugin API: a shared library that adds plants, trackers, trajectories, consensus laws
+/// and formation shapes to the catalogue. A scenario names it (`plugins: [path/to/libmine.so]`), and `formation
 /// sim`, every process of `formation run`, sweeps and `formation compare` load it before they
 /// read anything else, so its kinds are used exactly like the built-in ones.
 ///

@@ -21,6 +21,18 @@ namespace formation::cli {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+/// In a forked child, before exec: every descriptor above stderr closes at exec, so the
+/// launcher's DDS sockets (the discovery server's ports) and shared-memory files do not live on
+/// in the processes it starts.
+void close_inherited_descriptors() {
+  if (close_range(3, ~0U, CLOSE_RANGE_CLOEXEC) == 0) return;
+  for (int fd = 3; fd < 65536; ++fd) fcntl(fd, F_SETFD, FD_CLOEXEC);  // kernels before 5.11
+}
+
+}  // namespace
+
 std::string describe_exit(int status) {
   if (WIFSIGNALED(status)) {
     const int sig = WTERMSIG(status);
@@ -126,6 +138,7 @@ bool Supervisor::spawn(Child& c) {
     }
     const int devnull = open("/dev/null", O_RDONLY);
     if (devnull >= 0) dup2(devnull, STDIN_FILENO);
+    close_inherited_descriptors();
     std::vector<char*> argv;
     for (const auto& a : c.args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
@@ -220,6 +233,7 @@ int Supervisor::clean_shared_memory(bool segments, double min_age_s) {
         dup2(fd, STDOUT_FILENO);
         dup2(fd, STDERR_FILENO);
       }
+      close_inherited_descriptors();
       execl("/usr/bin/fastdds", "fastdds", "shm", "clean", static_cast<char*>(nullptr));
       _exit(127);
     }

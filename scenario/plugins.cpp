@@ -3,6 +3,7 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <mutex>
 #include <stdexcept>
 
 #include "core/plugin.hpp"
@@ -25,6 +26,8 @@ std::string dl_error() {
 const std::vector<std::string>& loaded_plugins() { return loaded(); }
 
 void load_plugin(const std::string& path) {
+  static std::mutex mutex;  // sweep workers read scenarios in parallel
+  std::lock_guard<std::mutex> lock(mutex);
   if (std::find(loaded().begin(), loaded().end(), path) != loaded().end()) return;
   // Never closed: the kinds' factories and vtables live in the library.
   void* library = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);

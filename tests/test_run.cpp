@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -86,6 +87,17 @@ std::vector<pid_t> processes_with(const std::vector<std::string>& needles) {
     if (all) pids.push_back(static_cast<pid_t>(std::stoi(name)));
   }
   return pids;
+}
+
+/// The sockets a process holds ("socket:[inode]"), from /proc/PID/fd.
+std::set<std::string> sockets_of(pid_t pid) {
+  std::set<std::string> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
+    const std::string target = fs::read_symlink(e.path(), ec).string();
+    if (!ec && target.rfind("socket:", 0) == 0) out.insert(target);
+  }
+  return out;
 }
 
 void expect_same_as_sim(const std::string& config, int domain, const std::string& transport,
@@ -567,6 +579,48 @@ TEST(FormationRun, KilledAgentIsReportedAndNothingIsLeftBehind) {
     const int port = std::atoi(n.c_str() + pos + 13);
     EXPECT_FALSE(port >= base && port < base + 250) << "stale " << n;
   }
+  fs::remove_all(dir);
+}
+
+// The processes the launcher starts inherit none of its descriptors: over UDP with the
+// discovery server (which lives in the launcher), no child holds one of the launcher's sockets.
+// (They did: every child kept the server's ports open, so the ports outlived the launcher.)
+TEST(FormationRun, ProcessesDoNotInheritTheLaunchersSockets) {
+  const std::string dir = temp_dir();
+  const std::string domain = "204";
+  const std::string cmd = kBin + "/formation run " + kSrc +
+                          "/configs/default.yaml --mode realtime --transport udp --discovery "
+                          "server --quiet --domain " +
+                          domain + " --set time.duration_s=6 --out " + dir + "/r > " + dir +
+                          "/out.txt 2>&1";
+  const pid_t shell = start_shell(cmd);
+  ASSERT_GE(shell, 0);
+  // Bounded wait until the run records (every process is up and matched).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::error_code ec;
+    if (fs::exists(dir + "/r/metrics.csv") && fs::file_size(dir + "/r/metrics.csv", ec) > 1024)
+      break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  // The launcher: `formation run` itself, not the shell around it (unless the shell exec'ed it).
+  std::vector<pid_t> launcher = processes_with({"formation run", "--domain " + domain});
+  if (launcher.size() > 1) std::erase(launcher, shell);
+  const std::vector<pid_t> children = processes_with({kBin + "/formation-", "--domain " + domain});
+  ASSERT_EQ(launcher.size(), 1u);
+  EXPECT_EQ(children.size(), 10u);
+  const std::set<std::string> own = sockets_of(launcher[0]);
+  EXPECT_GE(own.size(), 2u);  // the server's metatraffic and user ports, at least
+  for (pid_t child : children) {
+    const std::set<std::string> theirs = sockets_of(child);
+    EXPECT_FALSE(theirs.empty()) << "pid " << child;
+    for (const std::string& s : theirs) {
+      EXPECT_EQ(own.count(s), 0u) << "pid " << child << " holds the launcher's " << s;
+    }
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(shell, &status, 0), shell);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read_file(dir + "/out.txt");
   fs::remove_all(dir);
 }
 
