@@ -189,7 +189,7 @@ void extend_catalog(Catalog kinds, const std::string& origin);
 /// needs only its file (and its line in core/CMakeLists.txt).
 using AddKinds = void (*)(Catalog&);
 bool register_builtin_kinds(int rank, const char* name, AddKinds add);
-#define FORMATION_BUILTIN_KINDS(rank, add)                        \
+#define FORMATION_BUILTIN_KINDS(rank, add)                     \
   [[maybe_unused]] static const bool formation_builtin_##add = \
       ::formation::register_builtin_kinds(rank, #add, add)
 

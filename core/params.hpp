@@ -62,8 +62,8 @@ class FieldVisitor {
   virtual void number(const std::string& key, double& value, const Bounds& bounds,
                       const std::string& help) = 0;
   /// A fixed-length list of numbers, written [a, b, ...]; `parts` point at the entries.
-  virtual void numbers(const std::string& key, std::span<double* const> parts,
-                       const Bounds& bounds, const std::string& help) = 0;
+  virtual void numbers(const std::string& key, std::span<double* const> parts, const Bounds& bounds,
+                       const std::string& help) = 0;
   /// A whole number (a YAML value with a fractional part is an error).
   virtual void integer(const std::string& key, long& value, const Bounds& bounds,
                        const std::string& help) = 0;

@@ -1,8 +1,8 @@
 #pragma once
 /// The plugin API: a shared library that adds plants, trackers, trajectories, consensus laws
-/// and formation shapes to the catalogue. A scenario names it (`plugins: [path/to/libmine.so]`), and `formation
-/// sim`, every process of `formation run`, sweeps and `formation compare` load it before they
-/// read anything else, so its kinds are used exactly like the built-in ones.
+/// and formation shapes to the catalogue. A scenario names it (`plugins: [path/to/libmine.so]`),
+/// and `formation sim`, every process of `formation run`, sweeps and `formation compare` load it
+/// before they read anything else, so its kinds are used exactly like the built-in ones.
 ///
 /// A plugin is one or more C++ files compiled against this header and linked to
 /// formation::core (CMake: `find_package(formation)`, examples/plugin/):

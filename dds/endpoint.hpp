@@ -112,7 +112,8 @@ class Writer {
   /// step must not silently lose a publication.
   bool write(Msg& m) {
     if (lose_ && lose_(m)) return true;
-    eprosima::fastrtps::types::ReturnCode_t last = eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+    eprosima::fastrtps::types::ReturnCode_t last =
+        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
     for (int attempt = 0; attempt < 400; ++attempt) {
       last = writer_->write(&m, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
       if (last == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {

@@ -172,26 +172,24 @@ int main(int argc, char** argv) {
   compare_cmd->add_flag("--no-plot", compare_no_plot, "Do not write plots/compare.png");
   compare_cmd->add_flag("--quiet", compare.quiet, "No progress lines");
 
-  std::vector<std::string> catalog_plugins;
+  // catalog and schema: --plugin loads a plugin first, so that its kinds are listed too.
+  std::vector<std::string> plugins;
+  const auto add_plugin_option = [&plugins](CLI::App* cmd) {
+    cmd->add_option("--plugin", plugins,
+                    "Also load this plugin (a shared library, core/plugin.hpp) and include its "
+                    "kinds (repeatable)")
+        ->check(CLI::ExistingFile);
+  };
   auto* catalog_cmd = app.add_subcommand(
       "catalog",
-      "Print every plant, tracker, trajectory and consensus-law kind with its parameters "
+      "Print every plant, tracker, trajectory, consensus-law and shape kind with its parameters "
       "(markdown): the built-in ones, then those of --plugin");
-  catalog_cmd
-      ->add_option("--plugin", catalog_plugins,
-                   "Also load this plugin (a shared library, core/plugin.hpp) and list "
-                   "its kinds (repeatable)")
-      ->check(CLI::ExistingFile);
-
-  std::vector<std::string> schema_plugins;
+  add_plugin_option(catalog_cmd);
   auto* schema_cmd = app.add_subcommand(
       "schema",
       "Print the JSON Schema (draft 2020-12) of a scenario file, every kind's keys included, "
       "for editors to complete and check scenarios");
-  schema_cmd
-      ->add_option("--plugin", schema_plugins,
-                   "Also load this plugin and include its kinds (repeatable)")
-      ->check(CLI::ExistingFile);
+  add_plugin_option(schema_cmd);
 
   std::string validate_file;
   std::vector<std::string> validate_set;
@@ -241,8 +239,8 @@ int main(int argc, char** argv) {
       return cli::kExitFailure;
     }
   }
-  if (*catalog_cmd) return cli::run_catalog(catalog_plugins);
-  if (*schema_cmd) return cli::run_schema(schema_plugins);
+  if (*catalog_cmd) return cli::run_catalog(plugins);
+  if (*schema_cmd) return cli::run_schema(plugins);
   if (*compare_cmd) {
     compare.plot = !compare_no_plot;
     compare.command_line = command_line;

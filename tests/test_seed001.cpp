@@ -367,8 +367,7 @@ TEST(Seed001Catalog, KindsBuildAndTrackersIgnoreThePayload) {
     EXPECT_GT(ua.norm(), 1e-3);
     EXPECT_EQ((ua - ub).norm(), 0.0) << kind.name;
   }
-  const std::unique_ptr<Trajectory> t =
-      c.trajectories[0].make(c.trajectories[0].defaults);
+  const std::unique_ptr<Trajectory> t = c.trajectories[0].make(c.trajectories[0].defaults);
   EXPECT_NEAR(t->sample(100.0).p.norm(), 0.0, 10.0);  // fallbacks build a finite path
 }
 

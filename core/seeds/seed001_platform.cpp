@@ -449,8 +449,7 @@ void add_seed001_kinds(Catalog& catalog) {
   // terms.
   const auto sliding_mode_kind = [](const char* name, const char* summary, bool finite_time) {
     TrackerKind k = typed_tracker_kind<PlatformSmcParams>(
-        name, summary, {"platform"},
-        [name](const PlatformSmcParams& p, const TrackerContext& ctx) {
+        name, summary, {"platform"}, [name](const PlatformSmcParams& p, const TrackerContext& ctx) {
           const auto& plant = ctx.plant_params.as<PlatformParams>();
           PlatformOuterSmcGains outer = p.outer;
           PlatformInnerSmcGains inner = p.inner;
@@ -458,9 +457,9 @@ void add_seed001_kinds(Catalog& catalog) {
             outer.k_vo3 = Vec3::Zero();  // seed 001 Remark 3: the plain SMC drops the term
             inner.k_vi3 = Vec2::Zero();
           }
-          return std::make_unique<PlatformDualLoopTracker>(
-              name, PlatformOuterLaw::kSlidingMode, outer, KanayamaGains{}, inner, p.limits,
-              plant.r_m, plant.d_m, p.min_speed_mps);
+          return std::make_unique<PlatformDualLoopTracker>(name, PlatformOuterLaw::kSlidingMode,
+                                                           outer, KanayamaGains{}, inner, p.limits,
+                                                           plant.r_m, plant.d_m, p.min_speed_mps);
         });
     PlatformSmcParams defaults;
     defaults.finite_time = finite_time;

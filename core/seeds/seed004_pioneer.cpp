@@ -210,7 +210,8 @@ PlantInput FlSmcNnTracker::compute(const TrackerInput& in) {
 }
 
 void FlnnParams::fields(FieldVisitor& v) {
-  v.number("nn_on_s", on_s, {0.0, 1e7}, "time (s) the FLNN is switched on (seed 004 section 7.1: 75 s)");
+  v.number("nn_on_s", on_s, {0.0, 1e7},
+           "time (s) the FLNN is switched on (seed 004 section 7.1: 75 s)");
   long m = hidden;  // int and uint64 members, visited as long
   v.integer("hidden_neurons", m, {1.0, double(kFlnnMaxHidden)},
             "m, hidden tanh neurons (integer; seed 004 section 7.1: 5)");
@@ -258,7 +259,8 @@ void add_seed004_kinds(Catalog& catalog) {
         for (double k : p.payload_theta_scale) {
           if (!(k > 0.0)) {
             throw std::invalid_argument(
-                "seed 004 pioneer: payload_theta_scale entries must be > 0, got " + std::to_string(k));
+                "seed 004 pioneer: payload_theta_scale entries must be > 0, got " +
+                std::to_string(k));
           }
         }
         return std::make_unique<PioneerPlant>(p);
@@ -266,7 +268,8 @@ void add_seed004_kinds(Catalog& catalog) {
   catalog.trackers.push_back(typed_tracker_kind<SmcGains>(
       "fl_smc", "seed 004 eq. (9)-(14): feedback linearisation of h + SMC on the nominal model",
       {"pioneer"}, [](const SmcGains& g, const TrackerContext& ctx) {
-        return std::make_unique<FlSmcTracker>(nominal_model(ctx.plant_params.as<PioneerParams>()), g);
+        return std::make_unique<FlSmcTracker>(nominal_model(ctx.plant_params.as<PioneerParams>()),
+                                              g);
       }));
   catalog.trackers.push_back(typed_tracker_kind<FlSmcNnParams>(
       "fl_smc_nn",

@@ -40,13 +40,15 @@ struct PioneerParams {
     v.vector("theta", model.theta, {-100.0, 100.0},
              "theta_1..6 (s, s, s m/rad^2, 1, s/m, 1), seed 004 Table 1 (th5 sign as printed); "
              "Pioneer 3-DX: [0.2604, 0.2509, -0.000499, 0.9965, 0.00263, 1.0768]; th1, th2 > 0");
-    v.number("a_m", model.a_m, {0.0, 2.0, true},
-             "offset (m) of the controlled point h ahead of the axle centre; not in seed 004, assumed");
+    v.number(
+        "a_m", model.a_m, {0.0, 2.0, true},
+        "offset (m) of the controlled point h ahead of the axle centre; not in seed 004, assumed");
     v.number("payload_at_s", payload_at_s, {0.0, 1e7},
              "time (s) from which the payload acts (seed 004 section 7.1: present the whole run)");
-    v.vector("payload_theta_scale", payload_theta_scale, {0.0, 100.0, true},
-             "factors on theta_1..6 with the payload (mass: th1, th2, th3, th5; friction: th4, th6; "
-             "seed 004 section 7.1, App. B); all 1 = no payload; unknown to the tracker");
+    v.vector(
+        "payload_theta_scale", payload_theta_scale, {0.0, 100.0, true},
+        "factors on theta_1..6 with the payload (mass: th1, th2, th3, th5; friction: th4, th6; "
+        "seed 004 section 7.1, App. B); all 1 = no payload; unknown to the tracker");
   }
 };
 
@@ -93,10 +95,12 @@ struct SmcGains {
   void fields(FieldVisitor& v) {
     v.vec2("kappa_per_s", kappa, {0.0, 1e3, true},
            "kappa_1, kappa_2 (1/s): sigma' = -kappa sigma, seed 004 eq. (14); section 7.1: 2");
-    v.vec2("gamma_per_s", gamma, {0.0, 1e3, true},
-           "gamma_1, gamma_2 (1/s): sigma = e' + gamma e, seed 004 eq. (10); not legible, assumed 1");
+    v.vec2(
+        "gamma_per_s", gamma, {0.0, 1e3, true},
+        "gamma_1, gamma_2 (1/s): sigma = e' + gamma e, seed 004 eq. (10); not legible, assumed 1");
     v.vec2("kappa_sigma_mps2", kappa_sigma, {0.0, 1e3},
-           "kappa_sigma_1, _2 (m/s^2): switching gain, seed 004 Definition 1; not given, assumed 0.02");
+           "kappa_sigma_1, _2 (m/s^2): switching gain, seed 004 Definition 1; not given, assumed "
+           "0.02");
   }
 };
 
