@@ -171,6 +171,12 @@ msg::Command AgentIo::command_msg(long k, double t, const msg::PlantState& pm,
   return cm;
 }
 
+std::unique_ptr<io::ControllerStateWriter> AgentIo::controller_state_writer() const {
+  if (sc.controller_state_every <= 0 || node.options().run_dir.empty()) return nullptr;
+  return std::make_unique<io::ControllerStateWriter>(
+      io::agent_controller_state_file(node.options().run_dir, id));
+}
+
 nlohmann::json AgentIo::stats(const process::Counters& counters,
                               const nlohmann::json& link_rows) const {
   nlohmann::json links = nlohmann::json::array();

@@ -16,6 +16,7 @@
 #include "dds/endpoint.hpp"
 #include "dds/mailbox.hpp"
 #include "formationPubSubTypes.h"
+#include "io/controller_state.hpp"
 #include "process/counters.hpp"
 #include "process/node.hpp"
 
@@ -64,6 +65,9 @@ class AgentIo {
   int leader_writers() const;
   /// The readers command_writer waits for: the plant, and in realtime the monitor.
   int command_readers() const;
+  /// controller_state rows of this agent (output.controller_state_every > 0 and a run
+  /// directory), else null.
+  std::unique_ptr<io::ControllerStateWriter> controller_state_writer() const;
   /// The stats file's common fields.
   nlohmann::json stats(const process::Counters& counters, const nlohmann::json& link_rows) const;
 

@@ -37,7 +37,8 @@ class LockstepAgent {
         shares_(io.neighbours.size()),
         record_plants_(!scenario::agents_see_truth(sc_)),
         records_(lockstep::kResendBatches),
-        channel_(io.node, owners(io)) {}
+        channel_(io.node, owners(io)),
+        controller_state_(io.controller_state_writer()) {}
 
   int run() {
     const long steps = sc_.steps();
@@ -103,6 +104,8 @@ class LockstepAgent {
     }
     const CommandSample c = runtime_.compute(k, shares_);
     if (c.halted) ++counters_.halted_steps;
+    if (controller_state_ && io::controller_state_due(k, sc_.steps(), sc_.controller_state_every))
+      controller_state_->write(k, t, io_.id, runtime_.agent());
     msg::Command cm = io_.command_msg(k, t, pm, output, shared, c.command, c.input, c.halted);
     io_.command_writer->write(cm);
     commands_.add(cm);
@@ -266,6 +269,7 @@ class LockstepAgent {
   bool waiting_for_neighbours_ = false;  // step part 2: this agent's state of waiting_step_ is out
   process::ResendChannel channel_;
   process::WaitTicker ticker_;
+  std::unique_ptr<io::ControllerStateWriter> controller_state_;  // null: not logged
 };
 
 }  // namespace

@@ -29,7 +29,10 @@ class RealtimeAgent {
         policy_(parse_stale_neighbour_policy(sc_.stale_neighbour)),
         events_(scenario::make_link_events(sc_)),
         held_(io.neighbours.size()),
-        have_held_(io.neighbours.size(), false) {}
+        have_held_(io.neighbours.size(), false),
+        controller_state_(io.controller_state_writer()) {
+    if (node_.options().restore_state) restore_state();
+  }
 
   int run() {
     process::RateLoop start(node_.start_time_s(), sc_.dt_s, 0.0);
@@ -131,6 +134,12 @@ class RealtimeAgent {
       }
     }
     previous_k_ = k;  // a halted step holds the reference, as in `formation sim`
+    // The first tick at or after each multiple of controller_state_every (ticks can jump),
+    // flushed: the file is also the checkpoint a restarted agent restores.
+    if (controller_state_ && k >= next_state_log_ && k < sc_.steps()) {
+      controller_state_->write(k, t, io_.id, *agent_, true);
+      next_state_log_ = (k / sc_.controller_state_every + 1) * sc_.controller_state_every;
+    }
     if (halt) ++halts_;
     const msg::Command cm = io_.command_msg(k, t, pm, output, shared_, command, input, halt);
     msg::Command out = cm;
@@ -140,6 +149,21 @@ class RealtimeAgent {
       spdlog::warn("step {}: command {:.2f} ms after its state (period {:.1f} ms)", k,
                    1e3 * (cm.send_time_s() - pm.sample_time_s()), 1e3 * sc_.dt_s);
     }
+  }
+
+  /// A restarted agent (--restore-state): the last complete state its predecessor logged.
+  void restore_state() {
+    const auto file = io::agent_controller_state_file(node_.options().run_dir, io_.id);
+    const auto logged = io::last_logged_state(file, agent_->state_names());
+    if (!logged) {
+      spdlog::warn("no controller state logged in {}: starting from the initial state",
+                   file.string());
+      return;
+    }
+    agent_->set_state_values(logged->values);
+    next_state_log_ = logged->step + 1;
+    spdlog::info("restored the controller state of step {} ({} numbers) from {}", logged->step,
+                 logged->values.size(), file.string());
   }
 
   void apply_faults(long k) {
@@ -225,6 +249,8 @@ class RealtimeAgent {
   long deadline_misses_ = 0;
   long halts_ = 0;
   long stale_neighbour_steps_ = 0;
+  std::unique_ptr<io::ControllerStateWriter> controller_state_;  // null: not logged
+  long next_state_log_ = 0;
 };
 
 }  // namespace

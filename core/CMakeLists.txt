@@ -9,6 +9,7 @@ add_library(formation_core SHARED
   model/rk4.cpp
   model/plants.cpp
   control/consensus.cpp
+  control/state.cpp
   control/tracker.cpp
   control/agent.cpp
   control/realtime_policy.cpp

@@ -19,7 +19,7 @@
 
 #include "core/catalog.hpp"
 
-#define FORMATION_PLUGIN_API_VERSION 1
+#define FORMATION_PLUGIN_API_VERSION 2
 
 namespace formation {
 

@@ -19,6 +19,7 @@
 #include "core/catalog.hpp"
 #include "core/graph.hpp"
 #include "core/sim/simulator.hpp"
+#include "io/controller_state.hpp"
 #include "io/run_dir.hpp"
 #include "scenario/build.hpp"
 #include "scenario/plugins.hpp"
@@ -181,9 +182,15 @@ Summary simulate_to_dir(const Scenario& sc, const fs::path& dir, const std::stri
   const long steps = sc.steps();
   const double duration = sc.duration_s;
   io::RunRecorder recorder(dir, sc, info);
+  std::optional<io::ControllerStateWriter> controller_state;
+  if (sc.controller_state_every > 0) controller_state.emplace(dir / "controller_state.csv");
   while (!sim.done()) {
     const StepRecord& rec = sim.step();
     recorder.record(rec, rec.k % sc.output_every == 0, true);
+    if (controller_state && io::controller_state_due(rec.k, steps, sc.controller_state_every)) {
+      for (int i = 0; i < sim.robot_count(); ++i)
+        controller_state->write(rec.k, rec.t_s, i, sim.agent_runtime(i).agent());
+    }
     if (!quiet && (rec.k & 255) == 0 && std::chrono::steady_clock::now() >= next_progress) {
       next_progress += std::chrono::seconds(1);
       std::fprintf(stderr,

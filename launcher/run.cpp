@@ -267,6 +267,7 @@ class Launch {
     double at_s;
     std::string action;
     std::string process;
+    bool restore_state = false;
     bool done = false;
   };
 
@@ -394,7 +395,7 @@ class Launch {
     facts_.steps = sc_.steps();
     facts_.robots = n_;
     for (const auto& f : sc_.faults) {
-      if (!f.action.empty()) schedule_.push_back({f.at_s, f.action, f.process});
+      if (!f.action.empty()) schedule_.push_back({f.at_s, f.action, f.process, f.restore_state});
     }
   }
 
@@ -520,6 +521,9 @@ class Launch {
       const bool restart = ev.action == "restart";
       if (restart && next_restart_id_ >= 0)
         set_arg(c->args, "--participant-id", next_restart_id_++);
+      if (restart && ev.restore_state &&
+          std::find(c->args.begin(), c->args.end(), "--restore-state") == c->args.end())
+        c->args.push_back("--restore-state");
       supervisor_->kill_child(*c, restart);
       if (restart) {
         // The start command is transient-local, but a late joiner has been seen to miss it:

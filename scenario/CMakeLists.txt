@@ -10,3 +10,5 @@ add_library(formation_scenario STATIC
 )
 target_include_directories(formation_scenario PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(formation_scenario PUBLIC formation_core PRIVATE yaml-cpp nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+# Linked into the Python module (a shared object) too.
+set_target_properties(formation_scenario PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -454,6 +454,10 @@ void read_faults(MapReader& root, Scenario& sc) {
         m.fail(key, "expected agent<i> or plant<i> with i < robots.count, got '" + ev.process + "'");
       }
       if (is_kill && is_restart) m.fail("restart", "one action per event");
+      ev.restore_state = m.boolean("restore_state", false);
+      if (ev.restore_state && (is_kill || !agent)) {
+        m.fail("restore_state", "only a restarted agent can restore its controller state");
+      }
       if (m.has("link")) m.fail("link", "a kill / restart event has no link change; make it a separate event");
     } else {
       FaultCommand f;
@@ -621,6 +625,15 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   MapReader out = top.map("output", true);
   sc.output_dir = out.text("dir", "runs");
   sc.output_every = out.integer("every", 1, Range::closed(1, 1e9));
+  sc.controller_state_every = out.integer("controller_state_every", 0, Range::closed(0, 1e9));
+  for (std::size_t i = 0; i < sc.faults.size(); ++i) {
+    if (sc.faults[i].restore_state && sc.controller_state_every == 0) {
+      out.fail("controller_state_every",
+               "faults." + std::to_string(i) +
+                   ".restore_state restores the state an agent logged: set "
+                   "output.controller_state_every > 0");
+    }
+  }
   out.finish();
   top.finish();
   return sc;
@@ -802,6 +815,8 @@ std::string to_yaml(const Scenario& sc) {
     e << YAML::Flow << YAML::BeginMap << YAML::Key << "at_s" << YAML::Value << f.at_s;
     if (!f.action.empty()) {
       e << YAML::Key << f.action << YAML::Value << f.process;
+      if (f.action == "restart" && f.process.rfind("agent", 0) == 0)
+        e << YAML::Key << "restore_state" << YAML::Value << f.restore_state;
     } else {
       const FaultCommand& c = *f.link;
       e << YAML::Key << "link" << YAML::Value << YAML::BeginMap << YAML::Key << "kind" << YAML::Value << c.kind
@@ -824,6 +839,7 @@ std::string to_yaml(const Scenario& sc) {
   e << YAML::Key << "output" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "dir" << YAML::Value << sc.output_dir;
   e << YAML::Key << "every" << YAML::Value << sc.output_every;
+  e << YAML::Key << "controller_state_every" << YAML::Value << sc.controller_state_every;
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

@@ -95,6 +95,9 @@ struct FaultEvent {
   std::optional<FaultCommand> link;
   std::string action;   // "" | kill | restart
   std::string process;  // agent<i> | plant<i>
+  /// restart of an agent: the new process starts from the last controller state its
+  /// predecessor logged (output.controller_state_every), not from the initial state.
+  bool restore_state = false;
 };
 
 struct Scenario {
@@ -150,6 +153,9 @@ struct Scenario {
 
   std::string output_dir = "runs";
   long output_every = 1;
+  /// controller_state.csv: every agent's explicit state (virtual reference, law, tracker) after
+  /// steps k with k % every = 0; 0 writes none.
+  long controller_state_every = 0;
 
   long steps() const;  // round(duration / dt)
   /// Pinning gain of every agent: kp if pinned, else 0.

@@ -276,7 +276,11 @@ json faults() {
       {"loss_p", number(Bounds::closed(0.0, 1.0))},
       {"down", boolean("take the link down (true) or bring it up")}};
   return list_of(one_of({object({{"at_s", at}, {"kill", process}}, {"at_s", "kill"}),
-                         object({{"at_s", at}, {"restart", process}}, {"at_s", "restart"}),
+                         object({{"at_s", at},
+                                 {"restart", process},
+                                 {"restore_state",
+                                  boolean("a restarted agent starts from its last logged state")}},
+                                {"at_s", "restart"}),
                          object(link_change, {"at_s", "link"})}),
                  "scheduled link changes and process kills / restarts");
 }
@@ -335,7 +339,9 @@ std::string scenario_schema() {
        {"realtime", object({{"stale_timeout_s", number(Bounds::left_open(0.0, 3600.0))},
                             {"stale_neighbour", choice({"hold", "drop", "halt"}, "")}})},
        {"output", object({{"dir", text("where run directories go")},
-                          {"every", integer(1, 1e9, "write every n-th step")}})}},
+                          {"every", integer(1, 1e9, "write every n-th step")},
+                          {"controller_state_every",
+                           integer(0, 1e9, "controller_state.csv every n-th step (0: none)")}})}},
       {"time", "robots", "graph", "formation", "leader"});
   top["$schema"] = "https://json-schema.org/draft/2020-12/schema";
   top["title"] = "Formation scenario";

@@ -97,3 +97,7 @@ add_dependencies(test_theory formation)
 add_test(NAME install_tree
          COMMAND ${PROJECT_SOURCE_DIR}/tests/test_install.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} 205)
 set_tests_properties(install_tree PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# Explicit controller state: names, the log, and a restore that continues a run exactly.
+formation_add_test(test_controller_state test_controller_state.cpp)
+target_link_libraries(test_controller_state PRIVATE formation_scenario formation_io)

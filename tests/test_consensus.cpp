@@ -113,7 +113,7 @@ class RecordingTracker final : public Tracker {
   explicit RecordingTracker(std::vector<TrackingReference>* seen) : seen_(seen) {}
   const char* type_name() const override { return "recording"; }
   bool follows_reference() const override { return true; }
-  PlantInput compute(const TrackerInput& in) override {
+  PlantInput compute(const TrackerInput& in, ControllerState&) const override {
     seen_->push_back(in.reference);
     return make_plant_input(in.reference.a);
   }

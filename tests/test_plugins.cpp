@@ -109,7 +109,7 @@ TEST(Plugins, RelativePathIsRelativeToTheScenarioFile) {
 
 TEST(Plugins, AnotherApiVersionIsRefused) {
   const std::string e = load_error(WRONG_VERSION_PLUGIN);
-  EXPECT_NE(e.find("built against plugin API version 999, this formation has version 1"),
+  EXPECT_NE(e.find("built against plugin API version 999, this formation has version 2"),
             std::string::npos)
       << e;
   EXPECT_NE(e.find("plugins.0"), std::string::npos) << e;

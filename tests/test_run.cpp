@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -313,6 +314,61 @@ TEST(FormationRun, KilledAndRestartedAgentIsSurvivedAndReported) {
     ids.push_back(std::atoi(log.c_str() + at + tag.size()));
   ASSERT_EQ(ids.size(), 2u) << log;
   EXPECT_NE(ids[0], ids[1]) << log;
+  fs::remove_all(dir);
+}
+
+// A restarted agent given its predecessor's controller state (faults[].restore_state): it
+// says which logged step it restored, and its first logged state continues that one: the LQI
+// integral (about 0.01-0.02 there) moves by dt (v_d - v), a few per cent in the first step
+// after the outage; a fresh agent would start it at 0.
+TEST(FormationRun, RestartedAgentRestoresItsLoggedControllerState) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/compare/06_lqi.yaml --mode realtime --quiet --domain 175 "
+                   "--set time.duration_s=6 --set output.controller_state_every=10 "
+                   "--set 'faults=[{at_s: 2, kill: agent1}, "
+                   "{at_s: 3, restart: agent1, restore_state: true}]' --out " +
+                   dir + "/rs",
+               out),
+            0)
+      << out;
+  const std::string log = read_file(dir + "/rs/logs/agent1.log");
+  const std::string tag = "restored the controller state of step ";
+  const auto at = log.find(tag);
+  ASSERT_NE(at, std::string::npos) << log;
+  const long restored = std::atol(log.c_str() + at + tag.size());
+  // Killed at t = 2 s (step 2000 at dt = 1 ms); logged every 10 steps, flushed each time.
+  EXPECT_GT(restored, 1500);
+  EXPECT_LE(restored, 2010);
+  // robot 1's rows: the block at the restored step and the first one after it.
+  std::map<long, std::map<std::string, double>> blocks;
+  long first_after = -1;
+  std::ifstream in(dir + "/rs/controller_state.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "step,t_s,robot,variable,value");
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::vector<std::string> c;
+    std::string cell;
+    while (std::getline(ss, cell, ',')) c.push_back(cell);
+    ASSERT_EQ(c.size(), 5u) << line;
+    if (c[2] != "1") continue;
+    const long step = std::stol(c[0]);
+    if (step > restored && first_after < 0) first_after = step;
+    if (step == restored || step == first_after) blocks[step][c[3]] = std::stod(c[4]);
+  }
+  ASSERT_EQ(blocks.size(), 2u);
+  const auto& before = blocks.begin()->second;
+  const auto& after = std::next(blocks.begin())->second;
+  EXPECT_EQ(before.size(), after.size());
+  for (const std::string v : {"tracker.integral[0]", "tracker.integral[1]"}) {
+    ASSERT_TRUE(before.count(v) && after.count(v)) << v;
+    EXPECT_GT(std::abs(before.at(v)), 1e-3) << v;
+    EXPECT_NEAR(after.at(v), before.at(v), 0.2 * std::abs(before.at(v))) << v;
+  }
+  EXPECT_NEAR(after.at("reference.p[0]"), before.at("reference.p[0]"), 0.01);
   fs::remove_all(dir);
 }
 

@@ -168,8 +168,10 @@ LoopResult run_loop(Method method, const Trajectory& traj, const SlipSignals& si
   const double kv = 2.0;
   const SlipWmrParams model;
   const SlipWmrPlant plant(model, signals);
-  AdpDobTracker adp(model, params);
-  SlipWmrFlTracker fl(model);
+  const AdpDobTracker adp(model, params);
+  AdpDobState adp_state = adp.initial();
+  const SlipWmrFlTracker fl(model);
+  ControllerState fl_state;  // stateless
   PlantState x = plant.initial_state(start);
   const TrajectorySample s0 = traj.sample(0.0);
   Vec2 p_r = s0.p;
@@ -200,17 +202,17 @@ LoopResult run_loop(Method method, const Trajectory& traj, const SlipSignals& si
     if (method == Method::kAdpDob) {
       in.command = u_ref;
       in.reference = {p_r, v_r, u_ref};
-      tau = adp.compute(in);
+      tau = adp.step(in, adp_state);
     } else {
       in.command = s.a - kp * (out.position - s.p) - kv * (out.velocity - s.v);
-      tau = fl.compute(in);
+      tau = fl.compute(in, fl_state);
     }
     x = rk4_step(plant, t, x, tau, dt, 2);
     p_r += v_r * dt + 0.5 * u_ref * dt * dt;
     v_r += u_ref * dt;
   }
   result.rms_m = std::sqrt(sum_sq / count);
-  result.weights = adp.weights();
+  result.weights = adp_state.weights;
   return result;
 }
 
@@ -468,9 +470,9 @@ TEST(Seed000AdpCatalog, AddsTheAdpDobTracker) {
   ASSERT_TRUE(tracker);
   EXPECT_STREQ(tracker->type_name(), "adp_dob");
   EXPECT_TRUE(tracker->follows_reference());
-  const auto* adp = dynamic_cast<const AdpDobTracker*>(tracker.get());
-  ASSERT_NE(adp, nullptr);
-  EXPECT_LT((adp->weights() - adp_are_weights_lambda1()).norm(), 1e-12);  // the default W(0)
+  ControllerState state = tracker->initial_state();
+  EXPECT_LT((state.get<AdpDobState>().weights - adp_are_weights_lambda1()).norm(),
+            1e-12);  // the default W(0)
 
   // The factory's torque uses the plant's nominal model (m_G = 12 kg): compare with (46).
   PlantState x = plant.initial_state({0.0, 0.0, 0.4});
@@ -478,7 +480,7 @@ TEST(Seed000AdpCatalog, AddsTheAdpDobTracker) {
   in.x = &x;
   in.output = plant.output(0.0, x);
   in.reference = {Vec2(-0.1, 0.05), Vec2::Zero(), Vec2(0.2, -0.1)};
-  const PlantInput tau = tracker->compute(in);
+  const PlantInput tau = tracker->compute(in, state);
   AdpDobParams defaults;
   const AdpErrorState xe =
       adp_error_state(1.0, in.output.position, in.output.velocity, in.reference.p, in.reference.v);

@@ -86,6 +86,7 @@ RunResult run_closed_loop(const std::string& tracker_name, const Params& plant_v
 
   PlantState x = plant->initial_state(start);
   const int steps = static_cast<int>(std::lround(duration_s / dt_s));
+  ControllerState tracker_state = tracker->initial_state();
   double heading_hold = start.theta;
   double sx = 0.0, sy = 0.0, sphi = 0.0, sdtau = 0.0;
   PlantInput u_prev = PlantInput::Zero(2);
@@ -98,7 +99,7 @@ RunResult run_closed_loop(const std::string& tracker_name, const Params& plant_v
     in.x = &x;
     in.output = plant->output(t, x);
     in.reference = TrackingReference{s.p, s.v, s.a};
-    const PlantInput u = tracker->compute(in);
+    const PlantInput u = tracker->compute(in, tracker_state);
     if (k > 0) sdtau += (u - u_prev).squaredNorm();
     u_prev = u;
     x = rk4_step(*plant, t, x, u, dt_s, 1);
@@ -273,14 +274,15 @@ TEST(Seed001InnerSmc, TracksVelocityCommandDespitePayloadAndDisturbance) {
   for (const bool finite_time : {false, true}) {
     PlatformInnerSmcGains g;
     if (!finite_time) g.k_vi3 = Vec2::Zero();
-    PlatformInnerSmc inner(g, p.r_m, p.d_m);
+    const PlatformInnerSmc inner(g, p.r_m, p.d_m);
+    PlatformInnerSmcState inner_state;
     PlantState x = plant.initial_state(Pose2{});
     const double dt = 1e-3;
     double max_err_v = 0.0, max_err_w = 0.0;
     for (int k = 0; k < 20000; ++k) {
       const double t = k * dt;
       const Vec2 v_vc(0.2 + 0.05 * std::sin(0.5 * t), 0.5 * std::cos(0.3 * t));
-      const Vec2 tau = inner.step(Vec2(x(3), x(4)), v_vc, dt);
+      const Vec2 tau = inner.step(Vec2(x(3), x(4)), v_vc, dt, inner_state);
       x = rk4_step(plant, t, x, torque(tau(0), tau(1)), dt, 1);
       if (t > 10.0) {
         const Vec2 target(0.2 + 0.05 * std::sin(0.5 * (t + dt)), 0.5 * std::cos(0.3 * (t + dt)));
@@ -361,8 +363,11 @@ TEST(Seed001Catalog, KindsBuildAndTrackersIgnoreThePayload) {
     in.x = &x;
     in.dt_s = 1e-3;
     in.reference = TrackingReference{Vec2(0.0, 0.0), Vec2(0.1, 0.0), Vec2(0.0, 0.0)};
-    const PlantInput ua = a->compute(in);
-    const PlantInput ub = b->compute(in);
+    ControllerState sa = a->initial_state();
+    ControllerState sb = b->initial_state();
+    const PlantInput ua = a->compute(in, sa);
+    const PlantInput ub = b->compute(in, sb);
+    EXPECT_EQ(sa.values(), sb.values()) << kind.name;
     EXPECT_TRUE(ua.allFinite());
     EXPECT_GT(ua.norm(), 1e-3);
     EXPECT_EQ((ua - ub).norm(), 0.0) << kind.name;

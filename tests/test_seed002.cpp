@@ -47,6 +47,7 @@ const TrackerKind& tracker_kind(const Catalog& c, const std::string& name) {
 struct Robot {
   std::unique_ptr<Plant> plant;
   std::unique_ptr<Tracker> tracker;
+  ControllerState state;  // the tracker's, advanced by each compute
 };
 
 Robot make_robot(
@@ -62,6 +63,7 @@ Robot make_robot(
   Robot r;
   r.plant = pk.make(PlantContext{plant_params});
   r.tracker = tk.make(TrackerContext{params, plant_params, *r.plant, kDt});
+  r.state = r.tracker->initial_state();
   return r;
 }
 
@@ -110,7 +112,7 @@ LoopResult run_loop(Robot& robot, const Trajectory& trajectory, double duration_
     in.x = &x;
     in.output = out;
     in.reference = {p_r, v_r, u};
-    const PlantInput uc = robot.tracker->compute(in);
+    const PlantInput uc = robot.tracker->compute(in, robot.state);
     x = rk4_step(*robot.plant, t, x, uc, kDt, 1);
     p_r += v_r * kDt + 0.5 * u * kDt * kDt;
     v_r += u * kDt;
@@ -374,13 +376,14 @@ VelocityLoopResult run_velocity_loop(bool ideal, double adaptation_gain) {
   mp.k_ref_1ps = Vec2(100.0, 100.0);
   mp.gain_theta = adaptation_gain;
   mp.gain_theta_r = adaptation_gain;
-  seed002::MracTracker tracker(nominal, mp);
+  const seed002::MracTracker tracker(nominal, mp);
+  seed002::MracState state = tracker.initial();
   if (ideal) {
     // M_u = M_k^-1 Mbar = 1.3 I, F_u = M_k^-1 (1.3 Fbar - F_k) = 0.3 M_k^-1 F_k (w = 0 here)
     const Mat2 m_u = 1.3 * Mat2::Identity();
     const Mat2 f_u =
         0.3 * seed002::mass_matrix(nominal).inverse() * seed002::damping_matrix(nominal, 0.0);
-    tracker.set_gains(seed002::mrac_ideal_gains(m_u, f_u, mp.k_ref_1ps.asDiagonal()));
+    state.gains = seed002::mrac_ideal_gains(m_u, f_u, mp.k_ref_1ps.asDiagonal());
   }
   const LineTrajectory line(Vec2(0.0, 0.0), Vec2(1.0, 0.0));
   PlantState x = plant.initial_state(Pose2{0.0, 0.0, 0.0});
@@ -394,8 +397,8 @@ VelocityLoopResult run_velocity_loop(bool ideal, double adaptation_gain) {
     in.x = &x;
     in.output = plant.output(t, x);
     in.reference = {s.p, s.v, s.a};
-    const Vec2 x_d = tracker.reference_model_state();
-    const PlantInput u = tracker.compute(in);
+    const Vec2 x_d = state.x_d;
+    const PlantInput u = tracker.step(in, state);
     if (k > 0) {  // x_d starts at the measured velocity inside the first compute
       const double err = (x_d - Vec2(x(3), x(4))).norm();
       r.max_model_error = std::max(r.max_model_error, err);
@@ -435,9 +438,8 @@ TEST(Seed002Lqi, StepWithoutOffsetOnPerturbedPlant) {
   EXPECT_NEAR(res.final_state(3), 1.0, 1e-9);  // v -> v_d = 1 m/s, no offset
   // At steady state 1.3 Fbar v = M_k u + F_k v, so u = 0.3 (2 K2/r^2)/m v and
   // K_r int(v_d - v) = K_x v + u: int = (9 + 0.3 * 230.22/38)/40 = 0.27044 m.
-  const auto* lqi = dynamic_cast<const seed002::LqiTracker*>(r.tracker.get());
-  ASSERT_NE(lqi, nullptr);
-  EXPECT_NEAR(lqi->integral()(0), (9.0 + 0.3 * 2.0 * 2.59 / 0.0225 / 38.0) / 40.0,
+  EXPECT_NEAR(r.state.get<seed002::LqiState>().integral(0),
+              (9.0 + 0.3 * 2.0 * 2.59 / 0.0225 / 38.0) / 40.0,
               1e-6);  // 0.2704386
 }
 
@@ -561,8 +563,8 @@ TEST(Seed002Catalog, TrackersIgnorePerturbationAndCheckPeriod) {
   in.x = &x;
   in.output = nominal.plant->output(0.0, x);
   in.reference = {Vec2(1.0, 1.0), Vec2(0.5, 0.2), Vec2(0.1, 0.0)};
-  const PlantInput un = nominal.tracker->compute(in);
-  const PlantInput up = perturbed.tracker->compute(in);
+  const PlantInput un = nominal.tracker->compute(in, nominal.state);
+  const PlantInput up = perturbed.tracker->compute(in, perturbed.state);
   EXPECT_EQ((un - up).norm(), 0.0);
   EXPECT_GT(un.norm(), 1.0);
 

@@ -38,9 +38,10 @@ struct StepLog {
 
 // The closed loop of the brief: reference -> tracker.compute -> rk4_step, once per step.
 // reference(t) gives the point to follow; log(step) sees the state the tracker saw.
-void run_loop(const Plant& plant, ComputedTorqueTracker& tracker, PlantState& x, double dt_s,
+void run_loop(const Plant& plant, const ComputedTorqueTracker& tracker, PlantState& x, double dt_s,
               int steps, const std::function<TrackingReference(double)>& reference,
               const std::function<void(const StepLog&)>& log) {
+  ComputedTorqueState state = tracker.initial();
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt_s;
     TrackerInput in;
@@ -49,8 +50,8 @@ void run_loop(const Plant& plant, ComputedTorqueTracker& tracker, PlantState& x,
     in.x = &x;
     in.output = plant.output(t, x);
     in.reference = reference(t);
-    const PlantInput u = tracker.compute(in);
-    log(StepLog{t, x, tracker.last_reference(), u});
+    const PlantInput u = tracker.step(in, state);
+    log(StepLog{t, x, state.last, u});
     x = rk4_step(plant, t, x, u, dt_s, 1);
   }
 }
@@ -327,6 +328,7 @@ TEST(Seed003ComputedTorque, PayloadUnknownToTrackerStillConverges) {
       TrackerContext{Params::of(tracker_params), Params::of(nominal_params), *nominal_plant, kDt});
   auto* ct = dynamic_cast<ComputedTorqueTracker*>(tracker.get());
   ASSERT_NE(ct, nullptr);
+  ControllerState reference_state = reference_tracker->initial_state();
 
   const ProgrammedMotionTrajectory prog{ProgrammedMotionParams{}};
   PlantState x = state_on_programme(prog);
@@ -339,7 +341,8 @@ TEST(Seed003ComputedTorque, PayloadUnknownToTrackerStillConverges) {
     in.x = &s.x;
     in.output = plant->output(s.t_s, s.x);
     in.reference = direct_reference(prog)(s.t_s);
-    torque_gap = std::max(torque_gap, (reference_tracker->compute(in) - s.u).norm());
+    torque_gap =
+        std::max(torque_gap, (reference_tracker->compute(in, reference_state) - s.u).norm());
     min_error = std::min(min_error, rolling_error(s));
     if (s.t_s >= 1.0) late = std::max(late, std::abs(rolling_error(s)));
     if (s.t_s >= 2.0) {

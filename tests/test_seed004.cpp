@@ -77,8 +77,9 @@ struct LoopSetup {
   double speed_mps = 0.2;
 };
 
-LoopResult run_hexagon(const PioneerPlant& plant, Tracker& tracker, const LoopSetup& setup,
-                       const FlSmcNnTracker* nn = nullptr) {
+LoopResult run_hexagon(const PioneerPlant& plant, const Tracker& tracker, const LoopSetup& setup,
+                       bool nn = false) {
+  ControllerState state = tracker.initial_state();
   const auto hexagon = make_hexagon_trajectory(Vec2::Zero(), setup.radius_m, setup.speed_mps);
   const TrajectorySample start = hexagon->sample(0.0);
   Vec2 p_r = start.p;
@@ -99,7 +100,7 @@ LoopResult run_hexagon(const PioneerPlant& plant, Tracker& tracker, const LoopSe
     in.x = &x;
     in.output = plant.output(t, x);
     in.reference = TrackingReference{p_r, v_r, u_r};
-    const PlantInput u = tracker.compute(in);
+    const PlantInput u = tracker.compute(in, state);
 
     const double e2 = (in.output.position - p_r).squaredNorm();
     r.path.push_back(in.output.position);
@@ -114,9 +115,10 @@ LoopResult run_hexagon(const PioneerPlant& plant, Tracker& tracker, const LoopSe
       sum_late += e2;
       ++n_late;
     }
-    if (nn != nullptr) {
-      const double wn = nn->weights().w.norm();
-      const double Wn = nn->weights().W.norm();
+    if (nn) {
+      const FlnnWeights& weights = state.get<FlSmcNnState>().weights;
+      const double wn = weights.w.norm();
+      const double Wn = weights.W.norm();
       r.max_w_norm = std::max(r.max_w_norm, wn);
       r.max_W_norm = std::max(r.max_W_norm, Wn);
       if (t >= late_s) {
@@ -244,7 +246,8 @@ TEST(Seed004Smc, ExactModelGivesSigmaDynamics) {
   gains.kappa = Vec2(2.0, 3.0);
   gains.gamma = Vec2(1.0, 0.5);
   gains.kappa_sigma = Vec2(0.02, 0.05);
-  FlSmcTracker tracker(model, gains);
+  const FlSmcTracker tracker(model, gains);
+  ControllerState state = tracker.initial_state();
   double worst = 0.0, smallest_rate = 1e300;
   for (std::uint64_t k = 0; k < 50; ++k) {
     const PlantState x = random_state(100 + k);
@@ -252,7 +255,7 @@ TEST(Seed004Smc, ExactModelGivesSigmaDynamics) {
     in.x = &x;
     in.output = plant.output(0.0, x);
     in.reference = {random_vec2(8, k, 1.0), random_vec2(9, k, 0.3), random_vec2(10, k, 0.2)};
-    const PlantInput u = tracker.compute(in);
+    const PlantInput u = tracker.compute(in, state);
     const SlidingError err = sliding_error(model, gains, x, in.reference);
     const Vec2 sign(err.sigma(0) > 0 ? 1.0 : -1.0, err.sigma(1) > 0 ? 1.0 : -1.0);
     const Vec2 expected =
@@ -273,7 +276,8 @@ TEST(Seed004Smc, FlnnEstimateEntersSigmaDynamics) {
   FlnnParams nn;
   nn.on_s = 0.0;
   nn.w_init_std = 1.0;  // large enough that nu_hat is not negligible
-  FlSmcNnTracker tracker(model, gains, nn);
+  const FlSmcNnTracker tracker(model, gains, nn);
+  FlSmcNnState state = tracker.initial();
   double worst = 0.0, largest_nu = 0.0;
   for (std::uint64_t k = 0; k < 20; ++k) {
     const PlantState x = random_state(200 + k);
@@ -282,8 +286,8 @@ TEST(Seed004Smc, FlnnEstimateEntersSigmaDynamics) {
     in.x = &x;
     in.output = plant.output(0.0, x);
     in.reference = {random_vec2(8, k, 1.0), random_vec2(9, k, 0.3), random_vec2(10, k, 0.2)};
-    const PlantInput u = tracker.compute(in);
-    const Vec2 nu = tracker.last_nu_hat();
+    const PlantInput u = tracker.step(in, state);
+    const Vec2 nu = state.nu_hat;
     const SlidingError err = sliding_error(model, gains, x, in.reference);
     const Vec2 sign(err.sigma(0) > 0 ? 1.0 : -1.0, err.sigma(1) > 0 ? 1.0 : -1.0);
     const Vec2 expected =
@@ -429,7 +433,7 @@ TEST(Seed004Flnn, PayloadMseLowerAfterSwitchOnThanFlSmc) {
   const FlnnParams nn;  // m = 5, Gamma_w = 20, H = 2, eta = 0.01, seed 1, on at 75 s
   FlSmcNnTracker smc_nn(params.model, SmcGains{}, nn);
   const LoopResult r_smc = run_hexagon(plant, smc, setup);
-  const LoopResult r_nn = run_hexagon(plant, smc_nn, setup, &smc_nn);
+  const LoopResult r_nn = run_hexagon(plant, smc_nn, setup, true);
   // Identical before the switch (MSE over [0, 75 s) 5.93e-2 m^2, the 2 m start included).
   EXPECT_EQ(r_smc.mse_before_on, r_nn.mse_before_on);
   // MSE over [75, 150 s): FL + SMC 2.79e-3 m^2 (RMS 5.3 cm), FL + SMC + FLNN 2.89e-4 m^2
@@ -454,7 +458,7 @@ TEST(Seed004Flnn, ClaimHoldsForTenInitialWeightSeeds) {
     FlnnParams nn;
     nn.seed = seed;
     FlSmcNnTracker smc_nn(params.model, SmcGains{}, nn);
-    const LoopResult r = run_hexagon(plant, smc_nn, setup, &smc_nn);
+    const LoopResult r = run_hexagon(plant, smc_nn, setup, true);
     worst_ratio = std::max(worst_ratio, r.mse_after_on / mse_smc);
     worst_w = std::max(worst_w, r.max_w_norm);
     worst_W = std::max(worst_W, r.max_W_norm);
@@ -472,7 +476,7 @@ TEST(Seed004Flnn, WeightsStayBoundedOnALongRun) {
   setup.duration_s = 1000.0;
   const FlnnParams nn;
   FlSmcNnTracker smc_nn(params.model, SmcGains{}, nn);
-  const LoopResult r = run_hexagon(plant, smc_nn, setup, &smc_nn);
+  const LoopResult r = run_hexagon(plant, smc_nn, setup, true);
   // measured max |w| 0.355, |W| 0.907 over 1000 s
   EXPECT_LT(r.max_w_norm, 2.0);
   EXPECT_LT(r.max_W_norm, 3.0);

@@ -9,12 +9,14 @@
 namespace formation {
 namespace {
 
-PlantInput compute(Tracker& tracker, double t_s, const PlantState& x, const Vec2& command) {
+PlantInput compute(const Tracker& tracker, double t_s, const PlantState& x, const Vec2& command) {
   TrackerInput in;
   in.t_s = t_s;
   in.x = &x;
   in.command = command;
-  return tracker.compute(in);
+  ControllerState state = tracker.initial_state();
+  EXPECT_TRUE(state.empty()) << tracker.type_name() << " is stateless";
+  return tracker.compute(in, state);
 }
 
 PlantState state_of(std::initializer_list<double> values) {

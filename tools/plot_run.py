@@ -10,6 +10,10 @@ RUN_DIR/summary.json, and writes into RUN_DIR/plots/:
                    with the settling time from summary.json
   inputs.<fmt>     plant inputs in0/in1 per robot vs time
   consensus.<fmt>  per-robot tracking error norm |p - p_d| vs time
+  controller_state.<fmt>  only if RUN_DIR/controller_state.csv exists: the controllers'
+                   state (tracker.* and law.*) vs time, one panel per quantity (at most 8
+                   numbers: each one per robot; more: its Euclidean norm per robot); flags
+                   and quantities constant over the run are left out
 
 Prints the path of every file written, one per line. Exits 2 on a missing run directory,
 missing required file, missing CSV column or unreadable data.
@@ -404,6 +408,81 @@ def plot_consensus(run):
     return fig
 
 
+def load_controller_state(path):
+    """{base name: {robot: (t array, values (T, k) array, component names)}} from the long
+    format step,t_s,robot,variable,value; base name = variable without its [i][j] index."""
+    raw = {}
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if header != ["step", "t_s", "robot", "variable", "value"]:
+            raise InputError("%s: unexpected header %s" % (path, header))
+        for row in reader:
+            if len(row) != 5:
+                raise InputError("%s: row %s has %d fields, expected 5" % (path, row, len(row)))
+            var = row[3]
+            if not (var.startswith("tracker.") or var.startswith("law.")):
+                continue
+            base = var.split("[", 1)[0]
+            try:
+                t, robot, value = float(row[1]), int(row[2]), float(row[4])
+            except ValueError as exc:
+                raise InputError("%s: %s" % (path, exc))
+            raw.setdefault(base, {}).setdefault(robot, {}).setdefault(var, []).append((t, value))
+    groups = {}
+    for base, robots in raw.items():
+        groups[base] = {}
+        for robot, comps in robots.items():
+            names = list(comps)
+            t = np.array([tv[0] for tv in comps[names[0]]])
+            vals = np.array([[tv[1] for tv in comps[n]] for n in names]).T
+            groups[base][robot] = (t, vals, names)
+    return groups
+
+
+def plot_controller_state(run, groups, max_panels=8):
+    shown = []
+    for base, robots in groups.items():
+        vals = np.concatenate([v for _, v, _ in robots.values()])
+        if vals.size == 0 or np.all(vals == vals[0]):
+            continue  # constant over the run (flags, unused parts)
+        if np.all(np.isin(vals, (0.0, 1.0))):
+            continue  # a flag
+        shown.append(base)
+    if not shown:
+        return None
+    omitted = len(shown) - max_panels
+    shown = shown[:max_panels]
+    robot_ids = sorted({r for b in shown for r in groups[b]})
+    colours = dict(zip(robot_ids, robot_colours(len(robot_ids))))
+    fig, axes = plt.subplots(len(shown), 1, figsize=(7.0, 1.9 * len(shown) + 0.8),
+                             sharex=True, squeeze=False)
+    for ax, base in zip(axes[:, 0], shown):
+        k = None
+        for rid in robot_ids:
+            if rid not in groups[base]:
+                continue
+            t, vals, names = groups[base][rid]
+            k = vals.shape[1]
+            if k <= 8:
+                for c in range(k):
+                    ax.plot(t, vals[:, c], color=colours[rid], lw=0.9,
+                            label="robot %d" % rid if c == 0 else None)
+            else:
+                ax.plot(t, np.linalg.norm(vals, axis=1), color=colours[rid], lw=1.2,
+                        label="robot %d" % rid)
+        label = base if k is not None and k <= 8 else "|%s| (%d numbers)" % (base, k)
+        ax.set_ylabel(label, fontsize=8)
+        finish(ax)
+    axes[0, 0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    axes[-1, 0].set_xlabel("time t [s]")
+    title = "%s: controller state" % run.name
+    if omitted > 0:
+        title += " (first %d quantities; %d more in controller_state.csv)" % (max_panels, omitted)
+    axes[0, 0].set_title(title)
+    return fig
+
+
 # --------------------------------------------------------------------------- main
 
 
@@ -463,6 +542,15 @@ def main(argv=None):
     save(plot_errors(run), out_dir, "errors", formats, written)
     save(plot_inputs(run), out_dir, "inputs", formats, written)
     save(plot_consensus(run), out_dir, "consensus", formats, written)
+    state_path = os.path.join(args.run_dir, "controller_state.csv")
+    if os.path.isfile(state_path):
+        try:
+            fig = plot_controller_state(run, load_controller_state(state_path))
+        except InputError as exc:
+            sys.stderr.write("plot_run.py: error: %s\n" % exc)
+            return 2
+        if fig is not None:
+            save(fig, out_dir, "controller_state", formats, written)
     return 0
 
 

@@ -145,6 +145,46 @@ class PlotRunTest(unittest.TestCase):
         self.assertIn("yd_m", res.stderr)
         self.assertIn("states.csv", res.stderr)
 
+    def write_controller_state(self, header="step,t_s,robot,variable,value"):
+        rows = [header]
+        for k in range(50):
+            for robot in range(3):
+                rows.append("%d,%g,%d,reference.p[0],%g" % (k, 0.1 * k, robot, 0.01 * k))
+                rows.append("%d,%g,%d,tracker.integral[0],%g" % (k, 0.1 * k, robot,
+                                                                 (robot + 1) * (1 - np.exp(-0.1 * k))))
+                rows.append("%d,%g,%d,tracker.started,1" % (k, 0.1 * k, robot))
+                for j in range(12):  # more than 8 numbers: drawn as a norm
+                    rows.append("%d,%g,%d,tracker.w[%d],%g" % (k, 0.1 * k, robot, j, j * 0.001 * k))
+        with open(os.path.join(self.run_dir, "controller_state.csv"), "w") as f:
+            f.write("\n".join(rows) + "\n")
+
+    def test_controller_state_plot(self):
+        res = run_script(self.run_dir)
+        self.assertEqual(res.returncode, 0, msg=res.stderr)
+        self.assertNotIn("controller_state", res.stdout)  # no file, no plot
+        self.write_controller_state()
+        res = run_script(self.run_dir)
+        self.assertEqual(res.returncode, 0, msg=res.stderr)
+        path = os.path.join(self.run_dir, "plots", "controller_state.png")
+        self.assertIn(path, res.stdout.splitlines())
+        with open(path, "rb") as f:
+            self.assertEqual(f.read(8), PNG_SIGNATURE, path)
+        sys.path.insert(0, os.path.dirname(SCRIPT))
+        import plot_run
+        groups = plot_run.load_controller_state(
+            os.path.join(self.run_dir, "controller_state.csv"))
+        self.assertEqual(sorted(groups), ["tracker.integral", "tracker.started", "tracker.w"])
+        t, vals, names = groups["tracker.w"][2]
+        self.assertEqual(vals.shape, (50, 12))
+        self.assertAlmostEqual(vals[49, 11], 11 * 0.001 * 49)
+        self.assertEqual(names[3], "tracker.w[3]")
+
+    def test_controller_state_bad_header(self):
+        self.write_controller_state(header="step,robot,value")
+        res = run_script(self.run_dir)
+        self.assertEqual(res.returncode, 2)
+        self.assertIn("controller_state.csv", res.stderr)
+
     def test_help(self):
         res = run_script("--help")
         self.assertEqual(res.returncode, 0)

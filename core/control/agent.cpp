@@ -13,6 +13,8 @@ AgentController::AgentController(ConsensusParams params, Vec2 offset_m, bool rot
       rotate_(rotate_formation),
       tracker_(std::move(tracker)) {
   if (!tracker_) throw std::invalid_argument("AgentController needs a tracker");
+  law_state_ = law_->initial_state();
+  tracker_state_ = tracker_->initial_state();
   if (!(params_.kp >= 0.0) || !(params_.kv >= 0.0)) {
     throw std::invalid_argument("consensus gains must be >= 0 (kp = " + std::to_string(params_.kp) +
                                 ", kv = " + std::to_string(params_.kv) + ")");
@@ -32,24 +34,24 @@ AgentShared AgentController::share(const LeaderState& leader, const PlantOutput&
     s.v = output.velocity;
     return s;
   }
-  if (!reference_started_) {
+  if (!reference_.started) {
     const bool at_desired = params_.reference_start == ReferenceStart::kDesired;
-    reference_p_ = at_desired ? s.desired.p : output.position;
-    reference_v_ = at_desired ? s.desired.v : output.velocity;
-    reference_started_ = true;
+    reference_.p = at_desired ? s.desired.p : output.position;
+    reference_.v = at_desired ? s.desired.v : output.velocity;
+    reference_.started = true;
   }
-  s.p = reference_p_;
-  s.v = reference_v_;
+  s.p = reference_.p;
+  s.v = reference_.v;
   return s;
 }
 
 Vec2 AgentController::consensus_command(const AgentShared& self,
-                                        std::span<const NeighbourTerm> neighbours) const {
+                                        std::span<const NeighbourTerm> neighbours) {
   ConsensusSelf c;
   c.p = self.p;
   c.v = self.v;
   c.desired = self.desired;
-  return law_->input(params_, c, neighbours);
+  return law_->input(params_, c, neighbours, law_state_);
 }
 
 PlantInput AgentController::plant_input(double t_s, double dt_s, const PlantState& x,
@@ -60,14 +62,50 @@ PlantInput AgentController::plant_input(double t_s, double dt_s, const PlantStat
   in.x = &x;
   in.output = output;
   in.command = command;
-  in.reference = {reference_p_, reference_v_, command};
-  const PlantInput u = tracker_->compute(in);
+  in.reference = {reference_.p, reference_.v, command};
+  const PlantInput u = tracker_->compute(in, tracker_state_);
   if (tracker_->follows_reference()) {
     // seed 000 eq. (30), exact over the step with u_i held.
-    reference_p_ += reference_v_ * dt_s + 0.5 * command * dt_s * dt_s;
-    reference_v_ += command * dt_s;
+    reference_.p += reference_.v * dt_s + 0.5 * command * dt_s * dt_s;
+    reference_.v += command * dt_s;
   }
   return u;
+}
+
+std::vector<std::string> AgentController::state_names() const {
+  std::vector<std::string> names = ControllerState::of(reference_).names("reference.");
+  for (auto& n : law_state_.names("law.")) names.push_back(std::move(n));
+  for (auto& n : tracker_state_.names("tracker.")) names.push_back(std::move(n));
+  return names;
+}
+
+void AgentController::append_state_values(std::vector<double>& out) const {
+  ControllerState::of(reference_).append_values(out);
+  law_state_.append_values(out);
+  tracker_state_.append_values(out);
+}
+
+void AgentController::reset_state() {
+  reference_ = ReferenceState{};
+  law_state_ = law_->initial_state();
+  tracker_state_ = tracker_->initial_state();
+}
+
+void AgentController::set_state_values(std::span<const double> values) {
+  ControllerState reference = ControllerState::of(reference_);
+  const std::size_t r = reference.size();
+  const std::size_t l = law_state_.size();
+  const std::size_t t = tracker_state_.size();
+  if (values.size() != r + l + t) {
+    throw std::invalid_argument("agent state has " + std::to_string(r + l + t) + " numbers (" +
+                                std::to_string(r) + " reference, " + std::to_string(l) + " law, " +
+                                std::to_string(t) + " tracker), got " +
+                                std::to_string(values.size()));
+  }
+  reference.assign(values.subspan(0, r));
+  law_state_.assign(values.subspan(r, l));
+  tracker_state_.assign(values.subspan(r + l, t));
+  reference_ = reference.get<ReferenceState>();
 }
 
 }  // namespace formation

@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/control/consensus.hpp"
@@ -18,6 +19,19 @@ struct AgentShared {
   Vec2 v = Vec2::Zero();  // consensus velocity v_ri (m/s)
   DesiredState desired;   // p_ri^d and derivatives from eq. (39)
   Vec2 formation_error() const { return p - desired.p; }
+};
+
+/// The virtual double integrator of a reference tracker (seed 000 eq. 30): p_ri, v_ri, and
+/// whether it has started.
+struct ReferenceState {
+  bool started = false;
+  Vec2 p = Vec2::Zero();  // p_ri (m)
+  Vec2 v = Vec2::Zero();  // v_ri (m/s)
+  void fields(StateVisitor& visitor) {
+    visitor.flag("started", started);
+    visitor.vector("p", p);
+    visitor.vector("v", v);
+  }
 };
 
 /// The consensus state of one agent, per step:
@@ -46,11 +60,12 @@ class AgentController {
   AgentShared share(const LeaderState& leader, const PlantOutput& output);
 
   /// Consensus command u_i (the law's; eq. 25 or 31 for the linear one) from this agent's
-  /// shared state and its in-neighbours' terms.
-  Vec2 consensus_command(const AgentShared& self, std::span<const NeighbourTerm> neighbours) const;
+  /// shared state and its in-neighbours' terms; advances the law's state. Call once per step,
+  /// after share(), except on halted steps.
+  Vec2 consensus_command(const AgentShared& self, std::span<const NeighbourTerm> neighbours);
 
   /// Plant input for the command; advances the tracker's state and the virtual reference by
-  /// one step of dt_s. Call once per step, after share().
+  /// one step of dt_s. Call once per step, after consensus_command().
   PlantInput plant_input(double t_s, double dt_s, const PlantState& x, const PlantOutput& output,
                          const Vec2& command);
 
@@ -59,15 +74,30 @@ class AgentController {
   const Vec2& offset() const { return offset_; }
   const Tracker& tracker() const { return *tracker_; }
 
+  /// The agent's explicit state: the virtual reference, the law's and the tracker's.
+  const ReferenceState& reference_state() const { return reference_; }
+  const ControllerState& law_state() const { return law_state_; }
+  const ControllerState& tracker_state() const { return tracker_state_; }
+  /// Names of every number of the state, "reference.*", then "law.*", then "tracker.*"; the
+  /// same for every step of a run.
+  std::vector<std::string> state_names() const;
+  /// The numbers, in the order of state_names() (appended to `out`).
+  void append_state_values(std::vector<double>& out) const;
+  /// Back to the state before the first step (what a newly started agent process has).
+  void reset_state();
+  /// Sets the whole state from numbers in the order of state_names() (a restarted agent given
+  /// its predecessor's state). Throws std::invalid_argument on a count mismatch.
+  void set_state_values(std::span<const double> values);
+
  private:
   ConsensusParams params_;
   std::shared_ptr<const ConsensusLaw> law_;
   Vec2 offset_;
   bool rotate_;
-  std::unique_ptr<Tracker> tracker_;
-  bool reference_started_ = false;
-  Vec2 reference_p_ = Vec2::Zero();  // p_ri (m)
-  Vec2 reference_v_ = Vec2::Zero();  // v_ri (m/s)
+  std::unique_ptr<const Tracker> tracker_;
+  ReferenceState reference_;
+  ControllerState law_state_;
+  ControllerState tracker_state_;
 };
 
 }  // namespace formation

@@ -5,6 +5,7 @@
 #include <span>
 #include <string>
 
+#include "core/control/state.hpp"
 #include "core/formation.hpp"
 #include "core/types.hpp"
 
@@ -58,20 +59,23 @@ Vec2 consensus_input(const ConsensusParams& params, const ConsensusSelf& self,
 
 /// A consensus law (a catalogue kind, consensus.law): u_i from the agent's own state and its
 /// in-neighbours' terms. `common` holds the scenario's consensus parameters, with kp this
-/// robot's pinning gain; a law's own parameters are its kind's. input() is const: a law keeps
-/// no state between steps, so every agent can evaluate it for any step.
+/// robot's pinning gain; a law's own parameters are its kind's. Like a tracker, a law is const
+/// and keeps what changes between steps (an integral of the error, a filter) in its explicit
+/// State (core/control/state.hpp), which input() advances; it is called once per step, except
+/// on steps where the robot halts. The seeds' laws are stateless (an empty state).
 class ConsensusLaw {
  public:
   virtual ~ConsensusLaw() = default;
+  virtual ControllerState initial_state() const { return {}; }
   virtual Vec2 input(const ConsensusParams& common, const ConsensusSelf& self,
-                     std::span<const NeighbourTerm> neighbours) const = 0;
+                     std::span<const NeighbourTerm> neighbours, ControllerState& state) const = 0;
 };
 
 /// The seeds' law, seed 000 eq. (25) / (31): consensus_input.
 class LinearConsensusLaw final : public ConsensusLaw {
  public:
   Vec2 input(const ConsensusParams& common, const ConsensusSelf& self,
-             std::span<const NeighbourTerm> neighbours) const override {
+             std::span<const NeighbourTerm> neighbours, ControllerState&) const override {
     return consensus_input(common, self, neighbours);
   }
 };

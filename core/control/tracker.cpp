@@ -26,12 +26,12 @@ ReferencePose reference_pose(const TrackingReference& ref, double fallback_rad,
   return r;
 }
 
-PlantInput DirectTracker::compute(const TrackerInput& in) {
+PlantInput DirectTracker::compute(const TrackerInput& in, ControllerState&) const {
   const Vec2& command = in.command;
   return make_plant_input(command(0), command(1));
 }
 
-PlantInput KinematicFlTracker::compute(const TrackerInput& in) {
+PlantInput KinematicFlTracker::compute(const TrackerInput& in, ControllerState&) const {
   const PlantState& x = *in.x;
   const Vec2& command = in.command;
   // seed 000 eq. (28): v = S^-1 u, S^-1 = [[c, s], [-s/a, c/a]]
@@ -41,7 +41,7 @@ PlantInput KinematicFlTracker::compute(const TrackerInput& in) {
   return make_plant_input(c * command(0) + s * command(1), (-s * command(0) + c * command(1)) / a);
 }
 
-PlantInput DynamicFlTracker::compute(const TrackerInput& in) {
+PlantInput DynamicFlTracker::compute(const TrackerInput& in, ControllerState&) const {
   const PlantState& x = *in.x;
   const Vec2& command = in.command;
   // seed 000 eq. (37), closed form of derivations section 1: the command in body axes, minus
@@ -62,7 +62,7 @@ PlantInput DynamicFlTracker::compute(const TrackerInput& in) {
   return make_plant_input(0.5 * (tau_sum + tau_diff), 0.5 * (tau_sum - tau_diff));
 }
 
-PlantInput SlipWmrFlTracker::compute(const TrackerInput& in) {
+PlantInput SlipWmrFlTracker::compute(const TrackerInput& in, ControllerState&) const {
   const PlantState& x = *in.x;
   const Vec2& command = in.command;
   // Nominal model (zero slip) in wheel-speed coordinates v = [phiR', phiL']:

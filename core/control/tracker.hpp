@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "core/control/state.hpp"
 #include "core/model/plants.hpp"
 
 namespace formation {
@@ -32,16 +33,39 @@ struct TrackerInput {
 /// the consensus law drives: for single-integrator consensus the command is its desired
 /// velocity (m/s), for double-integrator consensus its desired acceleration (m/s^2).
 /// Reference trackers (the seeds' other controllers) follow TrackingReference instead.
-/// compute() is called once per control step, in step order, except on steps where the robot
-/// halts (no valid input; the agent's virtual reference then holds too); a tracker with internal
-/// state (observer, adaptation, integrators) advances it over in.dt_s. Each robot owns its
-/// tracker.
+///
+/// A tracker is const: it holds its parameters (gains, nominal model), and everything that
+/// changes from step to step (observer, adaptation, integrators, the last sample) is its
+/// explicit State, owned by the caller (core/control/state.hpp). compute(in, state) returns the
+/// input for this step and advances `state` over in.dt_s; it is called once per control step,
+/// in step order, except on steps where the robot halts (no valid input; the agent's virtual
+/// reference then holds too). One tracker object may serve every robot, each with its own
+/// state from initial_state(). The (input, next state) pair is one call, not Drake's separate
+/// output and update, because every seed tracker's update reuses its output's intermediate
+/// quantities (sliding surface, observer sample); both come from the same const function of
+/// (parameters, state, input).
 class Tracker {
  public:
   virtual ~Tracker() = default;
   virtual const char* type_name() const = 0;
   virtual bool follows_reference() const { return false; }
-  virtual PlantInput compute(const TrackerInput& in) = 0;
+  /// The state before the first step (empty for a stateless tracker).
+  virtual ControllerState initial_state() const { return {}; }
+  virtual PlantInput compute(const TrackerInput& in, ControllerState& state) const = 0;
+};
+
+/// Base of a tracker with a State struct (with fields(StateVisitor&)): initial_state() is a
+/// default-constructed State unless initial() says otherwise, and step() gets it typed.
+template <class State>
+class StatefulTracker : public Tracker {
+ public:
+  using StateType = State;
+  ControllerState initial_state() const override { return ControllerState::of(initial()); }
+  PlantInput compute(const TrackerInput& in, ControllerState& state) const final {
+    return step(in, state.get<State>());
+  }
+  virtual State initial() const { return State{}; }
+  virtual PlantInput step(const TrackerInput& in, State& state) const = 0;
 };
 
 /// Heading of a reference from its velocity: th_r = atan2(v_y, v_x),
@@ -64,7 +88,7 @@ double wrap_angle(double rad);
 class DirectTracker final : public Tracker {
  public:
   const char* type_name() const override { return "direct"; }
-  PlantInput compute(const TrackerInput& in) override;
+  PlantInput compute(const TrackerInput& in, ControllerState& state) const override;
 };
 
 /// Seed 000 eq. (28): v = S^-1 u, S = [[c, -a s], [s, a c]], so p_G' = u.
@@ -72,7 +96,7 @@ class KinematicFlTracker final : public Tracker {
  public:
   explicit KinematicFlTracker(const UnicycleParams& model) : model_(model) {}
   const char* type_name() const override { return "kinematic_fl"; }
-  PlantInput compute(const TrackerInput& in) override;
+  PlantInput compute(const TrackerInput& in, ControllerState& state) const override;
 
  private:
   UnicycleParams model_;
@@ -84,7 +108,7 @@ class DynamicFlTracker final : public Tracker {
  public:
   explicit DynamicFlTracker(const DynamicWmrParams& model) : model_(model) {}
   const char* type_name() const override { return "dynamic_fl"; }
-  PlantInput compute(const TrackerInput& in) override;
+  PlantInput compute(const TrackerInput& in, ControllerState& state) const override;
 
  private:
   DynamicWmrParams model_;
@@ -97,7 +121,7 @@ class SlipWmrFlTracker final : public Tracker {
  public:
   explicit SlipWmrFlTracker(const SlipWmrParams& model) : model_(model) {}
   const char* type_name() const override { return "dynamic_fl"; }
-  PlantInput compute(const TrackerInput& in) override;
+  PlantInput compute(const TrackerInput& in, ControllerState& state) const override;
 
  private:
   SlipWmrParams model_;

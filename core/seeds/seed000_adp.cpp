@@ -144,7 +144,7 @@ Vec2 adp_torque(const SlipWmrParams& model, double theta_rad, const Vec2& u_new,
 }
 
 AdpDobTracker::AdpDobTracker(const SlipWmrParams& model, const AdpDobParams& params)
-    : model_(model), params_(params), weights_(params.initial_weights) {
+    : model_(model), params_(params) {
   if (model.a_m == 0.0 || !(model.r_m > 0.0) || !(model.b_m > 0.0)) {
     throw std::invalid_argument(
         "adp_dob needs a_m != 0, r_m > 0, b_m > 0 (S must be invertible); got a_m = " +
@@ -158,11 +158,17 @@ AdpDobTracker::AdpDobTracker(const SlipWmrParams& model, const AdpDobParams& par
   }
 }
 
-Vec2 AdpDobTracker::disturbance_estimate() const {
-  return dob_estimate(params_.observer_gain_1ps, dob_.z, dob_.x2);
+AdpDobState AdpDobTracker::initial() const {
+  AdpDobState s;
+  s.weights = params_.initial_weights;
+  return s;
 }
 
-PlantInput AdpDobTracker::compute(const TrackerInput& in) {
+Vec2 AdpDobTracker::disturbance_estimate(const AdpDobState& s) const {
+  return dob_estimate(params_.observer_gain_1ps, s.dob.z, s.dob.x2);
+}
+
+PlantInput AdpDobTracker::step(const TrackerInput& in, AdpDobState& s) const {
   const PlantState& state = *in.x;
   const double l = params_.observer_gain_1ps;
   const double theta = state(2);
@@ -175,22 +181,21 @@ PlantInput AdpDobTracker::compute(const TrackerInput& in) {
   const Vec2 x2 = x.tail<2>();
 
   // Observer (50): start with dhat = 0, then advance over the step just applied.
-  const Vec2 z = started_ ? dob_next_z(l, prev_dt_s_, dob_, x2, f.tail<2>()) : Vec2(-l * x2);
-  started_ = true;
+  const Vec2 z = s.started ? dob_next_z(l, s.prev_dt_s, s.dob, x2, f.tail<2>()) : Vec2(-l * x2);
+  s.started = true;
   const Vec2 dhat = dob_estimate(l, z, x2);
 
   // seed 000 eq. (49), (51), (58); the probing signal is added to the applied input only.
-  const Vec2 u_r = adp_policy(params_, weights_, x);
+  const Vec2 u_r = adp_policy(params_, s.weights, x);
   const Vec2 u_new =
       u_r - dhat + adp_probing_signal(params_.probe_amplitude_mps2, params_.probe_end_s, in.t_s);
   const Vec2 tau = adp_torque(model_, theta, u_new, ref.a);
 
   // Explicit Euler over the step; a non-positive dt (never from the runners) advances nothing.
   const double dt = in.dt_s > 0.0 ? in.dt_s : 0.0;
-  dob_ = {z, x2, f.tail<2>(), u_new};
-  prev_dt_s_ = dt;
-  weights_ += dt * adp_weight_rate(params_, weights_, x, f);
-  last_x_ = x;
+  s.dob = {z, x2, f.tail<2>(), u_new};
+  s.prev_dt_s = dt;
+  s.weights += dt * adp_weight_rate(params_, s.weights, x, f);
   return make_plant_input(tau);
 }
 

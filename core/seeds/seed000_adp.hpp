@@ -125,26 +125,37 @@ Vec2 adp_torque(const SlipWmrParams& model, double theta_rad, const Vec2& u_new,
 /// normalised-gradient term, alpha1 sigma sigma^T / (sigma^T sigma + 1)^2, is at most alpha1/4,
 /// so with alpha1 = 30 Euler is stable well beyond dt = 0.01 s (the learning test converges the
 /// same at 5 ms and 10 ms). Uses only the nominal model (the slip signals stay in the plant).
-class AdpDobTracker final : public Tracker {
+/// State: the critic weights W (start at params.initial_weights), the observer's last sample
+/// and the step it was held over.
+struct AdpDobState {
+  AdpWeights weights = AdpWeights::Zero();
+  DobSample dob;
+  double prev_dt_s = 0.0;
+  bool started = false;  // the observer has a sample
+  void fields(StateVisitor& v) {
+    v.vector("critic_w", weights);
+    v.vector("dob_z", dob.z);
+    v.vector("dob_x2", dob.x2);
+    v.vector("dob_drift", dob.drift);
+    v.vector("dob_input", dob.input);
+    v.scalar("prev_dt_s", prev_dt_s);
+    v.flag("started", started);
+  }
+};
+
+class AdpDobTracker final : public StatefulTracker<AdpDobState> {
  public:
   AdpDobTracker(const SlipWmrParams& model, const AdpDobParams& params);
   const char* type_name() const override { return "adp_dob"; }
   bool follows_reference() const override { return true; }
-  PlantInput compute(const TrackerInput& in) override;
-
-  const AdpWeights& weights() const { return weights_; }
-  /// dhat of the last compute() (m/s^2).
-  Vec2 disturbance_estimate() const;
-  const AdpErrorState& error_state() const { return last_x_; }
+  AdpDobState initial() const override;
+  PlantInput step(const TrackerInput& in, AdpDobState& state) const override;
+  /// dhat after a step that left `state` (m/s^2), eq. (50).
+  Vec2 disturbance_estimate(const AdpDobState& state) const;
 
  private:
   SlipWmrParams model_;
   AdpDobParams params_;
-  AdpWeights weights_;
-  bool started_ = false;
-  DobSample dob_;
-  double prev_dt_s_ = 0.0;
-  AdpErrorState last_x_ = AdpErrorState::Zero();
 };
 
 }  // namespace formation

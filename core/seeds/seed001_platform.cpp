@@ -175,21 +175,22 @@ Vec2 inner_smc_force(const PlatformInnerSmcGains& g, const Vec2& s_vi, const Vec
 PlatformInnerSmc::PlatformInnerSmc(const PlatformInnerSmcGains& gains, double r_m, double d_m)
     : gains_(gains), b_inv_(platform_input_matrix_inverse(r_m, d_m)) {}
 
-Vec2 PlatformInnerSmc::step(const Vec2& v, const Vec2& v_vc, double dt_s) {
-  if (has_prev_ && dt_s > 0.0) {
-    const Vec2 backward = (v_vc - v_vc_prev_) / dt_s;
+Vec2 PlatformInnerSmc::step(const Vec2& v, const Vec2& v_vc, double dt_s,
+                            PlatformInnerSmcState& s) const {
+  if (s.has_prev && dt_s > 0.0) {
+    const Vec2 backward = (v_vc - s.v_vc_prev) / dt_s;
     // Discrete first-order low-pass; rate_filter_s = 0 gives the plain backward difference.
-    v_vc_rate_ += (dt_s / (gains_.rate_filter_s + dt_s)) * (backward - v_vc_rate_);
+    s.v_vc_rate += (dt_s / (gains_.rate_filter_s + dt_s)) * (backward - s.v_vc_rate);
   }
-  const Vec2 v_vc_dot = v_vc_rate_;
-  const Vec2 e_vi = v - v_vc;                                           // eq. (35)
-  const Vec2 r_vi = v_vc - gains_.lambda_vi.cwiseProduct(e_integral_);  // eq. (36)
+  const Vec2 v_vc_dot = s.v_vc_rate;
+  const Vec2 e_vi = v - v_vc;                                            // eq. (35)
+  const Vec2 r_vi = v_vc - gains_.lambda_vi.cwiseProduct(s.e_integral);  // eq. (36)
   const Vec2 r_vi_dot = v_vc_dot - gains_.lambda_vi.cwiseProduct(e_vi);
   const Vec2 s_vi = v - r_vi;  // eq. (37)
   const Vec2 tau = b_inv_ * inner_smc_force(gains_, s_vi, r_vi, r_vi_dot);
-  e_integral_ += dt_s * e_vi;
-  v_vc_prev_ = v_vc;
-  has_prev_ = true;
+  s.e_integral += dt_s * e_vi;
+  s.v_vc_prev = v_vc;
+  s.has_prev = true;
   return tau;
 }
 
@@ -207,35 +208,35 @@ PlatformDualLoopTracker::PlatformDualLoopTracker(const char* type_name, Platform
       min_speed_mps_(min_speed_mps),
       inner_(inner, r_m, d_m) {}
 
-PlantInput PlatformDualLoopTracker::compute(const TrackerInput& in) {
+PlantInput PlatformDualLoopTracker::step(const TrackerInput& in, PlatformDualLoopState& s) const {
   const PlantState& x = *in.x;
   const Vec3 q(x(0), x(1), x(2));
   const Vec2 v(x(3), x(4));
-  if (!started_) {
-    heading_hold_rad_ = x(2);
-    started_ = true;
+  if (!s.started) {
+    s.heading_hold_rad = x(2);
+    s.started = true;
   }
   // Command posture q_vc = (p, heading of v) and q_vc' = (v_x, v_y, heading rate).
-  const ReferencePose ref = reference_pose(in.reference, heading_hold_rad_, min_speed_mps_);
-  heading_hold_rad_ = ref.heading_rad;
+  const ReferencePose ref = reference_pose(in.reference, s.heading_hold_rad, min_speed_mps_);
+  s.heading_hold_rad = ref.heading_rad;
   const Vec3 q_c(ref.p.x(), ref.p.y(), ref.heading_rad);
 
   Vec2 command;
   if (law_ == PlatformOuterLaw::kSlidingMode) {
     Vec3 q_ve = q - q_c;  // seed 001 eq. (24)
     q_ve(2) = wrap_angle(q_ve(2));
-    const Vec3 s_vo = q_ve + outer_.k_voe.cwiseProduct(q_integral_);  // eq. (25)
+    const Vec3 s_vo = q_ve + outer_.k_voe.cwiseProduct(s.q_integral);  // eq. (25)
     const Vec3 q_c_dot(in.reference.v.x(), in.reference.v.y(), ref.heading_rate_radps);
     command = outer_smc_command(outer_, x(2), q_ve, s_vo, q_c_dot);
-    q_integral_ += in.dt_s * q_ve;
+    s.q_integral += in.dt_s * q_ve;
   } else {
     command =
         kanayama_command(kanayama_, kanayama_error(q, q_c), ref.speed_mps, ref.heading_rate_radps);
   }
   // Derivations section 4: with the paper's k_vo2 the unsaturated command reaches 8.9 m/s.
-  v_vc_ = Vec2(std::clamp(command(0), -limits_.v_max_mps, limits_.v_max_mps),
-               std::clamp(command(1), -limits_.omega_max_radps, limits_.omega_max_radps));
-  return make_plant_input(inner_.step(v, v_vc_, in.dt_s));
+  s.v_vc = Vec2(std::clamp(command(0), -limits_.v_max_mps, limits_.v_max_mps),
+                std::clamp(command(1), -limits_.omega_max_radps, limits_.omega_max_radps));
+  return make_plant_input(inner_.step(v, s.v_vc, in.dt_s, s.inner));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -175,26 +175,52 @@ double kanayama_lyapunov(const KanayamaGains& g, const Vec3& e);
 Vec2 inner_smc_force(const PlatformInnerSmcGains& g, const Vec2& s_vi, const Vec2& r_vi,
                      const Vec2& r_vi_dot);
 
-/// The inner loop (35)-(39) with its state: int e_vi and the previous v_vc (for v_vc' by
-/// backward difference, optionally low-passed with time constant rate_filter_s; zero on the
-/// first step).
+/// The inner loop's state: int e_vi and the previous v_vc (for v_vc' by backward difference,
+/// optionally low-passed with time constant rate_filter_s; zero on the first step).
+struct PlatformInnerSmcState {
+  Vec2 e_integral = Vec2::Zero();
+  Vec2 v_vc_prev = Vec2::Zero();
+  Vec2 v_vc_rate = Vec2::Zero();  // filtered v_vc'
+  bool has_prev = false;
+  void fields(StateVisitor& v) {
+    v.vector("inner_e_integral", e_integral);
+    v.vector("inner_v_vc_prev", v_vc_prev);
+    v.vector("inner_v_vc_rate", v_vc_rate);
+    v.flag("inner_has_prev", has_prev);
+  }
+};
+
+/// The inner loop (35)-(39).
 class PlatformInnerSmc {
  public:
   PlatformInnerSmc(const PlatformInnerSmcGains& gains, double r_m, double d_m);
-  /// Wheel torques [tau_r, tau_l] (N m) driving v = [v_l, omega] to v_vc; advances one step.
-  Vec2 step(const Vec2& v, const Vec2& v_vc, double dt_s);
+  /// Wheel torques [tau_r, tau_l] (N m) driving v = [v_l, omega] to v_vc; advances `state`.
+  Vec2 step(const Vec2& v, const Vec2& v_vc, double dt_s, PlatformInnerSmcState& state) const;
 
  private:
   PlatformInnerSmcGains gains_;
   Mat2 b_inv_;
-  Vec2 e_integral_ = Vec2::Zero();
-  Vec2 v_vc_prev_ = Vec2::Zero();
-  Vec2 v_vc_rate_ = Vec2::Zero();  // filtered v_vc'
-  bool has_prev_ = false;
 };
 
 /// Which outer (kinematic) law produces v_vc.
 enum class PlatformOuterLaw { kSlidingMode, kKanayama };
+
+/// The dual loop's state: the outer integral, the held reference heading, the last command
+/// v_vc (after saturation) and the inner loop's.
+struct PlatformDualLoopState {
+  Vec3 q_integral = Vec3::Zero();  // int q_ve dt, eq. (25)
+  double heading_hold_rad = 0.0;
+  bool started = false;
+  Vec2 v_vc = Vec2::Zero();  // [v_l (m/s), omega (rad/s)]
+  PlatformInnerSmcState inner;
+  void fields(StateVisitor& v) {
+    v.vector("q_integral", q_integral);
+    v.scalar("heading_hold_rad", heading_hold_rad);
+    v.flag("started", started);
+    v.vector("v_vc", v_vc);
+    inner.fields(v);
+  }
+};
 
 /// Dual closed-loop tracker: the outer law makes v_vc from the posture error against
 /// q_vc = (reference point, heading of the reference velocity), q_vc' = (v_x, v_y, heading
@@ -202,7 +228,7 @@ enum class PlatformOuterLaw { kSlidingMode, kKanayama };
 /// type "pfsmc": (29) + (39) with the finite-time terms; "smc": the same with k_vo3 = k_vi3 = 0
 /// (seed 001 Remark 3); "kanayama_smc": (22) + (39). Below min_speed_mps the reference heading is
 /// held (initially: the robot's heading).
-class PlatformDualLoopTracker final : public Tracker {
+class PlatformDualLoopTracker final : public StatefulTracker<PlatformDualLoopState> {
  public:
   PlatformDualLoopTracker(const char* type_name, PlatformOuterLaw law,
                           const PlatformOuterSmcGains& outer, const KanayamaGains& kanayama,
@@ -210,9 +236,7 @@ class PlatformDualLoopTracker final : public Tracker {
                           double r_m, double d_m, double min_speed_mps);
   const char* type_name() const override { return type_name_; }
   bool follows_reference() const override { return true; }
-  PlantInput compute(const TrackerInput& in) override;
-  /// The last virtual velocity command [v_l (m/s), omega (rad/s)], after saturation.
-  const Vec2& last_command() const { return v_vc_; }
+  PlantInput step(const TrackerInput& in, PlatformDualLoopState& state) const override;
 
  private:
   const char* type_name_;
@@ -222,10 +246,6 @@ class PlatformDualLoopTracker final : public Tracker {
   PlatformVelocityLimits limits_;
   double min_speed_mps_;
   PlatformInnerSmc inner_;
-  Vec3 q_integral_ = Vec3::Zero();  // int q_ve dt, eq. (25)
-  double heading_hold_rad_ = 0.0;
-  bool started_ = false;
-  Vec2 v_vc_ = Vec2::Zero();
 };
 
 // ---------------------------------------------------------------------------------------------

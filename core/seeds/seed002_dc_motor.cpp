@@ -160,28 +160,28 @@ MracGains mrac_ideal_gains(const Mat2& m_u, const Mat2& f_u, const Mat2& k) {
 MracTracker::MracTracker(const DcMotorWmrParams& nominal, const MracParams& params)
     : model_(nominal), params_(params) {}
 
-PlantInput MracTracker::compute(const TrackerInput& in) {
+PlantInput MracTracker::step(const TrackerInput& in, MracState& s) const {
   const PlantState& x = *in.x;
   const Vec2 v(x(3), x(4));
   const Mat2 k = params_.k_ref_1ps.asDiagonal();
-  command_ = kinematic_law(params_.kinematic, model_.a_m, x, in.reference);
-  if (!started_) {
-    x_d_ = v;
-    started_ = true;
+  const VelocityCommand command = kinematic_law(params_.kinematic, model_.a_m, x, in.reference);
+  if (!s.started) {
+    s.x_d = v;
+    s.started = true;
   }
   // seed 002 eq. (19): u_ref = v_d' + K v_d, so the reference model (18) follows v_d
-  const Vec2 u_ref = command_.rate + k * command_.velocity;
-  const Vec2 e = x_d_ - v;
+  const Vec2 u_ref = command.rate + k * command.velocity;
+  const Vec2 e = s.x_d - v;
   // seed 002 eq. (22)-(24): u_b' = u_l + u_a = (-K x + u_ref) + (Theta x + Theta_r u_ref)
-  const Vec2 u_b_prime = -k * v + u_ref + gains_.theta * v + gains_.theta_r * u_ref;
+  const Vec2 u_b_prime = -k * v + u_ref + s.gains.theta * v + s.gains.theta_r * u_ref;
   // u_b = M_k u_b' + F_k v (derivations section 5, in place of the text's (16))
   const PlantInput u_c = motor_voltages(model_, u_b_prime, v);
 
   // seed 002 eq. (28)-(30) with Q = I: P = diag(1/(2 K)), w_e = P e
   const Vec2 w_e = (0.5 * params_.k_ref_1ps.cwiseInverse()).cwiseProduct(e);
-  gains_.theta += in.dt_s * params_.gain_theta * w_e * v.transpose();
-  gains_.theta_r += in.dt_s * params_.gain_theta_r * w_e * u_ref.transpose();
-  x_d_ += in.dt_s * (-k * x_d_ + u_ref);  // eq. (18), Euler: the ZOH loop's own discretisation
+  s.gains.theta += in.dt_s * params_.gain_theta * w_e * v.transpose();
+  s.gains.theta_r += in.dt_s * params_.gain_theta_r * w_e * u_ref.transpose();
+  s.x_d += in.dt_s * (-k * s.x_d + u_ref);  // eq. (18), Euler: the ZOH loop's own discretisation
   return u_c;
 }
 
@@ -191,14 +191,14 @@ PlantInput MracTracker::compute(const TrackerInput& in) {
 LqiTracker::LqiTracker(const DcMotorWmrParams& nominal, const LqiParams& params)
     : model_(nominal), params_(params) {}
 
-PlantInput LqiTracker::compute(const TrackerInput& in) {
+PlantInput LqiTracker::step(const TrackerInput& in, LqiState& s) const {
   const PlantState& x = *in.x;
   const Vec2 v(x(3), x(4));
-  command_ = kinematic_law(params_.kinematic, model_.a_m, x, in.reference);
+  const VelocityCommand command = kinematic_law(params_.kinematic, model_.a_m, x, in.reference);
   // seed 002 eq. (46): u = K_r int (r - y) - K_x x, with y = x = v, r = v_d
-  const Vec2 accel = params_.k_r_1ps2.cwiseProduct(integral_) - params_.k_x_1ps.cwiseProduct(v);
+  const Vec2 accel = params_.k_r_1ps2.cwiseProduct(s.integral) - params_.k_x_1ps.cwiseProduct(v);
   const PlantInput u_c = motor_voltages(model_, accel, v);
-  integral_ += in.dt_s * (command_.velocity - v);
+  s.integral += in.dt_s * (command.velocity - v);
   return u_c;
 }
 

@@ -150,25 +150,29 @@ struct MracParams {
 /// zero-order hold (up to the plant's damping within a step), so e stays near 0 on the nominal
 /// plant; stable for K dt < 2 (K dt = 1 deadbeat). Theta, Theta_r advance by Euler steps of (30).
 /// x_d starts at the first measured velocity, Theta = Theta_r = 0.
-class MracTracker final : public Tracker {
+/// State: the adaptive gains Theta, Theta_r (start at 0) and the reference model's x_d.
+struct MracState {
+  MracGains gains;
+  Vec2 x_d = Vec2::Zero();  // reference-model velocity [m/s, rad/s]
+  bool started = false;     // x_d set from the first measured velocity
+  void fields(StateVisitor& v) {
+    v.matrix("theta", gains.theta);
+    v.matrix("theta_r", gains.theta_r);
+    v.vector("x_d", x_d);
+    v.flag("started", started);
+  }
+};
+
+class MracTracker final : public StatefulTracker<MracState> {
  public:
   MracTracker(const DcMotorWmrParams& nominal, const MracParams& params);
   const char* type_name() const override { return "mrac"; }
   bool follows_reference() const override { return true; }
-  PlantInput compute(const TrackerInput& in) override;
-
-  const MracGains& gains() const { return gains_; }
-  void set_gains(const MracGains& gains) { gains_ = gains; }
-  const Vec2& reference_model_state() const { return x_d_; }
-  const VelocityCommand& last_command() const { return command_; }
+  PlantInput step(const TrackerInput& in, MracState& state) const override;
 
  private:
   DcMotorWmrParams model_;
   MracParams params_;
-  MracGains gains_;
-  Vec2 x_d_ = Vec2::Zero();
-  VelocityCommand command_;
-  bool started_ = false;
 };
 
 struct LqiParams {
@@ -188,21 +192,22 @@ struct LqiParams {
 /// Kinematic law (39) + LQI (46) on the feedback-linearised velocity loop:
 /// u = K_r int (v_d - v) - K_x v, u_b = M_k u + F_k v, u_c = (K1 Bbar)^-1 u_b. The integral is
 /// advanced by one Euler step per compute(), after the input is formed.
-class LqiTracker final : public Tracker {
+/// State: the integral int (v_d - v) dt [m, rad].
+struct LqiState {
+  Vec2 integral = Vec2::Zero();
+  void fields(StateVisitor& v) { v.vector("integral", integral); }
+};
+
+class LqiTracker final : public StatefulTracker<LqiState> {
  public:
   LqiTracker(const DcMotorWmrParams& nominal, const LqiParams& params);
   const char* type_name() const override { return "lqi"; }
   bool follows_reference() const override { return true; }
-  PlantInput compute(const TrackerInput& in) override;
-
-  const Vec2& integral() const { return integral_; }
-  const VelocityCommand& last_command() const { return command_; }
+  PlantInput step(const TrackerInput& in, LqiState& state) const override;
 
  private:
   DcMotorWmrParams model_;
   LqiParams params_;
-  Vec2 integral_ = Vec2::Zero();  // int (v_d - v) dt: [m, rad]
-  VelocityCommand command_;
 };
 
 /// u_c = (K1 Bbar)^-1 (M_k accel + F_k v): the nominal motor voltages that give v' = accel.

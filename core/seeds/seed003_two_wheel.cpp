@@ -199,30 +199,30 @@ PlantInput computed_torque(const ComputedTorqueParams& gains, const TwoWheelPara
   return make_plant_input(nominal_rolling_inertia(model) * u3, model.I_phi_kgm2 * u4);
 }
 
-PlantInput ComputedTorqueTracker::compute(const TrackerInput& in) {
+PlantInput ComputedTorqueTracker::step(const TrackerInput& in, ComputedTorqueState& s) const {
   const PlantState& x = *in.x;
   const bool dt_ok = std::isfinite(in.dt_s) && in.dt_s > 0.0;
-  if (!started_) {
-    theta_p_ = x(2) + gains_.theta_p0_offset_rad;
-    last_.phi_p = x(3);  // heading held until the reference moves
-    started_ = true;
+  if (!s.started) {
+    s.theta_p = x(2) + gains_.theta_p0_offset_rad;
+    s.last.phi_p = x(3);  // heading held until the reference moves
+    s.started = true;
   }
-  const ReferencePose pose = reference_pose(in.reference, last_.phi_p, gains_.min_speed_mps);
+  const ReferencePose pose = reference_pose(in.reference, s.last.phi_p, gains_.min_speed_mps);
   const bool moving = pose.speed_mps >= gains_.min_speed_mps;
   JointReference ref;
-  ref.theta_p = theta_p_;
+  ref.theta_p = s.theta_p;
   ref.phi_p = pose.heading_rad;
   ref.w3p = pose.speed_mps / model_.r_m;
   ref.w3p_rate = pose.speed_rate_mps2 / model_.r_m;
   ref.w4p = pose.heading_rate_radps;
   // Backward difference of w4p (the reference carries no jerk).
-  ref.w4p_rate = moving && heading_rate_valid_ && dt_ok ? (ref.w4p - last_.w4p) / in.dt_s : 0.0;
+  ref.w4p_rate = moving && s.heading_rate_valid && dt_ok ? (ref.w4p - s.last.w4p) / in.dt_s : 0.0;
   const PlantInput tau = computed_torque(gains_, model_, ref, x);
 
   // Advance the programme to the next step: w3p' held over the period (exact for linear w3p).
-  if (dt_ok) theta_p_ += (ref.w3p + 0.5 * ref.w3p_rate * in.dt_s) * in.dt_s;
-  heading_rate_valid_ = moving;
-  last_ = ref;
+  if (dt_ok) s.theta_p += (ref.w3p + 0.5 * ref.w3p_rate * in.dt_s) * in.dt_s;
+  s.heading_rate_valid = moving;
+  s.last = ref;
   return tau;
 }
 

@@ -186,23 +186,37 @@ PlantInput computed_torque(const ComputedTorqueParams& gains, const TwoWheelPara
 /// of w4p over one control period (0 at the first step and after a held heading), theta_p =
 /// the integral of w3p over the steps (trapezoidal, w3p' held), starting at the robot's theta
 /// plus theta_p0_offset at the first call.
-class ComputedTorqueTracker final : public Tracker {
+/// State: the programme's rolling angle for the current step, the joint reference of the last
+/// step (its phi_p is the held heading, its w4p the backward difference's previous value).
+struct ComputedTorqueState {
+  bool started = false;
+  bool heading_rate_valid = false;  // last.w4p comes from a moving reference
+  double theta_p = 0.0;             // programme rolling angle at the current step
+  JointReference last;
+  void fields(StateVisitor& v) {
+    v.flag("started", started);
+    v.flag("heading_rate_valid", heading_rate_valid);
+    v.scalar("theta_p", theta_p);
+    v.scalar("last_theta_p", last.theta_p);
+    v.scalar("last_phi_p", last.phi_p);
+    v.scalar("last_w3p", last.w3p);
+    v.scalar("last_w4p", last.w4p);
+    v.scalar("last_w3p_rate", last.w3p_rate);
+    v.scalar("last_w4p_rate", last.w4p_rate);
+  }
+};
+
+class ComputedTorqueTracker final : public StatefulTracker<ComputedTorqueState> {
  public:
   ComputedTorqueTracker(const ComputedTorqueParams& gains, const TwoWheelParams& model)
       : gains_(gains), model_(model) {}
   const char* type_name() const override { return "computed_torque"; }
   bool follows_reference() const override { return true; }
-  PlantInput compute(const TrackerInput& in) override;
-  /// The joint reference used at the last compute() call.
-  const JointReference& last_reference() const { return last_; }
+  PlantInput step(const TrackerInput& in, ComputedTorqueState& state) const override;
 
  private:
   ComputedTorqueParams gains_;
   TwoWheelParams model_;
-  bool started_ = false;
-  bool heading_rate_valid_ = false;  // last_.w4p comes from a moving reference
-  double theta_p_ = 0.0;             // programme rolling angle at the current step
-  JointReference last_;
 };
 
 }  // namespace formation

@@ -125,7 +125,7 @@ Vec2 fl_smc_input(const PioneerModel& model, const SmcGains& gains, const PlantS
               th[1] * (-s * desired(0) + c * desired(1)) / a);
 }
 
-PlantInput FlSmcTracker::compute(const TrackerInput& in) {
+PlantInput FlSmcTracker::compute(const TrackerInput& in, ControllerState&) const {
   const PlantState& x = *in.x;
   const SlidingError err = sliding_error(model_, gains_, x, in.reference);
   return make_plant_input(fl_smc_input(model_, gains_, x, in.reference, err, Vec2::Zero()));
@@ -184,29 +184,35 @@ FlnnWeights flnn_step(const FlnnWeights& weights, const FlnnParams& params, cons
 
 FlSmcNnTracker::FlSmcNnTracker(const PioneerModel& model, const SmcGains& gains,
                                const FlnnParams& nn)
-    : model_(model), gains_(gains), nn_(nn), weights_(flnn_initial_weights(nn)) {}
+    : model_(model), gains_(gains), nn_(nn) {}
 
-PlantInput FlSmcNnTracker::compute(const TrackerInput& in) {
+FlSmcNnState FlSmcNnTracker::initial() const {
+  FlSmcNnState s;
+  s.weights = flnn_initial_weights(nn_);
+  return s;
+}
+
+PlantInput FlSmcNnTracker::step(const TrackerInput& in, FlSmcNnState& s) const {
   const PlantState& x = *in.x;
   const SlidingError err = sliding_error(model_, gains_, x, in.reference);
 
   // x' by backward difference of the measured state (heading difference wrapped).
   Eigen::Matrix<double, 5, 1> x_dot = Eigen::Matrix<double, 5, 1>::Zero();
-  if (has_prev_ && in.dt_s > 0.0) {
-    for (int i = 0; i < 5; ++i) x_dot(i) = (x(i) - x_prev_(i)) / in.dt_s;
-    x_dot(2) = wrap_angle(x(2) - x_prev_(2)) / in.dt_s;
+  if (s.has_prev && in.dt_s > 0.0) {
+    for (int i = 0; i < 5; ++i) x_dot(i) = (x(i) - s.x_prev(i)) / in.dt_s;
+    x_dot(2) = wrap_angle(x(2) - s.x_prev(2)) / in.dt_s;
   }
-  x_prev_ = x;
-  has_prev_ = true;
+  s.x_prev = x.head<5>();
+  s.has_prev = true;
 
-  nu_hat_ = Vec2::Zero();
+  s.nu_hat = Vec2::Zero();
   if (in.t_s >= nn_.on_s) {
     FlnnInput xbar;
     xbar << x(0), x(1), wrap_angle(x(2)), x(3), x(4), x_dot, err.sigma;
-    nu_hat_ = flnn_output(weights_, xbar);
-    weights_ = flnn_step(weights_, nn_, xbar, err.sigma, in.dt_s);
+    s.nu_hat = flnn_output(s.weights, xbar);
+    s.weights = flnn_step(s.weights, nn_, xbar, err.sigma, in.dt_s);
   }
-  return make_plant_input(fl_smc_input(model_, gains_, x, in.reference, err, nu_hat_));
+  return make_plant_input(fl_smc_input(model_, gains_, x, in.reference, err, s.nu_hat));
 }
 
 void FlnnParams::fields(FieldVisitor& v) {

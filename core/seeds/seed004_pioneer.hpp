@@ -125,7 +125,7 @@ class FlSmcTracker final : public Tracker {
   FlSmcTracker(const PioneerModel& model, const SmcGains& gains) : model_(model), gains_(gains) {}
   const char* type_name() const override { return "fl_smc"; }
   bool follows_reference() const override { return true; }
-  PlantInput compute(const TrackerInput& in) override;
+  PlantInput compute(const TrackerInput& in, ControllerState& state) const override;
 
  private:
   PioneerModel model_;
@@ -187,23 +187,34 @@ FlnnWeights flnn_step(const FlnnWeights& weights, const FlnnParams& params, cons
 /// Delta enters (21) and adapts from params.on_s on (before: the FL + SMC law, weights frozen).
 /// The NN input xbar = [x with Psi wrapped to (-pi, pi]; x' by backward difference of the
 /// measured state; sigma].
-class FlSmcNnTracker final : public Tracker {
+/// State: the network's weights (start: flnn_initial_weights), the previous measured state for
+/// the backward difference, and the last estimate nu_hat (logged; not used by the next step).
+struct FlSmcNnState {
+  FlnnWeights weights;
+  Eigen::Matrix<double, 5, 1> x_prev = Eigen::Matrix<double, 5, 1>::Zero();
+  bool has_prev = false;
+  Vec2 nu_hat = Vec2::Zero();
+  void fields(StateVisitor& v) {
+    v.matrix("nn_w", weights.w);
+    v.matrix("nn_W", weights.W);
+    v.vector("x_prev", x_prev);
+    v.flag("has_prev", has_prev);
+    v.vector("nu_hat", nu_hat);
+  }
+};
+
+class FlSmcNnTracker final : public StatefulTracker<FlSmcNnState> {
  public:
   FlSmcNnTracker(const PioneerModel& model, const SmcGains& gains, const FlnnParams& nn);
   const char* type_name() const override { return "fl_smc_nn"; }
   bool follows_reference() const override { return true; }
-  PlantInput compute(const TrackerInput& in) override;
-  const FlnnWeights& weights() const { return weights_; }
-  Vec2 last_nu_hat() const { return nu_hat_; }
+  FlSmcNnState initial() const override;
+  PlantInput step(const TrackerInput& in, FlSmcNnState& state) const override;
 
  private:
   PioneerModel model_;
   SmcGains gains_;
   FlnnParams nn_;
-  FlnnWeights weights_;
-  PlantState x_prev_;
-  bool has_prev_ = false;
-  Vec2 nu_hat_ = Vec2::Zero();
 };
 
 }  // namespace formation

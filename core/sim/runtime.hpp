@@ -244,6 +244,7 @@ class AgentRuntime {
   const PlantSample& used_plant() const { return *used_plant_; }
   const AgentShared& shared() const { return shared_; }
   const AgentController& agent() const { return *agent_; }
+  AgentController& agent() { return *agent_; }  // e.g. to give it a state (set_state_values)
   const std::vector<int>& in_neighbours() const { return neighbours_; }
   /// Non-finite samples (plant states, neighbour states) that were delivered but not used.
   long invalid_samples() const { return invalid_; }

@@ -76,10 +76,13 @@ class Simulator {
   const StepRecord& final_record();
 
   bool done() const { return k_ >= setup_.steps; }
+  /// The step the next step() computes (the number of steps done).
+  long next_step() const { return k_; }
   long current_step() const { return k_; }
   int robot_count() const { return static_cast<int>(setup_.robots.size()); }
   const SimSetup& setup() const { return setup_; }
   const AgentRuntime& agent_runtime(int i) const { return agents_[i]; }
+  AgentRuntime& agent_runtime(int i) { return agents_[i]; }
   const PlantRuntime& plant_runtime(int i) const { return plants_[i]; }
 
  private:

@@ -27,7 +27,9 @@ class PdTracker final : public formation::Tracker {
   explicit PdTracker(const PdParams& p) : p_(p) {}
   const char* type_name() const override { return "pd_reference"; }
   bool follows_reference() const override { return true; }
-  formation::PlantInput compute(const formation::TrackerInput& in) override {
+  // Stateless: the state argument is empty (see StatefulTracker for a tracker with state).
+  formation::PlantInput compute(const formation::TrackerInput& in,
+                                formation::ControllerState&) const override {
     const formation::TrackingReference& r = in.reference;
     const Vec2 u =
         r.a + p_.kp_1ps2 * (r.p - in.output.position) + p_.kd_1ps * (r.v - in.output.velocity);
@@ -52,7 +54,8 @@ class SaturatedLaw final : public formation::ConsensusLaw {
  public:
   explicit SaturatedLaw(const SaturatedParams& p) : p_(p) {}
   Vec2 input(const formation::ConsensusParams& common, const formation::ConsensusSelf& self,
-             std::span<const formation::NeighbourTerm> neighbours) const override {
+             std::span<const formation::NeighbourTerm> neighbours,
+             formation::ControllerState&) const override {
     const Vec2 u = formation::consensus_input(common, self, neighbours);
     const double norm = u.norm();
     return norm > p_.max_norm ? Vec2(u * (p_.max_norm / norm)) : u;
