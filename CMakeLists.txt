@@ -52,14 +52,17 @@ add_subdirectory(plant)
 add_subdirectory(agents)
 add_subdirectory(monitor)
 add_subdirectory(launcher)
+add_subdirectory(python)
 
 # `cmake --install build [--prefix P]`: the executables in P/bin, the plot scripts and the
-# shipped scenarios in P/share/formation, core's headers in P/include/formation and the static
+# shipped scenarios in P/share/formation, core's headers in P/include/formation and the shared
 # library formation_core in P/lib, with a CMake package (`find_package(formation)`, target
-# formation::core).
+# formation::core), and the Python module in P/lib/python3/dist-packages/formation.
 install(TARGETS formation formation-agent formation-plant formation-leader formation-monitor
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/formation/configs)
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/formation/examples
+        PATTERN "build" EXCLUDE PATTERN "__pycache__" EXCLUDE)
 install(FILES LICENSE CITATION.cff README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/formation)
 install(DIRECTORY core/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/formation/core
         FILES_MATCHING PATTERN "*.hpp")

@@ -9,7 +9,8 @@ PACKAGES=(
   libeigen3-dev libyaml-cpp-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
-  python3 python3-matplotlib python3-numpy python3-yaml python3-jsonschema
+  python3 python3-dev python3-matplotlib python3-numpy python3-yaml python3-jsonschema
+  pybind11-dev python3-pandas
 )
 
 missing=()

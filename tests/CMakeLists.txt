@@ -101,3 +101,18 @@ set_tests_properties(install_tree PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 # Explicit controller state: names, the log, and a restore that continues a run exactly.
 formation_add_test(test_controller_state test_controller_state.cpp)
 target_link_libraries(test_controller_state PRIVATE formation_scenario formation_io)
+
+# The Python module (python/): tests/test_python.py, and the example script, from the build tree.
+add_test(NAME python_module
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_python.py
+                 $<TARGET_FILE_DIR:formation> ${PROJECT_SOURCE_DIR})
+add_test(NAME python_example
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/python/seed000_adp_vs_fl.py
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/python_example)
+set_tests_properties(python_module python_example PROPERTIES TIMEOUT 300
+                     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
+add_test(NAME python_compare_example
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/python/compare_trackers.py)
+set_tests_properties(python_compare_example PROPERTIES TIMEOUT 300
+                     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
+                     PASS_REGULAR_EXPRESSION "\\| python \\| py_filtered_pd \\| double_integrator \\| 0\\.04")

@@ -22,7 +22,9 @@ for f in bin/formation bin/formation-agent bin/formation-plant bin/formation-lea
          bin/formation-monitor share/formation/tools/plot_run.py share/formation/tools/plot_sweep.py \
          share/formation/tools/plot_compare.py share/doc/formation/LICENSE \
          share/doc/formation/CITATION.cff include/formation/core/catalog.hpp include/formation/core/plugin.hpp \
-         lib/libformation_core.so lib/cmake/formation/formationConfig.cmake; do
+         lib/libformation_core.so lib/cmake/formation/formationConfig.cmake \
+         lib/python3/dist-packages/formation/__init__.py \
+         share/formation/examples/python/seed000_adp_vs_fl.py; do
   [[ -e $prefix/$f ]] || fail "$f was not installed"
 done
 
@@ -69,5 +71,18 @@ grep -q "law: saturated" prun/scenario.yaml || fail "the run's scenario.yaml nam
   --no-plot --quiet
 [[ $(grep -c "| pd_reference |" pcmp/compare.md) -eq 2 ]] ||
   fail "formation compare of the plugin's scenarios: $(cat pcmp/compare.md)"
+
+# The Python module and its example, installed: the example finds the installed configs.
+PYTHONPATH=$prefix/lib/python3/dist-packages /usr/bin/python3 \
+  "$prefix/share/formation/examples/python/seed000_adp_vs_fl.py" --out pyex > pyex.log ||
+  fail "the installed Python example failed: $(tail -5 pyex.log)"
+grep -q "ADP beats FL under slip: reproduced" pyex.log || fail "python example: $(cat pyex.log)"
+[[ -s pyex/adp_vs_fl.png ]] || fail "the Python example wrote no pyex/adp_vs_fl.png"
+PYTHONPATH=$prefix/lib/python3/dist-packages /usr/bin/python3 -c "
+import formation, sys
+r = formation.simulate('$scenario', ['time.duration_s=1'])
+run = formation.read_run('sim1')
+sys.exit(0 if (run.position() == r.position).all() else 1)" ||
+  fail "the installed module's simulate differs from the installed formation sim"
 
 echo "test_install: the installed formation works from $tmp"
