@@ -59,6 +59,63 @@ TEST(ControllerState, NamesValuesAndAssign) {
   EXPECT_THROW(s.get<Other>(), std::logic_error);
 }
 
+/// A law with memory: the linear law plus an integral of the agent's own formation error, and a
+/// count of its calls.
+struct IntegralLawState {
+  Vec2 integral = Vec2::Zero();
+  double calls = 0.0;
+  void fields(StateVisitor& v) {
+    v.vector("integral", integral);
+    v.scalar("calls", calls);
+  }
+};
+class IntegralLaw final : public ConsensusLaw {
+ public:
+  ControllerState initial_state() const override {
+    return ControllerState::of(IntegralLawState{});
+  }
+  Vec2 input(const ConsensusParams& common, const ConsensusSelf& self,
+             std::span<const NeighbourTerm> neighbours, ControllerState& state) const override {
+    IntegralLawState& s = state.get<IntegralLawState>();
+    s.calls += 1.0;
+    s.integral += 0.01 * (self.p - self.desired.p);
+    return consensus_input(common, self, neighbours) - 0.5 * s.integral;
+  }
+};
+
+// The agent owns the law's state next to the tracker's: advanced once per consensus_command,
+// named law.*, restored by set_state_values, reset by reset_state.
+TEST(ControllerState, ALawWithStateIsPartOfTheAgentState) {
+  ConsensusParams params;  // single integrator, direct tracker
+  AgentController agent(params, Vec2(1.0, 0.0), false, std::make_unique<DirectTracker>(),
+                        std::make_shared<IntegralLaw>());
+  const std::vector<std::string> expected = {
+      "reference.started", "reference.p[0]", "reference.p[1]", "reference.v[0]",
+      "reference.v[1]",    "law.integral[0]", "law.integral[1]", "law.calls"};
+  EXPECT_EQ(agent.state_names(), expected);
+  LeaderState leader;
+  PlantOutput out;
+  out.position = Vec2(3.0, 2.0);
+  const PlantState x = PlantState::Zero(2);
+  for (int k = 0; k < 5; ++k) {
+    const AgentShared shared = agent.share(leader, out);
+    const Vec2 u = agent.consensus_command(shared, {});
+    (void)agent.plant_input(0.01 * k, 0.01, x, out, u);
+  }
+  const IntegralLawState& s = agent.law_state().get<IntegralLawState>();
+  EXPECT_EQ(s.calls, 5.0);
+  // e = p - p_d = (3, 2) - (1, 0) every step: the integral is 5 * 0.01 * e.
+  EXPECT_NEAR(s.integral.x(), 0.1, 1e-15);
+  EXPECT_NEAR(s.integral.y(), 0.1, 1e-15);
+  std::vector<double> saved;
+  agent.append_state_values(saved);
+  agent.reset_state();
+  EXPECT_EQ(agent.law_state().get<IntegralLawState>().calls, 0.0);
+  agent.set_state_values(saved);
+  EXPECT_EQ(agent.law_state().get<IntegralLawState>().calls, 5.0);
+  EXPECT_THROW(agent.set_state_values(std::vector<double>(3, 0.0)), std::invalid_argument);
+}
+
 scenario::Scenario load(const std::string& config, std::vector<std::string> overrides) {
   overrides.push_back("time.duration_s=3");
   return scenario::load_scenario(std::string(FORMATION_SOURCE_DIR) + "/configs/" + config,
