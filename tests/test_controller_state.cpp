@@ -71,9 +71,7 @@ struct IntegralLawState {
 };
 class IntegralLaw final : public ConsensusLaw {
  public:
-  ControllerState initial_state() const override {
-    return ControllerState::of(IntegralLawState{});
-  }
+  ControllerState initial_state() const override { return ControllerState::of(IntegralLawState{}); }
   Vec2 input(const ConsensusParams& common, const ConsensusSelf& self,
              std::span<const NeighbourTerm> neighbours, ControllerState& state) const override {
     IntegralLawState& s = state.get<IntegralLawState>();
@@ -90,7 +88,7 @@ TEST(ControllerState, ALawWithStateIsPartOfTheAgentState) {
   AgentController agent(params, Vec2(1.0, 0.0), false, std::make_unique<DirectTracker>(),
                         std::make_shared<IntegralLaw>());
   const std::vector<std::string> expected = {
-      "reference.started", "reference.p[0]", "reference.p[1]", "reference.v[0]",
+      "reference.started", "reference.p[0]",  "reference.p[1]",  "reference.v[0]",
       "reference.v[1]",    "law.integral[0]", "law.integral[1]", "law.calls"};
   EXPECT_EQ(agent.state_names(), expected);
   LeaderState leader;
