@@ -207,9 +207,21 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
     }
   } else {
     summary["deadline_misses"] = total.deadline_misses;
-    summary["deadline_miss_ratio"] = total.ticks > 0 ? static_cast<double>(total.deadline_misses) /
-                                                           static_cast<double>(total.ticks)
-                                                     : 0.0;
+    const double miss_ratio = total.ticks > 0 ? static_cast<double>(total.deadline_misses) /
+                                                    static_cast<double>(total.ticks)
+                                              : 0.0;
+    summary["deadline_miss_ratio"] = miss_ratio;
+    // An overloaded machine runs another closed loop than the scenario's (late commands,
+    // halts): say so, whatever --quiet, and record it.
+    summary["overloaded"] = miss_ratio > kOverloadedMissRatio;
+    if (miss_ratio > kOverloadedMissRatio) {
+      std::fprintf(stderr,
+                   "formation run: warning: %.1f %% of the deadlines were missed (more than "
+                   "%.0f %%): this machine did not keep up with dt = %g s for %d robots, so the "
+                   "loop that ran is not the scenario's; compare it with formation sim, or run "
+                   "fewer robots, a longer dt_s or --mode lockstep\n",
+                   100.0 * miss_ratio, 100.0 * kOverloadedMissRatio, read_json(dir / "manifest.json").value("dt_s", 0.0), facts.robots);
+    }
     // Per-plant percentiles: the median of the p50s and the worst p99.
     summary["latency_p50_s"] = percentile(lat50, 50);
     summary["latency_p99_s"] = lat99.empty() ? 0.0 : *std::max_element(lat99.begin(), lat99.end());

@@ -25,6 +25,10 @@ struct RunFacts {
   std::vector<std::string> foreign_runs;                     // other runs seen on the domain
 };
 
+/// A realtime run that missed more than this share of its deadlines is reported as overloaded
+/// (summary.json "overloaded", and a warning on stderr).
+inline constexpr double kOverloadedMissRatio = 0.05;
+
 /// Writes summary.json and links.csv. False (with the reason) when the run produced no
 /// results: no summary from the monitor, or no recorded step.
 bool finish_run_dir(const std::filesystem::path& dir, const RunOptions& options,

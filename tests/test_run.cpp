@@ -372,6 +372,27 @@ TEST(FormationRun, RestartedAgentRestoresItsLoggedControllerState) {
   fs::remove_all(dir);
 }
 
+// A realtime run the machine cannot keep up with (10 kHz, 10 processes on this 2-core machine;
+// measured at 5 kHz: 47 % of the deadlines missed) finishes, but says that the loop that ran is
+// not the scenario's, also with --quiet, and summary.json records it.
+TEST(FormationRun, OverloadedRealtimeRunWarns) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/default.yaml --mode realtime --quiet --domain 176 "
+                   "--set time.dt_s=0.0001 --set time.duration_s=1 --out " +
+                   dir + "/ov",
+               out),
+            0)
+      << out;
+  EXPECT_NE(out.find("formation run: warning: "), std::string::npos) << out;
+  EXPECT_NE(out.find("of the deadlines were missed"), std::string::npos) << out;
+  const auto s = summary(dir + "/ov");
+  EXPECT_GT(s["deadline_miss_ratio"].get<double>(), 0.05);
+  EXPECT_TRUE(s["overloaded"].get<bool>());
+  fs::remove_all(dir);
+}
+
 TEST(FormationRun, LockstepEqualsSimWithLinkFaults) {
   expect_same_as_sim("faults_demo.yaml", 159, "shm");
 }
