@@ -18,8 +18,17 @@ std::unique_ptr<Tracker> make_tracker(const Scenario& sc, int robot) {
   const PlantConfig& plant = sc.plant_of(robot);
   const TrackerConfig& tracker = sc.tracker_of(robot);
   const std::unique_ptr<Plant> p = make_plant(sc, robot);
-  return find_tracker_kind(tracker.type)
-      ->make(TrackerContext{tracker.params, plant.params, *p, sc.dt_s});
+  const TrackerKind& kind = *find_tracker_kind(tracker.type);
+  std::unique_ptr<Tracker> t = kind.make(TrackerContext{tracker.params, plant.params, *p, sc.dt_s});
+  // The reader chose the consensus order from the kind's declaration; the object must agree
+  // (a plugin or Python kind that declares one thing and builds another).
+  if (!t) throw std::invalid_argument("tracker kind " + kind.name + ": the factory returned none");
+  if (t->follows_reference() != kind.follows_reference) {
+    throw std::invalid_argument("tracker kind " + kind.name + " declares follows_reference = " +
+                                (kind.follows_reference ? "true" : "false") +
+                                ", but the tracker it makes says the opposite");
+  }
+  return t;
 }
 
 std::unique_ptr<AgentController> make_agent(const Scenario& sc, int robot) {

@@ -130,3 +130,53 @@ TEST(Plugins, ALibraryThatIsNoPluginAndAMissingFileAreRefused) {
 
 }  // namespace
 }  // namespace formation
+
+namespace formation {
+namespace {
+
+/// A command tracker (follows_reference false) registered as a kind that declares the opposite.
+class LyingTracker final : public Tracker {
+ public:
+  const char* type_name() const override { return "lying"; }
+  PlantInput compute(const TrackerInput& in, ControllerState&) const override {
+    return make_plant_input(in.command);
+  }
+};
+
+// The reader picks the consensus order from the kind's declaration, so a kind whose trackers
+// contradict it is refused when the scenario is built, with the kind's name.
+TEST(Plugins, AKindWhoseTrackerContradictsItsDeclarationIsRefused) {
+  Catalog c;
+  c.trackers.push_back(typed_tracker_kind<NoParams>(
+      "lying_test_tracker", "declares a reference tracker, makes a command tracker",
+      {"double_integrator"},
+      [](const NoParams&, const TrackerContext&) { return std::make_unique<LyingTracker>(); }));
+  ASSERT_TRUE(c.trackers.back().follows_reference);
+  extend_catalog(std::move(c), "this test");
+  const std::string text = R"(
+name: lying
+time: {dt_s: 0.01, duration_s: 1}
+robots:
+  count: 2
+  plant: {model: double_integrator}
+  tracker: lying_test_tracker
+  initial: {layout: circle, radius_m: 1}
+graph: {topology: complete}
+formation: {shape: line, spacing_m: 1}
+leader: {trajectory: line}
+consensus: {order: double}
+)";
+  const scenario::Scenario sc = scenario::parse_scenario(text, "lying.yaml");
+  try {
+    (void)scenario::make_sim_setup(sc);
+    FAIL() << "built a scenario whose tracker contradicts its kind";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("tracker kind lying_test_tracker declares "
+                                         "follows_reference = true"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace formation
