@@ -118,6 +118,14 @@ void expect_same_as_sim(const std::string& config, int domain, const std::string
       << out;
   EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/run/states.csv"));
   EXPECT_EQ(read_file(dir + "/sim/metrics.csv"), read_file(dir + "/run/metrics.csv"));
+  // The controllers' explicit state, when logged: the agents' merged files equal the sim's.
+  const bool logged = sets.find("output.controller_state_every") != std::string::npos;
+  EXPECT_EQ(fs::exists(dir + "/run/controller_state.csv"), logged);
+  if (logged) {
+    const std::string state = read_file(dir + "/sim/controller_state.csv");
+    EXPECT_GT(std::count(state.begin(), state.end(), '\n'), 100);
+    EXPECT_EQ(state, read_file(dir + "/run/controller_state.csv"));
+  }
   const auto a = summary(dir + "/sim");
   const auto b = summary(dir + "/run");
   for (const auto& [key, value] : a.items()) {
@@ -136,13 +144,17 @@ TEST(FormationRun, LockstepEqualsSimDefaultScenario) {
 
 // The seeds' controllers in distributed lockstep: the two mixed formations of configs/compare
 // hold every catalogue tracker (ADP + DOB, Kanayama + SMC, MRAC, FLNN; computed torque, PFSMC,
-// SMC, LQI, FL + SMC, dynamic FL), each robot its own plant process and agent process.
+// SMC, LQI, FL + SMC, dynamic FL), each robot its own plant process and agent process; their
+// explicit states (controller_state.csv: critic and network weights, adaptive gains, ...)
+// equal the sim's too.
 TEST(FormationRun, LockstepEqualsSimMixedTrackersOfFourSeeds) {
-  expect_same_as_sim("compare/10_mixed.yaml", 164, "shm", "--set time.duration_s=1.5");
+  expect_same_as_sim("compare/10_mixed.yaml", 164, "shm",
+                     "--set time.duration_s=1.5 --set output.controller_state_every=25");
 }
 
 TEST(FormationRun, LockstepEqualsSimMixedTrackersSixRobots) {
-  expect_same_as_sim("compare/11_mixed_six.yaml", 165, "shm", "--set time.duration_s=1.5");
+  expect_same_as_sim("compare/11_mixed_six.yaml", 165, "shm",
+                     "--set time.duration_s=1.5 --set output.controller_state_every=25");
 }
 
 // Samples that the transport loses are recovered, whatever topic they were on: one sample of
