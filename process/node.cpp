@@ -88,9 +88,6 @@ void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
   app.add_option("--match-timeout", o.match_timeout_s, "Seconds to wait for peers and start");
   app.add_option("--step-timeout", o.step_timeout_s,
                  "Seconds to wait for the inputs of one lockstep step");
-  app.add_flag("--restore-state", o.restore_state,
-               "Agent (realtime): start from the last controller state logged in "
-               "RUN_DIR/logs/agent<I>.controller_state.csv");
   app.add_option("--test-drop", o.test_drops,
                  "Test only (lockstep): TOPIC:STEP, lose this process's sample of that step on "
                  "TOPIC once on the wire (repeatable)");

@@ -67,8 +67,8 @@ struct NodeOptions {
   int max_participants = 0;  // 0: 2 N + 4
   double match_timeout_s = 60.0;
   double step_timeout_s = 30.0;
-  /// Agent, realtime: start from the last controller state this robot's agent logged in the
-  /// run directory (a restart with faults[].restore_state), not from the initial state.
+  /// Agent, realtime (its --restore-state): start from the last controller state this robot's
+  /// agent logged in the run directory (a restart with faults[].restore_state).
   bool restore_state = false;
   /// Test only: "TOPIC:STEP", the sample (batch: starting at STEP) this process would write on
   /// TOPIC is lost on the wire once (Node::data_writer); the protocol must recover it.
