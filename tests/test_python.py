@@ -212,6 +212,33 @@ class SimulateTest(unittest.TestCase):
             formation.simulate(formation.parse_scenario(POINT_SCENARIO % "py_wrong_size", "w.yaml"))
         self.assertIn("returned 0 inputs", str(e.exception))
 
+    def test_compare_equals_the_command_and_takes_python_kinds(self):
+        cli = os.path.join(self.tmp, "cli")
+        res = subprocess.run([os.path.join(BIN, "formation"), "compare", config("compare"),
+                              "--set", "time.duration_s=1", "--no-plot", "--quiet", "--out", cli],
+                             capture_output=True, text=True, timeout=300)
+        self.assertEqual(res.returncode, 0, res.stderr)
+        py = os.path.join(self.tmp, "py")
+        md = formation.compare(config("compare"), ["time.duration_s=1"], out=py)
+        for name in ("compare.md", "compare.csv"):
+            with open(os.path.join(cli, name)) as a, open(os.path.join(py, name)) as b:
+                self.assertEqual(a.read(), b.read(), name)
+        self.assertEqual(md.count("\n"), 2 + 12)
+        # A folder with a scenario naming a Python tracker: its row is there.
+        folder = os.path.join(self.tmp, "mine")
+        os.makedirs(folder)
+        shutil.copy(config("compare/05_mrac.yaml"), folder)
+        with open(os.path.join(folder, "py.yaml"), "w") as f:
+            f.write(formation.parse_scenario(POINT_SCENARIO % "py_counting_pd", "p.yaml").to_yaml())
+        md = formation.compare(folder, ["time.duration_s=1"])
+        lines = md.splitlines()
+        self.assertEqual(len(lines), 4)
+        self.assertTrue(lines[2].startswith("| 05_mrac | mrac | dc_motor_wmr |"), lines[2])
+        self.assertTrue(lines[3].startswith("| py | py_counting_pd | double_integrator |"),
+                        lines[3])
+        with self.assertRaises(FileNotFoundError):
+            formation.compare(os.path.join(self.tmp, "cli", "logs"))
+
     def test_read_run_errors(self):
         with self.assertRaises(FileNotFoundError):
             formation.read_run(os.path.join(self.tmp, "nothing"))

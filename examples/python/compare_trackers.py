@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """A tracker written in Python, compared with the seeds' trackers on `formation compare`'s task
-(configs/compare: four robots, square formation, circle), the table `formation compare`
-prints, computed in process with formation.simulate.
+(configs/compare: four robots, square formation, circle): the table `formation compare`
+prints, computed in process by formation.compare over a folder holding the seeds' scenarios
+and one naming the Python tracker.
 
     PYTHONPATH=build/python /usr/bin/python3 examples/python/compare_trackers.py
 
@@ -13,9 +14,9 @@ formation, leader and initial positions.
 import argparse
 import glob
 import os
+import shutil
+import tempfile
 import time
-
-import numpy as np
 
 import formation
 
@@ -51,30 +52,33 @@ formation.register_tracker("py_filtered_pd", FilteredPd, plants=["double_integra
                            params={"kp_1ps2": 9.0, "kd_1ps": 6.0, "tau_s": 0.02},
                            summary="PD on the virtual reference with a filtered velocity")
 
-extra = ["time.duration_s=%g" % args.duration] if args.duration else []
-columns = ["rms_formation_error", "final_formation_error", "rms_tracking_error",
-           "control_effort"]
-rows = []
-for path in sorted(glob.glob(os.path.join(args.configs, "compare", "*.yaml"))):
-    sc = formation.load_scenario(path, extra)
-    t0 = time.perf_counter()
-    res = formation.simulate(sc)
-    rows.append((os.path.basename(path)[:-5], "+".join(sorted(set(res.trackers))),
-                 "+".join(sorted(set(res.plants))), res.summary, time.perf_counter() - t0))
-mine = formation.load_scenario(os.path.join(args.configs, "compare", "00_adp_dob.yaml"),
-                               extra + ["robots.plant={model: double_integrator}",
-                                        "robots.tracker=py_filtered_pd"])
-t0 = time.perf_counter()
-res = formation.simulate(mine)
-rows.append(("python", "py_filtered_pd", "double_integrator", res.summary,
-             time.perf_counter() - t0))
+# The seeds' scenarios of formation compare, and one more naming the Python tracker: the same
+# task (00_adp_dob's graph, formation, leader, start) on double integrators, written as a file.
+folder = tempfile.mkdtemp(prefix="compare_trackers_")
+for path in glob.glob(os.path.join(args.configs, "compare", "*.yaml")):
+    shutil.copy(path, folder)
+mine = formation.load_scenario(os.path.join(folder, "00_adp_dob.yaml"),
+                               ["name=python", "robots.plant={model: double_integrator}",
+                                "robots.tracker=py_filtered_pd"])
+with open(os.path.join(folder, "python.yaml"), "w") as f:
+    f.write(mine.to_yaml())
 
-print("| scenario | tracker | plant | " + " | ".join(columns) + " | wall (s) |")
-print("|---" * (len(columns) + 4) + "|")
-for name, tracker, plant, summary, wall in rows:
-    print("| %s | %s | %s | %s | %.2f |" % (name, tracker, plant,
-                                           " | ".join("%.4g" % summary[c] for c in columns), wall))
-python_wall = rows[-1][4]
-calls = (mine.steps + 1) * mine.robot_count
-print("\npy_filtered_pd: %d Python calls in %.2f s (%.1f us each)" % (calls, python_wall,
-                                                                      1e6 * python_wall / calls))
+# formation compare, in this process (the command's table to the byte; it cannot load Python
+# kinds, this can).
+extra = ["time.duration_s=%g" % args.duration] if args.duration else []
+t0 = time.perf_counter()
+print(formation.compare(folder, extra), end="")
+wall = time.perf_counter() - t0
+count = len(glob.glob(os.path.join(folder, "*.yaml")))
+shutil.rmtree(folder)
+
+# How slow the Python tracker is: its scenario alone.
+t0 = time.perf_counter()
+res = formation.simulate(formation.load_scenario(os.path.join(args.configs, "compare",
+                                                              "00_adp_dob.yaml"),
+                                                 extra + ["robots.plant={model: double_integrator}",
+                                                          "robots.tracker=py_filtered_pd"]))
+python_wall = time.perf_counter() - t0
+calls = res.steps * res.robots
+print("\n%d scenarios in %.1f s; py_filtered_pd alone: %d Python calls in %.2f s (%.1f us each)"
+      % (count, wall, calls, python_wall, 1e6 * python_wall / calls))

@@ -42,7 +42,7 @@ from . import _formation
 
 __all__ = [
     "Scenario", "ScenarioError", "TrackerStep", "SimResult", "Run", "catalog", "load_plugin",
-    "load_scenario", "parse_scenario", "register_tracker", "simulate", "read_run",
+    "load_scenario", "parse_scenario", "register_tracker", "simulate", "read_run", "compare",
 ]
 
 
@@ -164,3 +164,44 @@ class Run:
 def read_run(run_dir):
     """Reads a run directory (see Run)."""
     return Run(run_dir)
+
+
+COMPARE_COLUMNS = [
+    ("rms_formation_m", "rms_formation_error"), ("max_formation_m", "max_formation_error"),
+    ("final_formation_m", "final_formation_error"), ("rms_tracking_m", "rms_tracking_error"),
+    ("final_tracking_m", "final_tracking_error"), ("iae_ms", "iae"), ("ise_m2s", "ise"),
+    ("itae_ms2", "itae"), ("control_effort", "control_effort"), ("chattering", "chattering"),
+]
+
+
+def compare(directory, overrides=None, out=None):
+    """`formation compare DIRECTORY` in this process, so a scenario of the directory may name a
+    tracker registered from Python: every *.yaml (sorted by name) through formation.simulate,
+    and one table with the command's columns and number format. Returns the table as Markdown
+    (the command's compare.md, to the byte); with out, writes out/compare.md and
+    out/compare.csv (no run directories, no plot)."""
+    directory = os.fspath(directory)
+    files = sorted(f for f in os.listdir(directory) if f.endswith((".yaml", ".yml")))
+    if not files:
+        raise FileNotFoundError("%s: no *.yaml scenario files" % directory)
+    scenarios = [load_scenario(os.path.join(directory, f), list(overrides or [])) for f in files]
+
+    def distinct(names):
+        return "+".join(dict.fromkeys(names))
+
+    header = ["scenario", "tracker", "plant"] + [c for c, _ in COMPARE_COLUMNS]
+    rows = []
+    for f, sc in zip(files, scenarios):
+        summary = simulate(sc).summary
+        rows.append([os.path.splitext(f)[0], distinct(sc.trackers), distinct(sc.plants)]
+                    + ["%.4g" % summary[key] for _, key in COMPARE_COLUMNS])
+    md = "|" + "".join(" %s |" % h for h in header) + "\n|"
+    md += "".join("---|" if i < 3 else "---:|" for i in range(len(header))) + "\n"
+    md += "".join("|" + "".join(" %s |" % c for c in r) + "\n" for r in rows)
+    if out is not None:
+        os.makedirs(out, exist_ok=True)
+        with open(os.path.join(out, "compare.md"), "w") as f:
+            f.write(md)
+        with open(os.path.join(out, "compare.csv"), "w") as f:
+            f.write(",".join(header) + "\n" + "".join(",".join(r) + "\n" for r in rows))
+    return md
