@@ -220,7 +220,8 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
                    "%.0f %%): this machine did not keep up with dt = %g s for %d robots, so the "
                    "loop that ran is not the scenario's; compare it with formation sim, or run "
                    "fewer robots, a longer dt_s or --mode lockstep\n",
-                   100.0 * miss_ratio, 100.0 * kOverloadedMissRatio, read_json(dir / "manifest.json").value("dt_s", 0.0), facts.robots);
+                   100.0 * miss_ratio, 100.0 * kOverloadedMissRatio,
+                   read_json(dir / "manifest.json").value("dt_s", 0.0), facts.robots);
     }
     // Per-plant percentiles: the median of the p50s and the worst p99.
     summary["latency_p50_s"] = percentile(lat50, 50);
