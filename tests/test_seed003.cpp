@@ -50,8 +50,9 @@ void run_loop(const Plant& plant, const ComputedTorqueTracker& tracker, PlantSta
     in.x = &x;
     in.output = plant.output(t, x);
     in.reference = reference(t);
+    const JointReference ref = tracker.joint_reference(in, state);
     const PlantInput u = tracker.step(in, state);
-    log(StepLog{t, x, state.last, u});
+    log(StepLog{t, x, ref, u});
     x = rk4_step(plant, t, x, u, dt_s, 1);
   }
 }

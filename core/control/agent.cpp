@@ -13,8 +13,7 @@ AgentController::AgentController(ConsensusParams params, Vec2 offset_m, bool rot
       rotate_(rotate_formation),
       tracker_(std::move(tracker)) {
   if (!tracker_) throw std::invalid_argument("AgentController needs a tracker");
-  law_state_ = law_->initial_state();
-  tracker_state_ = tracker_->initial_state();
+  reset_state();
   if (!(params_.kp >= 0.0) || !(params_.kv >= 0.0)) {
     throw std::invalid_argument("consensus gains must be >= 0 (kp = " + std::to_string(params_.kp) +
                                 ", kv = " + std::to_string(params_.kv) + ")");

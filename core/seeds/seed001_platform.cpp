@@ -234,9 +234,9 @@ PlantInput PlatformDualLoopTracker::step(const TrackerInput& in, PlatformDualLoo
         kanayama_command(kanayama_, kanayama_error(q, q_c), ref.speed_mps, ref.heading_rate_radps);
   }
   // Derivations section 4: with the paper's k_vo2 the unsaturated command reaches 8.9 m/s.
-  s.v_vc = Vec2(std::clamp(command(0), -limits_.v_max_mps, limits_.v_max_mps),
-                std::clamp(command(1), -limits_.omega_max_radps, limits_.omega_max_radps));
-  return make_plant_input(inner_.step(v, s.v_vc, in.dt_s, s.inner));
+  const Vec2 v_vc(std::clamp(command(0), -limits_.v_max_mps, limits_.v_max_mps),
+                  std::clamp(command(1), -limits_.omega_max_radps, limits_.omega_max_radps));
+  return make_plant_input(inner_.step(v, v_vc, in.dt_s, s.inner));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -205,19 +205,17 @@ class PlatformInnerSmc {
 /// Which outer (kinematic) law produces v_vc.
 enum class PlatformOuterLaw { kSlidingMode, kKanayama };
 
-/// The dual loop's state: the outer integral, the held reference heading, the last command
-/// v_vc (after saturation) and the inner loop's.
+/// The dual loop's state: the outer integral, the held reference heading and the inner loop's
+/// (whose inner_v_vc_prev is the last virtual command v_vc, after saturation).
 struct PlatformDualLoopState {
   Vec3 q_integral = Vec3::Zero();  // int q_ve dt, eq. (25)
   double heading_hold_rad = 0.0;
   bool started = false;
-  Vec2 v_vc = Vec2::Zero();  // [v_l (m/s), omega (rad/s)]
   PlatformInnerSmcState inner;
   void fields(StateVisitor& v) {
     v.vector("q_integral", q_integral);
     v.scalar("heading_hold_rad", heading_hold_rad);
     v.flag("started", started);
-    v.vector("v_vc", v_vc);
     inner.fields(v);
   }
 };

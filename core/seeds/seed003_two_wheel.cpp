@@ -199,30 +199,39 @@ PlantInput computed_torque(const ComputedTorqueParams& gains, const TwoWheelPara
   return make_plant_input(nominal_rolling_inertia(model) * u3, model.I_phi_kgm2 * u4);
 }
 
-PlantInput ComputedTorqueTracker::step(const TrackerInput& in, ComputedTorqueState& s) const {
+JointReference ComputedTorqueTracker::joint_reference(const TrackerInput& in,
+                                                     const ComputedTorqueState& s,
+                                                     bool* moving_out) const {
   const PlantState& x = *in.x;
   const bool dt_ok = std::isfinite(in.dt_s) && in.dt_s > 0.0;
-  if (!s.started) {
-    s.theta_p = x(2) + gains_.theta_p0_offset_rad;
-    s.last.phi_p = x(3);  // heading held until the reference moves
-    s.started = true;
-  }
-  const ReferencePose pose = reference_pose(in.reference, s.last.phi_p, gains_.min_speed_mps);
+  // Before the first step: the programme starts at the robot's angle (plus the offset) and the
+  // heading is held at the robot's until the reference moves.
+  const double held = s.started ? s.phi_p : x(3);
+  const ReferencePose pose = reference_pose(in.reference, held, gains_.min_speed_mps);
   const bool moving = pose.speed_mps >= gains_.min_speed_mps;
+  if (moving_out != nullptr) *moving_out = moving;
   JointReference ref;
-  ref.theta_p = s.theta_p;
+  ref.theta_p = s.started ? s.theta_p : x(2) + gains_.theta_p0_offset_rad;
   ref.phi_p = pose.heading_rad;
   ref.w3p = pose.speed_mps / model_.r_m;
   ref.w3p_rate = pose.speed_rate_mps2 / model_.r_m;
   ref.w4p = pose.heading_rate_radps;
   // Backward difference of w4p (the reference carries no jerk).
-  ref.w4p_rate = moving && s.heading_rate_valid && dt_ok ? (ref.w4p - s.last.w4p) / in.dt_s : 0.0;
-  const PlantInput tau = computed_torque(gains_, model_, ref, x);
+  ref.w4p_rate = moving && s.heading_rate_valid && dt_ok ? (ref.w4p - s.w4p_prev) / in.dt_s : 0.0;
+  return ref;
+}
 
+PlantInput ComputedTorqueTracker::step(const TrackerInput& in, ComputedTorqueState& s) const {
+  bool moving = false;
+  const JointReference ref = joint_reference(in, s, &moving);
+  const PlantInput tau = computed_torque(gains_, model_, ref, *in.x);
   // Advance the programme to the next step: w3p' held over the period (exact for linear w3p).
-  if (dt_ok) s.theta_p += (ref.w3p + 0.5 * ref.w3p_rate * in.dt_s) * in.dt_s;
+  const bool dt_ok = std::isfinite(in.dt_s) && in.dt_s > 0.0;
+  s.theta_p = ref.theta_p + (dt_ok ? (ref.w3p + 0.5 * ref.w3p_rate * in.dt_s) * in.dt_s : 0.0);
+  s.started = true;
+  s.phi_p = ref.phi_p;
+  s.w4p_prev = ref.w4p;
   s.heading_rate_valid = moving;
-  s.last = ref;
   return tau;
 }
 

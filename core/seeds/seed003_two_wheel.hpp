@@ -186,23 +186,20 @@ PlantInput computed_torque(const ComputedTorqueParams& gains, const TwoWheelPara
 /// of w4p over one control period (0 at the first step and after a held heading), theta_p =
 /// the integral of w3p over the steps (trapezoidal, w3p' held), starting at the robot's theta
 /// plus theta_p0_offset at the first call.
-/// State: the programme's rolling angle for the current step, the joint reference of the last
-/// step (its phi_p is the held heading, its w4p the backward difference's previous value).
+/// State: the programme's rolling angle for the current step, the held reference heading and
+/// the previous step's heading rate (for w4p' by backward difference).
 struct ComputedTorqueState {
   bool started = false;
-  bool heading_rate_valid = false;  // last.w4p comes from a moving reference
+  bool heading_rate_valid = false;  // w4p_prev comes from a moving reference
   double theta_p = 0.0;             // programme rolling angle at the current step
-  JointReference last;
+  double phi_p = 0.0;               // the last reference heading (held while not moving)
+  double w4p_prev = 0.0;
   void fields(StateVisitor& v) {
     v.flag("started", started);
     v.flag("heading_rate_valid", heading_rate_valid);
     v.scalar("theta_p", theta_p);
-    v.scalar("last_theta_p", last.theta_p);
-    v.scalar("last_phi_p", last.phi_p);
-    v.scalar("last_w3p", last.w3p);
-    v.scalar("last_w4p", last.w4p);
-    v.scalar("last_w3p_rate", last.w3p_rate);
-    v.scalar("last_w4p_rate", last.w4p_rate);
+    v.scalar("phi_p", phi_p);
+    v.scalar("w4p_prev", w4p_prev);
   }
 };
 
@@ -213,6 +210,10 @@ class ComputedTorqueTracker final : public StatefulTracker<ComputedTorqueState> 
   const char* type_name() const override { return "computed_torque"; }
   bool follows_reference() const override { return true; }
   PlantInput step(const TrackerInput& in, ComputedTorqueState& state) const override;
+  /// The joint reference step() uses for this input and state (state unchanged); moving: the
+  /// reference is faster than min_speed_mps.
+  JointReference joint_reference(const TrackerInput& in, const ComputedTorqueState& state,
+                                 bool* moving = nullptr) const;
 
  private:
   ComputedTorqueParams gains_;
