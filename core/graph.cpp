@@ -209,4 +209,48 @@ double delay_margin_s(const Eigen::MatrixXd& adjacency, const Eigen::VectorXd& p
   return kPi / (2.0 * solver.eigenvalues().maxCoeff());
 }
 
+std::complex<double> lambert_w0(std::complex<double> x) {
+  using C = std::complex<double>;
+  if (x == C(0.0)) return C(0.0);
+  // Start near the branch point -1/e from its series, elsewhere from the asymptotic expansion
+  // (Corless et al., Adv. Comput. Math. 5, 1996, eq. 4.20 and 4.22), between them from
+  // log(1 + x), then Halley's iteration (at most 5 steps to 1e-15 on -1000 <= x <= 5 and
+  // |Re x|, |Im x| <= 5, checked against scipy.special.lambertw).
+  const double e = std::exp(1.0);
+  C w;
+  if (std::abs(x + 1.0 / e) <= 1.0) {
+    const C p = std::sqrt(2.0 * (e * x + 1.0));
+    w = -1.0 + p - p * p / 3.0 + 11.0 / 72.0 * p * p * p;
+  } else if (std::abs(x) < 3.0) {
+    w = std::log(1.0 + x);
+  } else {
+    const C l1 = std::log(x);
+    w = l1 - std::log(l1);
+  }
+  for (int k = 0; k < 100; ++k) {
+    const C ew = std::exp(w);
+    const C f = w * ew - x;
+    const C step = f / (ew * (w + 1.0) - (w + 2.0) * f / (2.0 * w + 2.0));
+    w -= step;
+    if (std::abs(step) <= 1e-15 * (1.0 + std::abs(w))) break;
+  }
+  return w;
+}
+
+double delay_consensus_growth_rate(const Eigen::MatrixXd& adjacency, const Eigen::VectorXd& pinning,
+                                   double tau_s) {
+  if (!(tau_s >= 0.0)) throw std::invalid_argument("delay_consensus_growth_rate: tau must be >= 0");
+  const Eigen::MatrixXd m = pinned_laplacian(adjacency, pinning, "delay_consensus_growth_rate");
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(m, Eigen::EigenvaluesOnly);
+  const Eigen::VectorXd lambdas = solver.eigenvalues();
+  const double zero = 1e-9 * std::max(1.0, lambdas.cwiseAbs().maxCoeff());
+  double rate = -std::numeric_limits<double>::infinity();
+  for (const double lambda : lambdas) {
+    if (lambda <= zero) continue;
+    const double s = tau_s == 0.0 ? -lambda : lambert_w0(-lambda * tau_s).real() / tau_s;
+    rate = std::max(rate, s);
+  }
+  return rate;
+}
+
 }  // namespace formation

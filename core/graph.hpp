@@ -5,6 +5,7 @@
 /// L = D - A with d_i = sum_j a_ij (seed 000, section 4A). Agents are numbered 0..n-1.
 
 #include <Eigen/Core>
+#include <complex>
 #include <string>
 #include <vector>
 
@@ -48,5 +49,18 @@ double lambda_max_pinned(const Eigen::MatrixXd& adjacency, const Eigen::VectorXd
 /// Murray, IEEE TAC 49(9), 2004, Thm. 10, with pinning). Returns +inf when the matrix is zero.
 /// Precondition: A symmetric.
 double delay_margin_s(const Eigen::MatrixXd& adjacency, const Eigen::VectorXd& pinning);
+
+/// Principal branch W_0 of the Lambert W function, w e^w = x, for complex x (Halley's iteration).
+std::complex<double> lambert_w0(std::complex<double> x);
+
+/// Decay (< 0) or growth (> 0) rate, 1/s, of the formation error of symmetric-delay
+/// single-integrator consensus x' = -(L + diag(b)) x(t - tau): the largest real part of the
+/// characteristic roots s + lambda e^{-s tau} = 0 over the eigenvalues lambda > 0 of
+/// L + diag(b) (a zero eigenvalue is the agreement mode, which carries no formation error).
+/// For each lambda the rightmost root is s = W_0(-lambda tau) / tau (s = -lambda at tau = 0).
+/// Not monotone in tau: it falls while the roots are real and rises once they are complex.
+/// Returns -inf when every eigenvalue is zero. Precondition: A symmetric, tau >= 0.
+double delay_consensus_growth_rate(const Eigen::MatrixXd& adjacency, const Eigen::VectorXd& pinning,
+                                   double tau_s);
 
 }  // namespace formation

@@ -311,7 +311,11 @@ std::string summary_json(const Summary& s, double wall_time_s) {
       s.formation_settling_time_s ? nlohmann::json(*s.formation_settling_time_s) : nlohmann::json();
   j["control_effort"] = s.control_effort;
   j["chattering"] = s.chattering;
+  // NaN (too little above the floor to fit) is written as null.
   j["formation_growth_rate"] = s.formation_growth_rate;
+  j["formation_growth_fit"] = {{"from_s", s.formation_growth_fit_from_s},
+                               {"to_s", s.formation_growth_fit_to_s},
+                               {"samples", s.formation_growth_fit_samples}};
   return j.dump(2) + "\n";
 }
 

@@ -255,5 +255,46 @@ TEST(DelayMargin, ZeroMatrixIsInfiniteAndDirectedThrows) {
                std::invalid_argument);
 }
 
+// Reference values from scipy.special.lambertw(x, 0) (SciPy 1.10), independent of this code.
+TEST(LambertW, PrincipalBranchMatchesScipy) {
+  using C = std::complex<double>;
+  const std::vector<std::pair<C, C>> cases = {
+      {C(-0.1), C(-0.11183255915896297, 0.0)},
+      {C(-0.3), C(-0.4894022271802149, 0.0)},
+      {C(-0.36777944117144235), C(-0.9768628655744274, 0.0)},
+      {C(-0.5), C(-0.7940236323446893, 0.7701117505103791)},
+      {C(-1.2), C(-0.19046298905767756, 1.439223535205852)},
+      {C(-3.0), C(0.4669978579256601, 1.8217398230084245)},
+      {C(-40.0), C(2.459697360085846, 2.373935386242521)},
+      {C(0.5), C(0.35173371124919584, 0.0)},
+      {C(2.0), C(0.8526055020137254, 0.0)},
+      {C(1.0, 2.0), C(0.8237712167092305, 0.5329289867954417)},
+  };
+  for (const auto& [x, w] : cases) {
+    const C got = lambert_w0(x);
+    EXPECT_NEAR(got.real(), w.real(), 1e-12) << x;
+    EXPECT_NEAR(got.imag(), w.imag(), 1e-12) << x;
+  }
+}
+
+TEST(DelayMargin, GrowthRateIsTheRightmostRootAndCrossesZeroAtTheMargin) {
+  const Eigen::VectorXd none = Eigen::VectorXd::Zero(4);
+  const Eigen::MatrixXd ring = make_adjacency(Topology::kRing, 4, false);
+  // No delay: the slowest nonzero Laplacian eigenvalue (2 on the 4-ring) sets the decay.
+  EXPECT_NEAR(delay_consensus_growth_rate(ring, none, 0.0), -2.0, 1e-12);
+  // scipy: max over lambda in {2, 4} of Re lambertw(-lambda tau) / tau.
+  EXPECT_NEAR(delay_consensus_growth_rate(ring, none, 0.16), -3.5031, 1e-4);
+  EXPECT_NEAR(delay_consensus_growth_rate(ring, none, 0.30), -0.6349, 1e-4);
+  EXPECT_NEAR(delay_consensus_growth_rate(ring, none, 0.50), 0.3456, 1e-4);
+  // Zero exactly at tau* = pi / (2 lambda_max): the root is i pi / (2 tau*).
+  EXPECT_NEAR(delay_consensus_growth_rate(ring, none, delay_margin_s(ring, none)), 0.0, 1e-9);
+  // Every root satisfies its characteristic equation s + lambda e^{-s tau} = 0.
+  const double tau = 0.25;
+  const std::complex<double> s = lambert_w0(-4.0 * tau) / tau;
+  EXPECT_LT(std::abs(s + 4.0 * std::exp(-s * tau)), 1e-12);
+  EXPECT_EQ(delay_consensus_growth_rate(Eigen::MatrixXd::Zero(3, 3), Eigen::VectorXd::Zero(3), 0.1),
+            -std::numeric_limits<double>::infinity());
+}
+
 }  // namespace
 }  // namespace formation

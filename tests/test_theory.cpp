@@ -33,7 +33,11 @@ std::string temp_dir() {
 
 // The delay sweep through the real command: the zero crossing of the formation error's growth
 // rate against the symmetric uniform delay is pi / (2 lambda_max(L)) within 2 %.
-void expect_critical_delay(const std::string& config, double theory_s) {
+// With rate_tracks_theory, the measured growth rate at every delay of the grid is also within
+// 0.01 1/s + 3 % of the rightmost characteristic root (sweep.json theory.growth_rate), and it is
+// monotone on both sides of the delay where that root is lowest: falling while the roots are
+// real, rising once they are complex, up to and past the critical delay.
+void expect_critical_delay(const std::string& config, double theory_s, bool rate_tracks_theory) {
   const std::string dir = temp_dir();
   const std::string cmd = std::string(FORMATION_BIN_DIR) + "/formation sweep " + FORMATION_SOURCE_DIR +
                           "/configs/" + config + " --vary network.delay_s=0:0.02:0.6 --metric formation_growth_rate" +
@@ -52,6 +56,7 @@ void expect_critical_delay(const std::string& config, double theory_s) {
   std::string line;
   std::getline(csv, line);
   int below = 0, above = 0;
+  std::vector<double> measured_rates;
   while (std::getline(csv, line)) {
     std::stringstream ss(line);
     std::string cell;
@@ -59,6 +64,7 @@ void expect_critical_delay(const std::string& config, double theory_s) {
     while (std::getline(ss, cell, ',')) cells.push_back(cell);
     const double delay = std::stod(cells[1]);
     const double rate = std::stod(cells[3 + 16]);  // formation_growth_rate column
+    measured_rates.push_back(rate);
     if (delay < 0.9 * theory_s) {
       EXPECT_LT(rate, 0.0) << "delay " << delay;
       ++below;
@@ -70,13 +76,34 @@ void expect_critical_delay(const std::string& config, double theory_s) {
   }
   EXPECT_GT(below, 5);
   EXPECT_GT(above, 3);
+  const nlohmann::json& predicted = meta["theory"]["growth_rate"]["points"];
+  ASSERT_EQ(predicted.size(), measured_rates.size());
+  if (rate_tracks_theory) {
+    std::size_t lowest = 0;
+    for (std::size_t k = 0; k < predicted.size(); ++k) {
+      const double p = predicted[k]["formation_growth_rate"];
+      EXPECT_NEAR(measured_rates[k], p, 0.01 + 0.03 * std::abs(p)) << "delay " << predicted[k]["delay_s"];
+      if (p < predicted[lowest]["formation_growth_rate"].get<double>()) lowest = k;
+    }
+    EXPECT_GT(lowest, 3u);
+    EXPECT_LT(lowest + 10, predicted.size());
+    for (std::size_t k = 1; k < measured_rates.size(); ++k) {
+      if (k <= lowest) {
+        EXPECT_LT(measured_rates[k], measured_rates[k - 1]) << "delay " << predicted[k]["delay_s"];
+      } else {
+        EXPECT_GT(measured_rates[k], measured_rates[k - 1]) << "delay " << predicted[k]["delay_s"];
+      }
+    }
+  }
   fs::remove_all(dir);
 }
 
-TEST(Theory, SymmetricDelayCriticalValueRing4) { expect_critical_delay("delay_ring4.yaml", kPi / 8.0); }
+TEST(Theory, SymmetricDelayCriticalValueRing4) { expect_critical_delay("delay_ring4.yaml", kPi / 8.0, true); }
 
 TEST(Theory, SymmetricDelayCriticalValuePath4) {
-  expect_critical_delay("delay_path4.yaml", kPi / (2.0 * (2.0 + std::sqrt(2.0))));
+  // Not rate_tracks_theory: at 0.28-0.32 s the path's two slowest modes decay at close rates
+  // (-0.73 and -1.00 1/s at 0.30 s) and a 30 s run's fit sees both (-0.88 measured).
+  expect_critical_delay("delay_path4.yaml", kPi / (2.0 * (2.0 + std::sqrt(2.0))), false);
 }
 
 const char* kPointsYaml = R"(

@@ -78,6 +78,10 @@ def main():
     if measured is not None:
         ax.axvline(measured, color="tab:green", ls=":", label=f"measured: {measured:.4f} s")
     if metric == "formation_growth_rate":
+        predicted = meta.get("theory", {}).get("growth_rate", {}).get("points", [])
+        if predicted:
+            ax.plot([p["delay_s"] for p in predicted], [p["formation_growth_rate"] for p in predicted],
+                    color="tab:red", lw=1.2, label="theory: rightmost root Re W0(-lambda tau) / tau")
         ax.axhline(0.0, color="black", lw=0.8)
         ax.set_ylabel("formation error growth rate [1/s]  (< 0 converges)")
     else:

@@ -133,18 +133,28 @@ Summary MetricsAccumulator::summary() const {
   s.settling_time_s = settling_time(times_, tracking_rms_);
   s.formation_settling_time_s = settling_time(times_, formation_rms_);
 
-  // Growth rate: fit ln(e) = a + r t over the last three quarters of the run, on samples
-  // above the rounding floor (1e-10 of the peak); a run that reaches the floor early is
-  // fitted over what it has above it, from the start.
+  // Growth rate: least-squares slope of ln(formation_rms) against t over the last three
+  // quarters of the span in which the error is above the numerical floor (1e-10 of its peak;
+  // rounding leaves about 1e-14 of it). A run that converges to rounding level early is fitted
+  // up to where it got there, not over the floor (fitting a fixed window of the run read the
+  // last few steps above the floor, a fraction of one oscillation, as the rate). With fewer
+  // than kMinGrowthFitSamples samples left to fit, the rate is NaN: too little to say.
   const double peak = *std::max_element(formation_rms_.begin(), formation_rms_.end());
   const double floor = 1e-10 * (std::isfinite(peak) ? peak : 1.0);
-  auto fit = [&](std::size_t first) {
+  auto usable = [&](std::size_t k) {
+    const double e = formation_rms_[k];
+    return std::isfinite(e) && e > floor && e > 0.0;
+  };
+  std::size_t last = n;  // one past the last usable sample
+  while (last > 0 && !usable(last - 1)) --last;
+  if (last > 0) {
+    const double t0 = times_.front();
+    const double from = t0 + (times_[last - 1] - t0) / 4.0;
     double st = 0.0, sy = 0.0, stt = 0.0, sty = 0.0;
     long m = 0;
-    for (std::size_t k = first; k < n; ++k) {
-      const double e = formation_rms_[k];
-      if (!(std::isfinite(e) && e > floor && e > 0.0)) continue;
-      const double y = std::log(e);
+    for (std::size_t k = 0; k < last; ++k) {
+      if (times_[k] < from || !usable(k)) continue;
+      const double y = std::log(formation_rms_[k]);
       st += times_[k];
       sy += y;
       stt += times_[k] * times_[k];
@@ -153,11 +163,11 @@ Summary MetricsAccumulator::summary() const {
     }
     const double md = static_cast<double>(m);
     const double den = md * stt - st * st;
-    return std::make_pair(m, m >= 2 && den > 0.0 ? (md * sty - st * sy) / den : 0.0);
-  };
-  auto [used, rate] = fit(n / 4);
-  if (used < 10) rate = fit(1).second;
-  s.formation_growth_rate = rate;
+    s.formation_growth_fit_from_s = from;
+    s.formation_growth_fit_to_s = times_[last - 1];
+    s.formation_growth_fit_samples = m;
+    if (m >= kMinGrowthFitSamples && den > 0.0) s.formation_growth_rate = (md * sty - st * sy) / den;
+  }
   return s;
 }
 

@@ -9,6 +9,7 @@
 /// ITAE = int t mean_i |e_i| dt (trapezoidal rule over the recorded samples).
 
 #include <Eigen/Core>
+#include <limits>
 #include <optional>
 #include <span>
 #include <utility>
@@ -35,6 +36,9 @@ std::vector<std::pair<int, int>> graph_edges(const Eigen::MatrixXd& adjacency);
 StepMetrics compute_step_metrics(std::span<const Vec2> positions, std::span<const Vec2> desired,
                                  std::span<const std::pair<int, int>> edges);
 
+/// Samples above the floor the growth-rate fit needs; with fewer it reports NaN.
+inline constexpr long kMinGrowthFitSamples = 10;
+
 struct Summary {
   long steps = 0;
   double sim_time_s = 0.0;
@@ -55,10 +59,16 @@ struct Summary {
   double control_effort = 0.0;
   /// sum_i sum_k |u_i(k) - u_i(k-1)| over plant inputs (chattering).
   double chattering = 0.0;
-  /// Exponential growth rate (1/s) of the formation error over the second half of the run:
-  /// least-squares slope of ln(formation_rms) against t. < 0: decaying, > 0: diverging (the
-  /// sign change locates a stability boundary in a sweep). 0 if there are no usable samples.
-  double formation_growth_rate = 0.0;
+  /// Exponential growth rate (1/s) of the formation error: least-squares slope of
+  /// ln(formation_rms) against t over the last three quarters of the span in which the error
+  /// is above the numerical floor (1e-10 of its peak). < 0: decaying, > 0: diverging (the sign
+  /// change locates a stability boundary in a sweep). NaN when fewer than
+  /// kMinGrowthFitSamples samples were left to fit (for instance an error that is 0 throughout).
+  double formation_growth_rate = std::numeric_limits<double>::quiet_NaN();
+  /// The fit's window and how many samples in it were above the floor (0 and 0 s if none).
+  double formation_growth_fit_from_s = 0.0;
+  double formation_growth_fit_to_s = 0.0;
+  long formation_growth_fit_samples = 0;
 };
 
 class MetricsAccumulator {
