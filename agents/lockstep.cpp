@@ -38,7 +38,9 @@ class LockstepAgent {
         record_plants_(!scenario::agents_see_truth(sc_)),
         records_(lockstep::kResendBatches),
         channel_(io.node, owners(io)),
-        controller_state_(io.controller_state_writer()) {}
+        controller_state_(io.controller_state_writer()) {
+    runtime_.set_sensor(scenario::make_sensor(sc_, io.id));
+  }
 
   int run() {
     const long steps = sc_.steps();

@@ -26,6 +26,7 @@ class RealtimeAgent {
         node_(io.node),
         sc_(io.sc),
         agent_(scenario::make_agent(sc_, io.id)),
+        sensor_(scenario::make_sensor(sc_, io.id)),
         policy_(parse_stale_neighbour_policy(sc_.stale_neighbour)),
         events_(scenario::make_link_events(sc_)),
         held_(io.neighbours.size()),
@@ -111,7 +112,11 @@ class RealtimeAgent {
     const double t = step_time(k, sc_.dt_s);
     PlantState x;
     dds::state_of(pm, x);
-    const PlantOutput output = dds::output_of(pm);
+    PlantOutput output = dds::output_of(pm);
+    if (sensor_) {  // the same draw for the plant's step as in lockstep
+      x = sensor_->measure(static_cast<long>(pm.step()), x);
+      output = sensor_->output(pm.t_s(), x);
+    }
     // Before the first leader and plant states there is nothing to share (the virtual
     // reference of a reference tracker must not start from empty messages).
     if (have_inputs) shared_ = agent_->share(dds::from_msg(lm), output);
@@ -238,6 +243,7 @@ class RealtimeAgent {
   process::Node& node_;
   const scenario::Scenario& sc_;
   std::unique_ptr<AgentController> agent_;
+  std::unique_ptr<const SensorModel> sensor_;  // null: ideal sensors
   const StaleNeighbourPolicy policy_;
   const std::vector<LinkEvent> events_;
   std::vector<msg::AgentState> held_;  // the last fresh state of each neighbour

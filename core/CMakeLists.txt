@@ -8,6 +8,7 @@ add_library(formation_core SHARED
   signal.cpp
   model/rk4.cpp
   model/plants.cpp
+  model/sensor.cpp
   control/consensus.cpp
   control/state.cpp
   control/tracker.cpp

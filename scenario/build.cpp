@@ -111,7 +111,13 @@ std::vector<LinkEvent> make_link_events(const Scenario& sc) {
   return events;
 }
 
+std::unique_ptr<const SensorModel> make_sensor(const Scenario& sc, int robot) {
+  if (sc.sensors.is_ideal()) return nullptr;
+  return std::make_unique<const SensorModel>(make_plant(sc, robot), sc.sensors, sc.seed, robot);
+}
+
 bool agents_see_truth(const Scenario& sc) {
+  if (!sc.sensors.is_ideal()) return false;
   const NetworkConfig& n = sc.network;
   const bool defaults_perfect = n.defaults.to_link_config().is_perfect();
   if (!defaults_perfect && (n.applies("leader") || n.applies("plant"))) return false;
@@ -141,6 +147,7 @@ SimSetup make_sim_setup(const Scenario& sc) {
     r.initial_pose = sc.initial_poses.at(i);
     r.links = make_agent_links(sc, i);
     r.command_link = make_command_link(sc, i);
+    r.sensor = make_sensor(sc, i);
     s.robots.push_back(std::move(r));
   }
   return s;

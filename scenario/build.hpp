@@ -18,6 +18,8 @@ namespace formation::scenario {
 std::unique_ptr<Plant> make_plant(const Scenario& scenario, int robot);
 std::unique_ptr<Tracker> make_tracker(const Scenario& scenario, int robot);
 std::unique_ptr<AgentController> make_agent(const Scenario& scenario, int robot);
+/// Robot `robot`'s sensors (robots.sensors, seeded by the scenario's seed); null when ideal.
+std::unique_ptr<const SensorModel> make_sensor(const Scenario& scenario, int robot);
 std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& leader);
 /// The links into agent `robot` (neighbour links in in-neighbour order) and into its plant.
 AgentRuntime::Links make_agent_links(const Scenario& scenario, int robot);
@@ -29,9 +31,10 @@ std::vector<LinkEvent> make_link_events(const Scenario& scenario);
 /// A LinkChange applying one fault command.
 LinkChange make_link_change(const FaultCommand& command);
 SimSetup make_sim_setup(const Scenario& scenario);
-/// True when no leader or plant link can ever be faulty (no default, override or scheduled
-/// fault reaches them): every agent then sees the true plant state and leader, so a lockstep
-/// monitor can take positions from the commands instead of subscribing to every plant state.
+/// True when the sensors are ideal and no leader or plant link can ever be faulty (no default,
+/// override or scheduled fault reaches them): every agent then sees the true plant state and
+/// leader, so a lockstep monitor can take positions from the commands instead of subscribing to
+/// every plant state.
 bool agents_see_truth(const Scenario& scenario);
 
 }  // namespace formation::scenario

@@ -565,6 +565,28 @@ Eigen::VectorXd Scenario::pinning() const {
   return b;
 }
 
+namespace {
+
+/// robots.sensors: {noise: {...}, quantization: {...}}, each map of the four channels.
+void read_sensors(MapReader& robots, Scenario& sc) {
+  MapReader sensors = robots.map("sensors", true);
+  auto channels = [&](const std::string& key) {
+    MapReader m = sensors.map(key, true);
+    SensorChannels c;
+    c.position_m = m.number("position_m", 0.0, Range::closed(0.0, 1e3));
+    c.angle_rad = m.number("angle_rad", 0.0, Range::closed(0.0, 10.0));
+    c.velocity_mps = m.number("velocity_mps", 0.0, Range::closed(0.0, 1e3));
+    c.angular_velocity_radps = m.number("angular_velocity_radps", 0.0, Range::closed(0.0, 1e3));
+    m.finish();
+    return c;
+  };
+  sc.sensors.noise_std = channels("noise");
+  sc.sensors.quantization = channels("quantization");
+  sensors.finish();
+}
+
+}  // namespace
+
 Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
                         const std::vector<std::string>& overrides) {
   auto source = std::make_shared<Source>();
@@ -606,6 +628,7 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   }
   sc.tracker = read_tracker(robots, "tracker", sc.plant);
   read_robot_overrides(robots, sc);
+  read_sensors(robots, sc);
   read_initial(robots, sc);
   robots.finish();
 
@@ -729,6 +752,16 @@ std::string to_yaml(const Scenario& sc) {
     }
     e << YAML::EndSeq;
   }
+  auto emit_channels = [&](const char* key, const SensorChannels& c) {
+    e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+      << "position_m" << YAML::Value << c.position_m << YAML::Key << "angle_rad" << YAML::Value
+      << c.angle_rad << YAML::Key << "velocity_mps" << YAML::Value << c.velocity_mps << YAML::Key
+      << "angular_velocity_radps" << YAML::Value << c.angular_velocity_radps << YAML::EndMap;
+  };
+  e << YAML::Key << "sensors" << YAML::Value << YAML::BeginMap;
+  emit_channels("noise", sc.sensors.noise_std);
+  emit_channels("quantization", sc.sensors.quantization);
+  e << YAML::EndMap;
   e << YAML::Key << "initial" << YAML::Value << YAML::BeginSeq;
   for (const Pose2& p : sc.initial_poses) {
     e << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value << p.x << YAML::Key

@@ -2,15 +2,15 @@
 /// A whole experiment, typed and validated. The schema, with units and defaults, is documented
 /// once in configs/README.md.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
 #include "core/control/consensus.hpp"
 #include "core/formation.hpp"
+#include "core/model/sensor.hpp"
 #include "core/network/link_model.hpp"
 #include "core/params.hpp"
 #include "core/types.hpp"
@@ -117,6 +117,7 @@ struct Scenario {
   PlantConfig plant;      // every robot's, unless per_robot says otherwise
   TrackerConfig tracker;  // every robot's, unless per_robot says otherwise
   std::vector<RobotOverride> per_robot;
+  SensorConfig sensors;  // every robot's (robots.sensors); ideal by default
   const PlantConfig& plant_of(long robot) const;
   const TrackerConfig& tracker_of(long robot) const;
   std::vector<Pose2> initial_poses;

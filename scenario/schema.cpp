@@ -296,10 +296,25 @@ json robots() {
                               {"radius_m", number(Bounds::positive())},
                               {"spacing_m", number(Bounds::positive())}},
                              {"layout"});
+  auto channels = [](const char* what) {
+    return object(
+        {{"position_m",
+          number(Bounds::closed(0.0, 1e3), std::string(what) + " of `_m` state entries (m)")},
+         {"angle_rad",
+          number(Bounds::closed(0.0, 10.0), std::string(what) + " of `_rad` entries (rad)")},
+         {"velocity_mps",
+          number(Bounds::closed(0.0, 1e3), std::string(what) + " of `_mps` entries (m/s)")},
+         {"angular_velocity_radps",
+          number(Bounds::closed(0.0, 1e3), std::string(what) + " of `_radps` entries (rad/s)")}},
+        {});
+  };
   return object(
       {{"count", integer(1, 1000, "number of robots")},
        {"plant", plant()},
        {"tracker", tracker()},
+       {"sensors", object({{"noise", channels("Gaussian noise standard deviation")},
+                           {"quantization", channels("quantisation step, 0 = none")}},
+                          {})},
        {"per_robot",
         list_of(object({{"robot", integer(0, 999)}, {"plant", plant()}, {"tracker", tracker()}},
                        {"robot"}),

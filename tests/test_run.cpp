@@ -142,19 +142,28 @@ TEST(FormationRun, LockstepEqualsSimDefaultScenario) {
   expect_same_as_sim("default.yaml", 150, "shm");
 }
 
-// The seeds' controllers in distributed lockstep: the two mixed formations of configs/compare
-// hold every catalogue tracker (ADP + DOB, Kanayama + SMC, MRAC, FLNN; computed torque, PFSMC,
-// SMC, LQI, FL + SMC, dynamic FL), each robot its own plant process and agent process; their
-// explicit states (controller_state.csv: critic and network weights, adaptive gains, ...)
-// equal the sim's too.
+// Seeded noise on every kind of state entry and a quantised position (robots.sensors).
+const std::string kNoisySensors =
+    " --set robots.sensors.noise.position_m=0.002 --set robots.sensors.noise.angle_rad=0.001"
+    " --set robots.sensors.noise.velocity_mps=0.005 --set "
+    "robots.sensors.noise.angular_velocity_radps=0.005"
+    " --set robots.sensors.quantization.position_m=0.0005";
+
+// The seeds' controllers in distributed lockstep, with noisy sensors: the two mixed formations of
+// configs/compare hold every catalogue tracker (ADP + DOB, Kanayama + SMC, MRAC, FLNN; computed
+// torque, PFSMC, SMC, LQI, FL + SMC, dynamic FL), each robot its own plant process and agent
+// process; their explicit states (controller_state.csv: critic and network weights, adaptive gains,
+// ...) equal the sim's too. The monitor then records the true plant states, not the measured ones.
 TEST(FormationRun, LockstepEqualsSimMixedTrackersOfFourSeeds) {
-  expect_same_as_sim("compare/10_mixed.yaml", 164, "shm",
-                     "--set time.duration_s=1.5 --set output.controller_state_every=25");
+  expect_same_as_sim(
+      "compare/10_mixed.yaml", 164, "shm",
+      "--set time.duration_s=1.5 --set output.controller_state_every=25" + kNoisySensors);
 }
 
 TEST(FormationRun, LockstepEqualsSimMixedTrackersSixRobots) {
-  expect_same_as_sim("compare/11_mixed_six.yaml", 165, "shm",
-                     "--set time.duration_s=1.5 --set output.controller_state_every=25");
+  expect_same_as_sim(
+      "compare/11_mixed_six.yaml", 165, "shm",
+      "--set time.duration_s=1.5 --set output.controller_state_every=25" + kNoisySensors);
 }
 
 // Samples that the transport loses are recovered, whatever topic they were on: one sample of

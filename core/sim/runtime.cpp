@@ -49,7 +49,13 @@ bool finite(const AgentShared& s) {
 const AgentShared& AgentRuntime::share(long k, const LeaderState& leader,
                                        const PlantSample& plant) {
   leader_link_.offer(k, leader);
-  plant_link_.offer(k, plant);
+  if (sensor_) {
+    PlantSample measured{sensor_->measure(k, plant.x), {}};
+    measured.output = sensor_->output(leader.t_s, measured.x);
+    plant_link_.offer(k, measured);
+  } else {
+    plant_link_.offer(k, plant);
+  }
   const LeaderState* l = leader_link_.newest_at(k);
   used_plant_ = plant_link_.newest_at(k);
   t_ = leader.t_s;

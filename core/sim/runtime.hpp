@@ -22,6 +22,7 @@
 
 #include "core/control/agent.hpp"
 #include "core/model/plant.hpp"
+#include "core/model/sensor.hpp"
 #include "core/network/link_model.hpp"
 
 namespace formation {
@@ -232,8 +233,13 @@ class AgentRuntime {
                std::vector<double> weights, Links links, const NetworkOptions& options,
                int input_dim);
 
-  /// Step k, part 1: offers the leader and plant messages of step k to their links and
-  /// returns the consensus state this agent shares at step k (from what was delivered).
+  /// The robot's sensors: from now on share() offers the plant link what they measure of the
+  /// true sample instead of the sample itself (null: ideal sensors).
+  void set_sensor(std::unique_ptr<const SensorModel> sensor) { sensor_ = std::move(sensor); }
+
+  /// Step k, part 1: offers the leader and the (measured) plant messages of step k to their
+  /// links and returns the consensus state this agent shares at step k (from what was
+  /// delivered).
   const AgentShared& share(long k, const LeaderState& leader, const PlantSample& plant);
 
   /// Step k, part 2: offers the in-neighbours' shares of step k (in in_neighbours order) and
@@ -262,6 +268,7 @@ class AgentRuntime {
  private:
   int id_;
   std::unique_ptr<AgentController> agent_;
+  std::unique_ptr<const SensorModel> sensor_;  // null: ideal sensors
   std::vector<int> neighbours_;
   std::vector<double> weights_;
   NetworkOptions options_;

@@ -46,6 +46,7 @@ Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
     agents_.emplace_back(i, std::move(r.agent), std::move(neighbours), std::move(weights),
                          std::move(r.links), setup_.network, r.plant->input_dim());
     r.links = {};
+    agents_.back().set_sensor(std::move(r.sensor));
     plants_.emplace_back(std::move(r.command_link), i, setup_.network, r.plant->input_dim());
   }
   edges_ = graph_edges(setup_.adjacency);

@@ -24,6 +24,7 @@ struct RobotSetup {
   // Both move into the Simulator's runtimes when it is built.
   AgentRuntime::Links links;  // into agent i (neighbour links in in-neighbour order)
   LinkConfig command_link;    // agent i -> plant i
+  std::unique_ptr<const SensorModel> sensor;  // null: ideal sensors; moves into the runtime
 };
 
 /// A scheduled change of link configurations, applied before step `step` is evaluated.
