@@ -46,6 +46,10 @@ struct TrackerContext {
   const Params& plant_params;
   const Plant& plant;
   double dt_s;
+  /// The actuators' limits |u_j| <= input_max_j (robots.plant.input_max; empty: none). The
+  /// plant saturates whatever the tracker asks; a tracker that integrates uses them for
+  /// anti-windup.
+  PlantInput input_max = PlantInput();
 };
 
 struct TrackerKind {

@@ -19,7 +19,7 @@
 
 #include "core/catalog.hpp"
 
-#define FORMATION_PLUGIN_API_VERSION 2
+#define FORMATION_PLUGIN_API_VERSION 3
 
 namespace formation {
 

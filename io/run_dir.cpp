@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "core/metrics/metrics.hpp"
+#include "scenario/build.hpp"
 
 namespace formation::io {
 
@@ -105,6 +106,9 @@ void append(std::string& line, double v) {
 
 RunRecorder::RunRecorder(fs::path dir, const scenario::Scenario& sc, const RunInfo& info)
     : dir_(std::move(dir)), accumulator_(sc.dt_s, static_cast<int>(sc.robot_count)) {
+  for (int i = 0; i < static_cast<int>(sc.robot_count); ++i) {
+    accumulator_.set_input_max(i, scenario::make_input_max(sc, i));
+  }
   write_text(dir_ / "scenario.yaml", scenario::to_yaml(sc));
 
   nlohmann::json m;
@@ -311,6 +315,7 @@ std::string summary_json(const Summary& s, double wall_time_s) {
       s.formation_settling_time_s ? nlohmann::json(*s.formation_settling_time_s) : nlohmann::json();
   j["control_effort"] = s.control_effort;
   j["chattering"] = s.chattering;
+  j["saturated_steps"] = s.saturated_steps;
   // NaN (too little above the floor to fit) is written as null.
   j["formation_growth_rate"] = s.formation_growth_rate;
   j["formation_growth_fit"] = {{"from_s", s.formation_growth_fit_from_s},

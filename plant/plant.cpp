@@ -41,7 +41,8 @@ class PlantIo {
         id(n.options().id),
         plant(scenario::make_plant(sc, id)),
         x(plant->initial_state(sc.initial_poses.at(id))),
-        input_dim(plant->input_dim()) {
+        input_dim(plant->input_dim()),
+        input_max(scenario::make_input_max(sc, id)) {
     const dds::EndpointQos qos =
         node.lockstep() ? node.lockstep_qos() : dds::realtime_qos(3.0 * sc.dt_s, 0.5);
     writer = node.data_writer<msg::PlantStatePubSubType>(dds::plant_state_topic(id), qos);
@@ -88,6 +89,7 @@ class PlantIo {
   std::unique_ptr<Plant> plant;
   PlantState x;
   const int input_dim;
+  const PlantInput input_max;                                 // actuator limits; empty: none
   dds::Mailbox<msg::Command> commands{dds::Released::kKept};  // applied in arrival order
   Samples latency_s;
   std::unique_ptr<dds::Writer<msg::PlantStatePubSubType>> writer;
@@ -123,7 +125,9 @@ class LockstepPlant {
         runtime_(scenario::make_command_link(io.sc, io.id), io.id,
                  scenario::make_network_options(io.sc), io.input_dim),
         events_(scenario::make_link_events(io.sc)),
-        channel_(io.node, {"agent" + std::to_string(io.id)}) {}
+        channel_(io.node, {"agent" + std::to_string(io.id)}) {
+    runtime_.set_input_max(io.input_max);
+  }
 
   int run() {
     process::Node& node = io_.node;
@@ -288,6 +292,7 @@ class RealtimePlant {
         continue;
       }
       for (int j = 0; j < io_.input_dim; ++j) u_(j) = command.input()[j];
+      saturate(u_, io_.input_max);  // the actuators' limits
       // End-to-end: the plant state this command was computed from -> applied here.
       io_.latency_s.add(received_s - command.sample_time_s());
       last_command_s_ = received_s;

@@ -236,6 +236,8 @@ py::dict simulate(const Scenario& sc) {
   std::vector<double> scratch;
 
   MetricsAccumulator acc(sc.dt_s, static_cast<int>(N));
+  for (int i = 0; i < static_cast<int>(N); ++i)
+    acc.set_input_max(i, sim.setup().robots[i].input_max);
   std::vector<PlantInput> applied(static_cast<std::size_t>(N));
   const auto start = std::chrono::steady_clock::now();
   for (long k = 0; k <= steps; ++k) {

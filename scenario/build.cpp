@@ -14,12 +14,29 @@ std::unique_ptr<Plant> make_plant(const Scenario& sc, int robot) {
   return find_plant_kind(p.model)->make(PlantContext{p.params, sc.seed, robot});
 }
 
+PlantInput make_input_max(const Scenario& sc, int robot) {
+  const std::vector<double>& max = sc.plant_of(robot).input_max;
+  if (max.empty()) return PlantInput();
+  const int inputs = make_plant(sc, robot)->input_dim();
+  if (max.size() != 1 && static_cast<int>(max.size()) != inputs) {
+    throw std::invalid_argument(
+        "robot " + std::to_string(robot) + ": plant " + sc.plant_of(robot).model + " has " +
+        std::to_string(inputs) + " inputs; robots.plant.input_max has " +
+        std::to_string(max.size()) + " numbers (give one, or one per input)");
+  }
+  PlantInput out(inputs);
+  for (int j = 0; j < inputs; ++j)
+    out(j) = max.size() == 1 ? max[0] : max[static_cast<std::size_t>(j)];
+  return out;
+}
+
 std::unique_ptr<Tracker> make_tracker(const Scenario& sc, int robot) {
   const PlantConfig& plant = sc.plant_of(robot);
   const TrackerConfig& tracker = sc.tracker_of(robot);
   const std::unique_ptr<Plant> p = make_plant(sc, robot);
   const TrackerKind& kind = *find_tracker_kind(tracker.type);
-  std::unique_ptr<Tracker> t = kind.make(TrackerContext{tracker.params, plant.params, *p, sc.dt_s});
+  std::unique_ptr<Tracker> t = kind.make(
+      TrackerContext{tracker.params, plant.params, *p, sc.dt_s, make_input_max(sc, robot)});
   // The reader chose the consensus order from the kind's declaration; the object must agree
   // (a plugin or Python kind that declares one thing and builds another).
   if (!t) throw std::invalid_argument("tracker kind " + kind.name + ": the factory returned none");
@@ -148,6 +165,7 @@ SimSetup make_sim_setup(const Scenario& sc) {
     r.links = make_agent_links(sc, i);
     r.command_link = make_command_link(sc, i);
     r.sensor = make_sensor(sc, i);
+    r.input_max = make_input_max(sc, i);
     s.robots.push_back(std::move(r));
   }
   return s;

@@ -18,6 +18,9 @@ namespace formation::scenario {
 std::unique_ptr<Plant> make_plant(const Scenario& scenario, int robot);
 std::unique_ptr<Tracker> make_tracker(const Scenario& scenario, int robot);
 std::unique_ptr<AgentController> make_agent(const Scenario& scenario, int robot);
+/// Robot `robot`'s actuator limits, one per plant input (robots.plant.input_max); empty: none.
+/// Throws std::invalid_argument when the count fits neither 1 nor the plant's inputs.
+PlantInput make_input_max(const Scenario& scenario, int robot);
 /// Robot `robot`'s sensors (robots.sensors, seeded by the scenario's seed); null when ideal.
 std::unique_ptr<const SensorModel> make_sensor(const Scenario& scenario, int robot);
 std::unique_ptr<Trajectory> make_trajectory(const LeaderConfig& leader);

@@ -49,6 +49,23 @@ ConsensusOrder required_order(const PlantConfig& plant, const TrackerConfig& tra
 PlantConfig read_plant(MapReader& p) {
   PlantConfig pc;
   pc.model = p.choice("model", names_of(plant_kinds()));
+  if (p.has("input_max")) {
+    const YAML::Node n = p.node("input_max");
+    const std::string path = p.path_of("input_max");
+    const Range positive = Range::left_open(0.0, 1e12);
+    if (n.IsScalar()) {
+      pc.input_max.push_back(read_number(n, path, *p.source(), positive));
+    } else if (n.IsSequence() &&
+               n.size() <= static_cast<std::size_t>(kMaxPlantInput)) {  // [] = none
+      for (std::size_t j = 0; j < n.size(); ++j) {
+        pc.input_max.push_back(
+            read_number(n[j], path + "." + std::to_string(j), *p.source(), positive));
+      }
+    } else {
+      p.fail("input_max",
+             "a number (every input), a list of one number per input, or [] (no limit)");
+    }
+  }
   pc.params = find_plant_kind(pc.model)->defaults;
   read_params(p, pc.params);
   p.finish();
@@ -698,6 +715,8 @@ namespace {
 void emit_plant(YAML::Emitter& e, const PlantConfig& pc) {
   e << YAML::BeginMap;
   e << YAML::Key << "model" << YAML::Value << pc.model;
+  if (!pc.input_max.empty())
+    e << YAML::Key << "input_max" << YAML::Value << YAML::Flow << pc.input_max;
   emit_params(e, pc.params);
   e << YAML::EndMap;
 }

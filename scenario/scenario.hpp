@@ -23,6 +23,9 @@ namespace formation::scenario {
 struct PlantConfig {
   std::string model;
   Params params;
+  /// Actuator limits |u_j| <= input_max_j in the plant's input units; one number for every
+  /// input, one per input, or none (empty).
+  std::vector<double> input_max;
 };
 
 /// robots.tracker: a tracker kind of the catalogue and its parameters.

@@ -166,7 +166,14 @@ json kind_branch(const std::string& discriminator, const std::string& name,
 json plant() {
   std::vector<json> kinds;
   for (const PlantKind& k : plant_kinds()) {
-    kinds.push_back(kind_branch("model", k.name, k.summary, k.defaults, json::object()));
+    const json common = {{"input_max", one_of({number(Bounds::left_open(0.0, 1e12)),
+                                               {{"type", "array"},
+                                                {"items", number(Bounds::left_open(0.0, 1e12))},
+                                                {"maxItems", kMaxPlantInput}}},
+                                              "actuator limits |u_j| <= input_max_j in the plant's "
+                                              "input units: one number for every input, "
+                                              "one per input, or [] (none)")}};
+    kinds.push_back(kind_branch("model", k.name, k.summary, k.defaults, common));
   }
   return one_of(kinds, "the robot model and its parameters");
 }

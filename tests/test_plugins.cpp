@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/catalog.hpp"
+#include "core/plugin.hpp"
 #include "core/sim/simulator.hpp"
 #include "scenario/build.hpp"
 #include "scenario/plugins.hpp"
@@ -109,7 +110,8 @@ TEST(Plugins, RelativePathIsRelativeToTheScenarioFile) {
 
 TEST(Plugins, AnotherApiVersionIsRefused) {
   const std::string e = load_error(WRONG_VERSION_PLUGIN);
-  EXPECT_NE(e.find("built against plugin API version 999, this formation has version 2"),
+  EXPECT_NE(e.find("built against plugin API version 999, this formation has version " +
+                   std::to_string(kPluginApiVersion)),
             std::string::npos)
       << e;
   EXPECT_NE(e.find("plugins.0"), std::string::npos) << e;

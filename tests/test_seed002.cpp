@@ -48,11 +48,17 @@ struct Robot {
   std::unique_ptr<Plant> plant;
   std::unique_ptr<Tracker> tracker;
   ControllerState state;  // the tracker's, advanced by each compute
+  PlantInput input_max;   // the motors' voltage limits (the plant applies at most these)
 };
+
+// The motors' supply, as in configs/seeds/seed002_*.yaml (assumed: the seed gives no limit, and
+// its claim runs are without one; make_robot's default).
+constexpr double kVoltageLimitV = 24.0;
 
 Robot make_robot(
     const std::string& tracker_name, double perturbation,
-    const std::vector<std::pair<std::string, std::vector<double>>>& tracker_values = {}) {
+    const std::vector<std::pair<std::string, std::vector<double>>>& tracker_values = {},
+    double voltage_limit_v = 0.0) {
   const Catalog c = seed002_catalog();
   const PlantKind& pk = c.plants.at(0);
   Params plant_params = pk.defaults;
@@ -62,7 +68,8 @@ Robot make_robot(
   for (const auto& [key, value] : tracker_values) params.set(key, value);
   Robot r;
   r.plant = pk.make(PlantContext{plant_params});
-  r.tracker = tk.make(TrackerContext{params, plant_params, *r.plant, kDt});
+  if (voltage_limit_v > 0.0) r.input_max = make_plant_input(voltage_limit_v, voltage_limit_v);
+  r.tracker = tk.make(TrackerContext{params, plant_params, *r.plant, kDt, r.input_max});
   r.state = r.tracker->initial_state();
   return r;
 }
@@ -77,6 +84,8 @@ struct LoopResult {
   double final_error_m = 0.0;
   double tail_rms_m = 0.0;  // RMS of |e| over the last quarter of the run
   PlantState final_state;
+  long saturated_steps = 0;    // steps on which the tracker asked for more than the limit
+  double max_applied_v = 0.0;  // the largest voltage the motors got
 };
 
 // Closed loop as the simulator runs it: the reference is the agent's virtual double integrator
@@ -84,7 +93,7 @@ struct LoopResult {
 // held, started at the desired state (kp = 1, kv = 2). The robot starts at rest with h on the
 // trajectory's start and heading theta0.
 LoopResult run_loop(Robot& robot, const Trajectory& trajectory, double duration_s,
-                    double theta0 = 0.0) {
+                    double theta0 = 0.0, double indices_from_s = 0.0) {
   const double kp = 1.0;
   const double kv = 2.0;
   const TrajectorySample s0 = trajectory.sample(0.0);
@@ -101,10 +110,12 @@ LoopResult run_loop(Robot& robot, const Trajectory& trajectory, double duration_
     const Vec2 u = d.a - kp * (p_r - d.p) - kv * (v_r - d.v);
     const PlantOutput out = robot.plant->output(t, x);
     const Vec2 e = p_r - out.position;
-    r.ise += e.cwiseAbs2() * kDt;
-    r.iae += e.cwiseAbs() * kDt;
-    r.itae += t * e.cwiseAbs() * kDt;
-    r.max_error_m = std::max(r.max_error_m, e.norm());
+    if (t >= indices_from_s - 1e-12) {
+      r.ise += e.cwiseAbs2() * kDt;
+      r.iae += e.cwiseAbs() * kDt;
+      r.itae += t * e.cwiseAbs() * kDt;
+      r.max_error_m = std::max(r.max_error_m, e.norm());
+    }
     if (k >= tail_start) tail_sum += e.squaredNorm();
     TrackerInput in;
     in.t_s = t;
@@ -112,7 +123,9 @@ LoopResult run_loop(Robot& robot, const Trajectory& trajectory, double duration_
     in.x = &x;
     in.output = out;
     in.reference = {p_r, v_r, u};
-    const PlantInput uc = robot.tracker->compute(in, robot.state);
+    PlantInput uc = robot.tracker->compute(in, robot.state);
+    if (saturate(uc, robot.input_max)) ++r.saturated_steps;
+    r.max_applied_v = std::max(r.max_applied_v, uc.cwiseAbs().maxCoeff());
     x = rk4_step(*robot.plant, t, x, uc, kDt, 1);
     p_r += v_r * kDt + 0.5 * u * kDt * kDt;
     v_r += u * kDt;
@@ -469,7 +482,8 @@ struct SquareRuns {
   LoopResult lqi_fast;     // K_x = 56.57, K_r = 1600
 };
 
-SquareRuns run_square(double perturbation) {
+SquareRuns run_square(double perturbation, double voltage_limit_v = 0.0,
+                      double indices_from_s = 0.0) {
   const auto square = make_square_trajectory(Vec2(15.0, 15.0), 30.0, 3.0);
   // LQI through the Q_y/R route: K_r = sqrt(Q_y/R), K_x = sqrt(2 K_r). Q_y/R = 1600 gives the
   // paper's 40 / 8.94; Q_y/R = 2.56e6 gives K_r = 1600, K_x = 56.57, a stable cascade.
@@ -477,8 +491,8 @@ SquareRuns run_square(double perturbation) {
   SquareRuns runs;
   auto run = [&](const std::string& kind,
                  const std::vector<std::pair<std::string, std::vector<double>>>& values) {
-    Robot robot = make_robot(kind, perturbation, values);
-    return run_loop(robot, *square, 40.0);
+    Robot robot = make_robot(kind, perturbation, values, voltage_limit_v);
+    return run_loop(robot, *square, 40.0, 0.0, indices_from_s);
   };
   runs.mrac = run("mrac", {});
   runs.mrac_k100 = run("mrac", {{"k_ref_1ps", {100.0, 100.0}}});
@@ -533,6 +547,28 @@ TEST(Seed002Claim, PerturbationDegradesLqiMoreThanMrac) {
   EXPECT_LT(mrac_ratio, 1.1);  // measured 1.05
   EXPECT_GT(lqi_ratio, 1.1);   // measured 1.16
   EXPECT_LT(mrac_ratio, lqi_ratio);
+}
+
+// Within the motors' 24 V (configs/seeds/seed002_*.yaml). Started from rest on a 3 m/s square,
+// MRAC asks for 1.2 kV and the LQI for 95 V; limited, both robots lag in the first second
+// (max error about 0.11 m, the same for every variant, set by the voltage, not the law), so
+// the indices are taken from t = 2 s. There Table II's ranking holds as without a limit, the
+// anti-windup keeps the adaptation and the integral from winding up, and the motors never get
+// more than 24 V.
+TEST(Seed002Claim, WithinTwentyFourVoltsMracStillBeatsLqiAfterTheStart) {
+  const SquareRuns r = run_square(0.3, kVoltageLimitV, 2.0);
+  print("+30 % perturbation, 24 V, indices from t = 2 s", r);
+  for (const LoopResult* run : {&r.mrac, &r.mrac_k100, &r.lqi_fast}) {
+    EXPECT_LE(run->max_applied_v, kVoltageLimitV);
+    EXPECT_GT(run->saturated_steps, 0);     // the start saturates
+    EXPECT_LT(run->saturated_steps, 2000);  // and little else (of 40 000 steps)
+  }
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_LT(r.mrac.ise(i), 1e-2 * r.lqi_fast.ise(i));
+    EXPECT_LT(r.mrac.iae(i), 0.1 * r.lqi_fast.iae(i));
+    EXPECT_LT(r.mrac.ise(i), 0.1 * r.mrac_frozen.ise(i));  // adaptation still matters
+  }
+  EXPECT_LT(r.mrac.max_error_m, 0.01);
 }
 
 TEST(Seed002Claim, NominalPlantBothTrack) {

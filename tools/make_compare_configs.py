@@ -23,7 +23,7 @@ PLANTS = {
                torque_left_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0636620, phase_rad: 1.5707963}}}""",
     "platform": "{model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], "
                 "disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963]}",
-    "dc_motor_wmr": "{model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3}",
+    "dc_motor_wmr": "{model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3, input_max: 24}",
     "two_wheel": "{model: two_wheel, payload_kg: 0.5, payload_time_s: 5.0}",
     "pioneer": "{model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2]}",
 }

@@ -5,7 +5,7 @@ seed: 1
 time: {dt_s: 0.001, duration_s: 60, substeps: 1}
 robots:
   count: 4
-  plant: {model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3}
+  plant: {model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3, input_max: 24}
   tracker: {type: mrac}
   initial:
     - {x: 0.7, y: -4.2, theta: 0.3}

@@ -15,7 +15,7 @@ robots:
       plant: {model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963]}
       tracker: {type: smc}
     - robot: 3
-      plant: {model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3}
+      plant: {model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3, input_max: 24}
       tracker: {type: lqi, k_x_1ps: [56.5685, 56.5685], k_r_1ps2: [1600.0, 1600.0]}
     - robot: 4
       plant: {model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2]}

@@ -12,7 +12,9 @@ seed: 1
 time: {dt_s: 0.001, duration_s: 40, substeps: 1}
 robots:
   count: 1
-  plant: {model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3}
+  # input_max: 24 V per motor, assumed (the seed gives no limit): a common supply for a lab WMR
+  # of this size; the trackers' anti-windup is in docs/controllers.md.
+  plant: {model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3, input_max: 24}
   tracker:
     type: mrac
     m_1ps: [10.0, 10.0]

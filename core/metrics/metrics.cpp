@@ -59,6 +59,7 @@ StepMetrics compute_step_metrics(std::span<const Vec2> positions, std::span<cons
 MetricsAccumulator::MetricsAccumulator(double dt_s, int n_robots)
     : dt_(dt_s),
       last_inputs_(static_cast<std::size_t>(n_robots)),
+      input_max_(static_cast<std::size_t>(n_robots)),
       has_last_input_(static_cast<std::size_t>(n_robots), false) {
   if (!(dt_s > 0.0)) throw std::invalid_argument("MetricsAccumulator: dt must be > 0");
 }
@@ -80,6 +81,13 @@ void MetricsAccumulator::add(double t_s, const StepMetrics& m, std::span<const P
     }
     last_inputs_[i] = inputs[i];
     has_last_input_[i] = true;
+    const PlantInput& max = input_max_[i];
+    for (Eigen::Index j = 0; j < max.size() && j < inputs[i].size(); ++j) {
+      if (std::abs(inputs[i](j)) > max(j)) {
+        ++saturated_steps_;
+        break;
+      }
+    }
   }
 }
 
@@ -107,6 +115,7 @@ Summary MetricsAccumulator::summary() const {
   s.max_tracking_error = max_tracking_;
   s.control_effort = control_effort_;
   s.chattering = chattering_;
+  s.saturated_steps = saturated_steps_;
   const std::size_t n = times_.size();
   if (n == 0) return s;
 

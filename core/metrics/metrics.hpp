@@ -59,6 +59,9 @@ struct Summary {
   double control_effort = 0.0;
   /// sum_i sum_k |u_i(k) - u_i(k-1)| over plant inputs (chattering).
   double chattering = 0.0;
+  /// Robot-steps whose input asked for more than an actuator limit (the plant applied the
+  /// limit); 0 without limits.
+  long saturated_steps = 0;
   /// Exponential growth rate (1/s) of the formation error: least-squares slope of
   /// ln(formation_rms) against t over the last three quarters of the span in which the error
   /// is above the numerical floor (1e-10 of its peak). < 0: decaying, > 0: diverging (the sign
@@ -82,6 +85,10 @@ class MetricsAccumulator {
   void add(double t_s, const StepMetrics& m, std::span<const PlantInput> inputs);
   /// steps = number of applied input intervals; sim_time_s = time of the last sample.
   Summary summary() const;
+  /// Robot i's actuator limits (empty: none), for saturated_steps.
+  void set_input_max(int robot, const PlantInput& max) {
+    input_max_.at(static_cast<std::size_t>(robot)) = max;
+  }
 
  private:
   double dt_;
@@ -90,6 +97,8 @@ class MetricsAccumulator {
   std::vector<double> tracking_rms_;
   std::vector<double> formation_rms_;
   std::vector<PlantInput> last_inputs_;
+  std::vector<PlantInput> input_max_;
+  long saturated_steps_ = 0;
   std::vector<bool> has_last_input_;
   long applied_steps_ = 0;
   double max_formation_ = 0.0;

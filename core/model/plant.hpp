@@ -47,6 +47,22 @@ class Plant {
   virtual PlantOutput output(double t_s, const PlantState& x) const = 0;
 };
 
+/// Actuator limits: each entry of u clamped to [-max_j, max_j]. An empty max is no limit.
+/// Returns whether any entry was clamped. Precondition: max empty or of u's size, entries >= 0.
+inline bool saturate(PlantInput& u, const PlantInput& max) {
+  bool clamped = false;
+  for (Eigen::Index j = 0; j < max.size() && j < u.size(); ++j) {
+    if (u(j) > max(j)) {
+      u(j) = max(j);
+      clamped = true;
+    } else if (u(j) < -max(j)) {
+      u(j) = -max(j);
+      clamped = true;
+    }
+  }
+  return clamped;
+}
+
 /// Classic RK4 over [t, t + dt] in `substeps` equal sub-steps, u held constant (zero-order
 /// hold). Precondition: dt > 0, substeps >= 1, sizes match the plant.
 PlantState rk4_step(const Plant& plant, double t_s, const PlantState& x, const PlantInput& u,

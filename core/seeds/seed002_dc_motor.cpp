@@ -157,8 +157,9 @@ MracGains mrac_ideal_gains(const Mat2& m_u, const Mat2& f_u, const Mat2& k) {
   return g;
 }
 
-MracTracker::MracTracker(const DcMotorWmrParams& nominal, const MracParams& params)
-    : model_(nominal), params_(params) {}
+MracTracker::MracTracker(const DcMotorWmrParams& nominal, const MracParams& params,
+                         PlantInput input_max)
+    : model_(nominal), params_(params), input_max_(std::move(input_max)) {}
 
 PlantInput MracTracker::step(const TrackerInput& in, MracState& s) const {
   const PlantState& x = *in.x;
@@ -179,8 +180,11 @@ PlantInput MracTracker::step(const TrackerInput& in, MracState& s) const {
 
   // seed 002 eq. (28)-(30) with Q = I: P = diag(1/(2 K)), w_e = P e
   const Vec2 w_e = (0.5 * params_.k_ref_1ps.cwiseInverse()).cwiseProduct(e);
-  s.gains.theta += in.dt_s * params_.gain_theta * w_e * v.transpose();
-  s.gains.theta_r += in.dt_s * params_.gain_theta_r * w_e * u_ref.transpose();
+  PlantInput applied = u_c;
+  if (!saturate(applied, input_max_)) {
+    s.gains.theta += in.dt_s * params_.gain_theta * w_e * v.transpose();
+    s.gains.theta_r += in.dt_s * params_.gain_theta_r * w_e * u_ref.transpose();
+  }
   s.x_d += in.dt_s * (-k * s.x_d + u_ref);  // eq. (18), Euler: the ZOH loop's own discretisation
   return u_c;
 }
@@ -188,8 +192,9 @@ PlantInput MracTracker::step(const TrackerInput& in, MracState& s) const {
 // ---------------------------------------------------------------------------------------------
 // LQI
 
-LqiTracker::LqiTracker(const DcMotorWmrParams& nominal, const LqiParams& params)
-    : model_(nominal), params_(params) {}
+LqiTracker::LqiTracker(const DcMotorWmrParams& nominal, const LqiParams& params,
+                       PlantInput input_max)
+    : model_(nominal), params_(params), input_max_(std::move(input_max)) {}
 
 PlantInput LqiTracker::step(const TrackerInput& in, LqiState& s) const {
   const PlantState& x = *in.x;
@@ -198,6 +203,16 @@ PlantInput LqiTracker::step(const TrackerInput& in, LqiState& s) const {
   // seed 002 eq. (46): u = K_r int (r - y) - K_x x, with y = x = v, r = v_d
   const Vec2 accel = params_.k_r_1ps2.cwiseProduct(s.integral) - params_.k_x_1ps.cwiseProduct(v);
   const PlantInput u_c = motor_voltages(model_, accel, v);
+  PlantInput applied = u_c;
+  if (saturate(applied, input_max_)) {
+    // Anti-windup by conditioning (Hanus et al., Automatica 23(6), 1987): reset the integral
+    // to the value whose u would have been the saturated voltages the motors apply, so it
+    // never runs away from what the plant does and recovers as soon as the limit is left.
+    const Vec2 u_b =
+        input_matrix(model_) * Vec2(applied(0), applied(1)) - damping_matrix(model_, v(1)) * v;
+    const Vec2 accel_applied = mass_matrix(model_).inverse() * u_b;
+    s.integral = (accel_applied + params_.k_x_1ps.cwiseProduct(v)).cwiseQuotient(params_.k_r_1ps2);
+  }
   s.integral += in.dt_s * (command.velocity - v);
   return u_c;
 }
@@ -215,12 +230,12 @@ std::unique_ptr<Tracker> make_mrac(const seed002::MracParams& p, const TrackerCo
                                 " must be < 2 for the sampled reference model to be stable");
   }
   return std::make_unique<seed002::MracTracker>(
-      seed002::nominal(ctx.plant_params.as<seed002::DcMotorWmrParams>()), p);
+      seed002::nominal(ctx.plant_params.as<seed002::DcMotorWmrParams>()), p, ctx.input_max);
 }
 
 std::unique_ptr<Tracker> make_lqi(const seed002::LqiParams& p, const TrackerContext& ctx) {
   return std::make_unique<seed002::LqiTracker>(
-      seed002::nominal(ctx.plant_params.as<seed002::DcMotorWmrParams>()), p);
+      seed002::nominal(ctx.plant_params.as<seed002::DcMotorWmrParams>()), p, ctx.input_max);
 }
 
 }  // namespace

@@ -150,6 +150,9 @@ struct MracParams {
 /// zero-order hold (up to the plant's damping within a step), so e stays near 0 on the nominal
 /// plant; stable for K dt < 2 (K dt = 1 deadbeat). Theta, Theta_r advance by Euler steps of (30).
 /// x_d starts at the first measured velocity, Theta = Theta_r = 0.
+/// Anti-windup (with actuator limits, robots.plant.input_max): while the voltages it asks for
+/// exceed a limit, Theta and Theta_r are held (the plant does not follow u_c then, and the
+/// error it leaves is not a parameter error); the reference model runs on.
 /// State: the adaptive gains Theta, Theta_r (start at 0) and the reference model's x_d.
 struct MracState {
   MracGains gains;
@@ -165,7 +168,8 @@ struct MracState {
 
 class MracTracker final : public StatefulTracker<MracState> {
  public:
-  MracTracker(const DcMotorWmrParams& nominal, const MracParams& params);
+  /// input_max: the motors' voltage limits (empty: none), for the anti-windup.
+  MracTracker(const DcMotorWmrParams& nominal, const MracParams& params, PlantInput input_max = {});
   const char* type_name() const override { return "mrac"; }
   bool follows_reference() const override { return true; }
   PlantInput step(const TrackerInput& in, MracState& state) const override;
@@ -173,6 +177,7 @@ class MracTracker final : public StatefulTracker<MracState> {
  private:
   DcMotorWmrParams model_;
   MracParams params_;
+  PlantInput input_max_;
 };
 
 struct LqiParams {
@@ -191,7 +196,10 @@ struct LqiParams {
 
 /// Kinematic law (39) + LQI (46) on the feedback-linearised velocity loop:
 /// u = K_r int (v_d - v) - K_x v, u_b = M_k u + F_k v, u_c = (K1 Bbar)^-1 u_b. The integral is
-/// advanced by one Euler step per compute(), after the input is formed.
+/// advanced by one Euler step per compute(), after the input is formed. Anti-windup (with
+/// actuator limits): on a step whose voltages exceed a limit the integral is first reset to the
+/// value that gives the saturated voltages (conditioning), so a saturated start or corner does
+/// not wind it up. Precondition for that: k_r_1ps2 > 0.
 /// State: the integral int (v_d - v) dt [m, rad].
 struct LqiState {
   Vec2 integral = Vec2::Zero();
@@ -200,7 +208,7 @@ struct LqiState {
 
 class LqiTracker final : public StatefulTracker<LqiState> {
  public:
-  LqiTracker(const DcMotorWmrParams& nominal, const LqiParams& params);
+  LqiTracker(const DcMotorWmrParams& nominal, const LqiParams& params, PlantInput input_max = {});
   const char* type_name() const override { return "lqi"; }
   bool follows_reference() const override { return true; }
   PlantInput step(const TrackerInput& in, LqiState& state) const override;
@@ -208,6 +216,7 @@ class LqiTracker final : public StatefulTracker<LqiState> {
  private:
   DcMotorWmrParams model_;
   LqiParams params_;
+  PlantInput input_max_;
 };
 
 /// u_c = (K1 Bbar)^-1 (M_k accel + F_k v): the nominal motor voltages that give v' = accel.

@@ -163,7 +163,10 @@ const PlantInput& PlantRuntime::input_for(long k, const CommandSample& command) 
   link_.offer(k, command);
   const CommandSample* c = link_.newest_at(k);
   if (c == nullptr || c->halted) return zero_;
-  return c->input;
+  if (input_max_.size() == 0) return c->input;
+  applied_ = c->input;
+  if (saturate(applied_, input_max_)) ++saturated_;
+  return applied_;
 }
 
 }  // namespace formation

@@ -289,8 +289,12 @@ class AgentRuntime {
 class PlantRuntime {
  public:
   PlantRuntime(LinkConfig command_link, int id, const NetworkOptions& options, int input_dim);
-  /// Offers command k and returns the input to hold over [t_k, t_k + dt].
+  /// The actuators' limits (empty: none): input_for() saturates the delivered input.
+  void set_input_max(const PlantInput& max) { input_max_ = max; }
+  /// Offers command k and returns the input to hold over [t_k, t_k + dt], saturated.
   const PlantInput& input_for(long k, const CommandSample& command);
+  /// Steps whose delivered input input_for() had to clamp.
+  long saturated_steps() const { return saturated_; }
   const StepLink<CommandSample>& link() const { return link_; }
   int reconfigure(const LinkChange& change);
 
@@ -298,6 +302,9 @@ class PlantRuntime {
   int id_;
   StepLink<CommandSample> link_;
   PlantInput zero_;
+  PlantInput input_max_;
+  PlantInput applied_;
+  long saturated_ = 0;
 };
 
 }  // namespace formation

@@ -48,6 +48,7 @@ Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
     r.links = {};
     agents_.back().set_sensor(std::move(r.sensor));
     plants_.emplace_back(std::move(r.command_link), i, setup_.network, r.plant->input_dim());
+    plants_.back().set_input_max(r.input_max);
   }
   edges_ = graph_edges(setup_.adjacency);
   scratch_shares_.resize(max_degree);
@@ -116,6 +117,7 @@ const StepRecord& Simulator::final_record() {
 
 Summary run_to_end(Simulator& sim) {
   MetricsAccumulator acc(sim.setup().dt_s, sim.robot_count());
+  for (int i = 0; i < sim.robot_count(); ++i) acc.set_input_max(i, sim.setup().robots[i].input_max);
   std::vector<PlantInput> inputs(static_cast<std::size_t>(sim.robot_count()));
   while (!sim.done()) {
     const StepRecord& r = sim.step();

@@ -25,6 +25,7 @@ struct RobotSetup {
   AgentRuntime::Links links;  // into agent i (neighbour links in in-neighbour order)
   LinkConfig command_link;    // agent i -> plant i
   std::unique_ptr<const SensorModel> sensor;  // null: ideal sensors; moves into the runtime
+  PlantInput input_max;                       // actuator limits; empty: none
 };
 
 /// A scheduled change of link configurations, applied before step `step` is evaluated.
