@@ -25,6 +25,7 @@ add_library(formation_core SHARED
   seeds/seed001_platform.cpp
   seeds/seed002_dc_motor.cpp
   seeds/seed003_two_wheel.cpp
+  seeds/seed003_roller_racer.cpp
   seeds/seed004_pioneer.cpp
 )
 target_include_directories(formation_core PUBLIC

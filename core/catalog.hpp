@@ -200,6 +200,7 @@ void add_seed000_kinds(Catalog& catalog);        // the ADP + DOB tracker on the
 void add_seed001_kinds(Catalog& catalog);  // platform, SMC / PFSMC (+ Kanayama)
 void add_seed002_kinds(Catalog& catalog);  // DC-motor WMR, MRAC / LQI
 void add_seed003_kinds(Catalog& catalog);  // two-wheeled robot, computed torque, programmed motion
+void add_seed003_roller_racer_kinds(Catalog& catalog);  // roller-racer, its PFL heading tracker
 void add_seed004_kinds(Catalog& catalog);  // Pioneer, FL + SMC / FL + SMC + FLNN
 
 }  // namespace formation
