@@ -148,6 +148,8 @@ TEST(ControllerState, RestoredStateContinuesTheRunExactly) {
       {"compare/07_computed_torque.yaml", {}},
       {"compare/08_fl_smc.yaml", {}},
       {"compare/09_fl_smc_nn.yaml", {"robots.tracker.nn_on_s=0.5"}},
+      // Not in configs/compare (docs/controllers.md): a stateless tracker on its own programme.
+      {"seeds/seed003_roller_racer.yaml", {"robots.tracker.t1_s=1.0"}},
   };
   const fs::path dir = fs::temp_directory_path() / ("formation_state_" + std::to_string(getpid()));
   fs::create_directories(dir);

@@ -157,6 +157,16 @@ TEST(FormationRun, LockstepEqualsSimMixedTrackersSixRobots) {
                      "--set time.duration_s=1.5 --set output.controller_state_every=25");
 }
 
+// The roller-racer (seed 003 section 6.2) is in neither mixed formation (it cannot hold a slot,
+// docs/controllers.md): its one-input plant and heading tracker on their own, past the start
+// of the manoeuvre at t1 = 5 s, and the leading-axle variant through the joint's fold.
+TEST(FormationRun, LockstepEqualsSimRollerRacer) {
+  expect_same_as_sim("seeds/seed003_roller_racer.yaml", 177, "shm",
+                     "--set time.duration_s=8 --set output.controller_state_every=25");
+  expect_same_as_sim("seeds/seed003_roller_racer_leading.yaml", 177, "shm",
+                     "--set time.duration_s=2 --set output.controller_state_every=10");
+}
+
 // Samples that the transport loses are recovered, whatever topic they were on: one sample of
 // each lockstep data topic is lost on the wire (--test-drop, at the DDS writer), its readers
 // ask its writer for it, and the run still equals `formation sim` byte for byte. Over both
