@@ -8,6 +8,10 @@ leader drives a circle of radius 4 m at 0.3 m/s; the robots start 0.2-0.4 m off 
 with small heading errors; 60 s at dt = 1 ms. Each robot carries its seed's model mismatch
 (slip + disturbance, payload, +30 % parameters), unknown to its controller.
 
+Every tracker but seed 003's roller-racer law (roller_racer_pfl): this task needs each robot to
+hold a slot, and that law steers only (the racer's forward speed is zero dynamics), so there is
+no common task for it (docs/controllers.md; its own task: configs/seeds/seed003_roller_racer.yaml).
+
 Run from the repository root: /usr/bin/python3 tools/make_compare_configs.py
 """
 import pathlib

@@ -6,7 +6,7 @@
 # (phi -> pi, |phi - pi| < 0.05 rad from 2 s on): folded, it is a trailing racer again, and
 # from t1 it turns on a circle of radius w1 / w2 with phi = pi + 0.04 rad. Its speed after the
 # fold is set by the torque pulse while b2 passes near 0 (peak 89 N m at 0.38 s, the law
-# dividing by b2_min = 1): 1.0016 m/s here, 0.295 m/s with
+# dividing by b2_min = 1): 1.0016 m/s here, 0.298 m/s with
 # `--set robots.tracker.b2_min_1pkgm2=0.001` (peak 572 N m).
 # Expected: tests/test_seed003_roller_racer.cpp, LeadingAxleJointFolds (same setup).
 # The leader is the trailing racer's circle (seed003_roller_racer.yaml): this racer ends

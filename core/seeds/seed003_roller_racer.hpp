@@ -44,8 +44,9 @@ struct RollerRacerParams {
     v.number("l1_m", l1_m, {0.0, 100.0},
              "distance from P1 forward to the joint (m), eq. (52); assumed 0.3");
     v.number("l2_m", l2_m, {-100.0, 100.0},
-             "signed distance from the joint to P2 along platform 2 (m), eq. (52), |l2| >= 1e-6; "
-             "< 0: trailing second axle (stable zero dynamics for w1 > 0); assumed -0.1");
+             "signed distance from the joint to P2 along platform 2 (m), eq. (52), at least 1e-6 "
+             "m from 0; < 0: trailing second axle (stable zero dynamics for w1 > 0); assumed "
+             "-0.1");
     v.number("d1_kgps", d1_kgps, {0.0, 1e6},
              "viscous resistance on w1 (N s/m), D of eq. (53); the seed gives none: 0");
     v.number("d2_kgm2ps", d2_kgm2ps, {0.0, 1e6},
@@ -116,8 +117,8 @@ struct RollerRacerPflParams {
     v.number("theta_d0_rad", theta_d0_rad, {-1e3, 1e3},
              "heading held before t1 (rad); seed 003: 0");
     v.number("b2_min_1pkgm2", b2_min_1pkgm2, {0.0, 1e6, true},
-             "smallest |b2| the law divides by (1/(kg m^2) = rad/s^2 per N m); |b2| = 21 at "
-             "phi = 0 with the default racer");
+             "smallest magnitude of b2 the law divides by (1/(kg m^2) = rad/s^2 per N m); b2 = "
+             "21 at phi = 0 with the default racer");
   }
 };
 
