@@ -156,6 +156,7 @@ class Run:
 
         self.edges = self._undirected_edges()
         self.input_labels, self.input_legend_suffix = self._input_labels()
+        self.input_channels = self._input_channels()
 
     def _undirected_edges(self):
         edges = set()
@@ -167,6 +168,13 @@ class Run:
             if i != j and i in self.robots and j in self.robots:
                 edges.add((min(i, j), max(i, j)))
         return sorted(edges)
+
+    def _input_channels(self):
+        """1 when every robot's plant has a single input (the roller-racer's joint torque: in1
+        is always 0), else 2."""
+        counts = [len(r["input_names"]) for r in self.manifest.get("robots", []) or []
+                  if isinstance(r, dict) and isinstance(r.get("input_names"), list)]
+        return 1 if counts and max(counts) == 1 else 2
 
     def _input_labels(self):
         """Returns ([ylabel for in0, ylabel for in1], {robot id: legend suffix})."""
@@ -371,7 +379,10 @@ def plot_errors(run):
 
 def plot_inputs(run):
     colours = robot_colours(len(run.robot_ids))
-    fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.6), sharex=True)
+    channels = run.input_channels
+    fig, axes = plt.subplots(channels, 1, figsize=(7.0, 2.8 * channels + 0.4 * (channels == 1)),
+                             sharex=True, squeeze=False)
+    axes = axes[:, 0]
     for ch, ax in enumerate(axes):
         col = "in%d" % ch
         for c, rid in zip(colours, run.robot_ids):
@@ -381,7 +392,7 @@ def plot_inputs(run):
         ax.set_ylabel(run.input_labels[ch])
         finish(ax)
     axes[0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
-    if run.input_legend_suffix:
+    if run.input_legend_suffix and channels > 1:
         axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     axes[-1].set_xlabel("time t [s]")
     axes[0].set_title("%s: plant inputs" % run.name)

@@ -111,6 +111,22 @@ class PlotRunTest(unittest.TestCase):
             with open(path, "rb") as f:
                 self.assertEqual(f.read(8), PNG_SIGNATURE, path)
 
+    def test_one_input_panel_for_single_input_plants(self):
+        # The roller-racer's only input is the joint torque: no panel for the in1 column of 0s.
+        sys.path.insert(0, os.path.dirname(SCRIPT))
+        import plot_run
+        self.assertEqual(len(plot_run.plot_inputs(plot_run.Run(self.run_dir)).axes), 2)
+        path = os.path.join(self.run_dir, "manifest.json")
+        with open(path) as f:
+            manifest = json.load(f)
+        for r in manifest["robots"]:
+            r["input_names"] = ["tau_Nm"]
+        with open(path, "w") as f:
+            json.dump(manifest, f)
+        fig = plot_run.plot_inputs(plot_run.Run(self.run_dir))
+        self.assertEqual(len(fig.axes), 1)
+        self.assertEqual(fig.axes[0].get_ylabel(), "tau [N·m]")
+
     def test_null_settling_time_and_no_snapshots(self):
         with open(os.path.join(self.run_dir, "summary.json"), "w") as f:
             json.dump({"rms_formation_error": 0.1, "final_formation_error": 0.0,
