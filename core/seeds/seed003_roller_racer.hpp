@@ -135,8 +135,9 @@ HeadingProgramme heading_programme(const RollerRacerPflParams& p, double t_s);
 /// linearisation on w2 plus computed torque on the heading,
 /// tau = (u - f2) / b2, u = theta_d'' + 2 sigma (theta_d' - w2) + sigma^2 wrap(theta_d - theta),
 /// so that w2' = u and the heading error obeys e'' + 2 sigma e' + sigma^2 e = 0. w1 and phi are
-/// the zero dynamics: stable for w1 l2 < 0 (the racer then settles on a circle of radius
-/// w1 / rate with tau -> 0), unstable for w1 l2 > 0 (the joint folds).
+/// the zero dynamics: stable for w1 l2 < 0 (with D = 0 the racer then settles on a circle of
+/// radius w1 / rate with tau -> 0; with D > 0 its speed and radius decay), unstable for
+/// w1 l2 > 0 (the joint folds).
 ///
 /// b2 = 0 (E2 m11 = E1 m12: the torque does not move w2) is a singularity of the law. Where
 /// |b2| < b2_min the tracker divides by b2_min with the sign of b2 (+ at 0): the torque stays
