@@ -24,6 +24,7 @@ add_library(formation_core SHARED
   seeds/seed000_kinds.cpp
   seeds/seed000_adp.cpp
   seeds/seed001_platform.cpp
+  seeds/seed001_arm.cpp
   seeds/seed002_dc_motor.cpp
   seeds/seed003_two_wheel.cpp
   seeds/seed003_roller_racer.cpp

@@ -68,6 +68,20 @@ PlantConfig read_plant(MapReader& p) {
   }
   pc.params = find_plant_kind(pc.model)->defaults;
   read_params(p, pc.params);
+  if (pc.input_max.size() > 1) {
+    // One number per input: the count is the plant's (a plant that cannot be built with these
+    // parameters is reported where the run builds it).
+    std::unique_ptr<Plant> plant;
+    try {
+      plant = find_plant_kind(pc.model)->make(PlantContext{pc.params});
+    } catch (const std::exception&) {
+    }
+    if (plant && static_cast<int>(pc.input_max.size()) != plant->input_dim()) {
+      p.fail("input_max", "a number (every input), a list of " +
+                              std::to_string(plant->input_dim()) + " (plant " + pc.model +
+                              "'s inputs), or [] (no limit)");
+    }
+  }
   p.finish();
   return pc;
 }

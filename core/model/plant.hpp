@@ -12,8 +12,8 @@
 
 namespace formation {
 
-inline constexpr int kMaxPlantState = 8;
-inline constexpr int kMaxPlantInput = 2;
+inline constexpr int kMaxPlantState = 12;  // idl/formation.idl PlantState.state bound
+inline constexpr int kMaxPlantInput = 5;  // idl/formation.idl Command.input bound
 using PlantState = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxPlantState, 1>;
 using PlantInput = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxPlantInput, 1>;
 
@@ -24,7 +24,7 @@ struct PlantOutput {
   double heading_rad = 0.0;      // body heading (0 for point plants)
 };
 
-/// A 2-entry plant input (every plant here has two inputs).
+/// A 2-entry plant input (the wheeled plants' two inputs).
 inline PlantInput make_plant_input(double u0, double u1) {
   PlantInput in(2);
   in << u0, u1;

@@ -210,10 +210,13 @@ PlatformDualLoopTracker::PlatformDualLoopTracker(const char* type_name, Platform
 
 PlantInput PlatformDualLoopTracker::step(const TrackerInput& in, PlatformDualLoopState& s) const {
   const PlantState& x = *in.x;
-  const Vec3 q(x(0), x(1), x(2));
-  const Vec2 v(x(3), x(4));
+  return make_plant_input(wheel_torques(Vec3(x(0), x(1), x(2)), Vec2(x(3), x(4)), in, s));
+}
+
+Vec2 PlatformDualLoopTracker::wheel_torques(const Vec3& q, const Vec2& v, const TrackerInput& in,
+                                            PlatformDualLoopState& s) const {
   if (!s.started) {
-    s.heading_hold_rad = x(2);
+    s.heading_hold_rad = q(2);
     s.started = true;
   }
   // Command posture q_vc = (p, heading of v) and q_vc' = (v_x, v_y, heading rate).
@@ -227,7 +230,7 @@ PlantInput PlatformDualLoopTracker::step(const TrackerInput& in, PlatformDualLoo
     q_ve(2) = wrap_angle(q_ve(2));
     const Vec3 s_vo = q_ve + outer_.k_voe.cwiseProduct(s.q_integral);  // eq. (25)
     const Vec3 q_c_dot(in.reference.v.x(), in.reference.v.y(), ref.heading_rate_radps);
-    command = outer_smc_command(outer_, x(2), q_ve, s_vo, q_c_dot);
+    command = outer_smc_command(outer_, q(2), q_ve, s_vo, q_c_dot);
     s.q_integral += in.dt_s * q_ve;
   } else {
     command =
@@ -236,7 +239,7 @@ PlantInput PlatformDualLoopTracker::step(const TrackerInput& in, PlatformDualLoo
   // Derivations section 4: with the paper's k_vo2 the unsaturated command reaches 8.9 m/s.
   const Vec2 v_vc(std::clamp(command(0), -limits_.v_max_mps, limits_.v_max_mps),
                   std::clamp(command(1), -limits_.omega_max_radps, limits_.omega_max_radps));
-  return make_plant_input(inner_.step(v, v_vc, in.dt_s, s.inner));
+  return inner_.step(v, v_vc, in.dt_s, s.inner);
 }
 
 // ---------------------------------------------------------------------------------------------

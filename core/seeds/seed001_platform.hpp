@@ -235,6 +235,11 @@ class PlatformDualLoopTracker final : public StatefulTracker<PlatformDualLoopSta
   const char* type_name() const override { return type_name_; }
   bool follows_reference() const override { return true; }
   PlantInput step(const TrackerInput& in, PlatformDualLoopState& state) const override;
+  /// The dual loop on posture q = [x, y, phi] and velocities v = [v_l, omega] (the state layout
+  /// of another plant, e.g. the mobile manipulator's); step() is this on the platform's state.
+  /// Returns [tau_r, tau_l] (N m) and advances `state`.
+  Vec2 wheel_torques(const Vec3& q, const Vec2& v, const TrackerInput& in,
+                     PlatformDualLoopState& state) const;
 
  private:
   const char* type_name_;
