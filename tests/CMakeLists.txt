@@ -25,6 +25,7 @@ target_link_libraries(test_actuators PRIVATE formation_scenario)
 # The seeds' controllers and their papers' claims (one file per seed).
 formation_add_test(test_seed000 test_seed000.cpp)
 formation_add_test(test_seed001 test_seed001.cpp)
+target_link_libraries(test_seed001 PRIVATE formation_scenario)
 formation_add_test(test_seed001_arm test_seed001_arm.cpp)
 target_link_libraries(test_seed001_arm PRIVATE formation_scenario)
 formation_add_test(test_seed002 test_seed002.cpp)

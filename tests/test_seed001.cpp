@@ -4,12 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <set>
 #include <string>
 
 #include "core/catalog.hpp"
 #include "core/seeds/seed001_platform.hpp"
+#include "core/sim/simulator.hpp"
+#include "scenario/build.hpp"
+#include "scenario/scenario.hpp"
 
 namespace formation {
 namespace {
@@ -389,12 +393,15 @@ TEST(Seed001Claim, PfsmcBeatsSmcOnLineAndRotaryWith4xPayload) {
   const RunResult smc = run_closed_loop("smc", plant_values, path, Pose2{}, 40.0, 1e-3);
   const RunResult pfsmc = run_closed_loop("pfsmc", plant_values, path, Pose2{}, 40.0, 1e-3);
   const RunResult kan = run_closed_loop("kanayama_smc", plant_values, path, Pose2{}, 40.0, 1e-3);
-  // measured: smc 9.95e-6 m / 4.98e-6 m / 9.27e-6 rad; pfsmc 3.48e-6 / 1.87e-6 / 5.89e-6;
-  // ratios 0.35 / 0.38 / 0.64. Absolute values are ~1e-5 of the experiment's: the simulated
-  // robot starts on the command and has no sensor noise.
-  EXPECT_LT(pfsmc.rms_x_m, 0.6 * smc.rms_x_m);
-  EXPECT_LT(pfsmc.rms_y_m, 0.6 * smc.rms_y_m);
-  EXPECT_LT(pfsmc.rms_phi_rad, 0.85 * smc.rms_phi_rad);
+  // Measured against the path itself: the tracker's reference is the raw path sample, the
+  // heading error is phi - atan2(path velocity) (= the path's tangent; held at 0 while the
+  // speed is 0 at t = 0). measured: smc 9.95e-6 m / 4.98e-6 m / 9.26e-6 rad; pfsmc 3.48e-6 /
+  // 1.87e-6 / 5.89e-6; ratios 0.35 / 0.38 / 0.64 against the paper's 0.50 / 0.57 / 0.71.
+  // Absolute values are ~1e-4 of the experiment's: the simulated robot starts on the command and
+  // has no sensor noise.
+  EXPECT_LT(pfsmc.rms_x_m, 0.50 * smc.rms_x_m);
+  EXPECT_LT(pfsmc.rms_y_m, 0.57 * smc.rms_y_m);
+  EXPECT_LT(pfsmc.rms_phi_rad, 0.71 * smc.rms_phi_rad);
   EXPECT_LT(smc.rms_x_m, 1e-4);
   EXPECT_LT(smc.rms_phi_rad, 1e-4);
   // The price: the discrete sig(s)^0.5 terms chatter. measured RMS torque step: smc 0.25 N m
@@ -404,6 +411,70 @@ TEST(Seed001Claim, PfsmcBeatsSmcOnLineAndRotaryWith4xPayload) {
   EXPECT_LT(kan.rms_x_m, 1e-3);
   EXPECT_LT(kan.rms_y_m, 1e-3);
   EXPECT_GT(kan.rms_x_m, smc.rms_x_m);
+}
+
+struct ConfigRms {
+  Vec3 against_path = Vec3::Zero();       // x, y, heading: C - leader point, phi - leader heading
+  double heading_against_reference_rad = 0.0;  // phi - atan2(v_r) of the tracker's reference
+};
+
+// configs/seeds/seed001_<tracker>.yaml through the scenario reader and the simulator. There the
+// tracker follows the agent's virtual double integrator (consensus kp 1, kv 2 on the leader),
+// not the raw path.
+ConfigRms run_platform_config(const std::string& name) {
+  const scenario::Scenario sc = scenario::load_scenario(
+      std::string(FORMATION_SOURCE_DIR) + "/configs/seeds/" + name + ".yaml", {});
+  Simulator sim(scenario::make_sim_setup(sc));
+  Vec3 sq = Vec3::Zero();
+  double s_ref = 0.0, hold = 0.0;
+  long n = 0;
+  while (!sim.done()) {
+    const StepRecord& r = sim.step();
+    const RobotRecord& robot = r.robots[0];
+    const Vec2 e = robot.output.position - r.leader.p;
+    const double e_phi = wrap_angle(robot.output.heading_rad - r.leader.heading_rad);
+    sq += Vec3(e.x() * e.x(), e.y() * e.y(), e_phi * e_phi);
+    if (robot.shared.v.norm() > 1e-3) hold = std::atan2(robot.shared.v.y(), robot.shared.v.x());
+    const double e_ref = wrap_angle(robot.output.heading_rad - hold);
+    s_ref += e_ref * e_ref;
+    ++n;
+  }
+  ConfigRms out;
+  out.against_path = (sq / n).cwiseSqrt();
+  out.heading_against_reference_rad = std::sqrt(s_ref / n);
+  return out;
+}
+
+// The same claim from the configs, where the reference is the consensus integrator: x and y
+// hold at the paper's ratios, the heading does not (see docs/controllers.md).
+TEST(Seed001Claim, ConfigsHoldTable2InPositionNotInHeading) {
+  const ConfigRms smc = run_platform_config("seed001_smc");
+  const ConfigRms pfsmc = run_platform_config("seed001_pfsmc");
+  const Vec3 ratio = pfsmc.against_path.cwiseQuotient(smc.against_path);
+  const double ratio_ref = pfsmc.heading_against_reference_rad / smc.heading_against_reference_rad;
+  std::printf(
+      "configs: smc [%.3e m, %.3e m, %.3e rad], pfsmc [%.3e m, %.3e m, %.3e rad] against the "
+      "leader; ratios %.2f / %.2f / %.2f; heading against the tracker's reference: smc %.3e, "
+      "pfsmc %.3e rad, ratio %.2f\n",
+      smc.against_path(0), smc.against_path(1), smc.against_path(2), pfsmc.against_path(0),
+      pfsmc.against_path(1), pfsmc.against_path(2), ratio(0), ratio(1), ratio(2),
+      smc.heading_against_reference_rad, pfsmc.heading_against_reference_rad, ratio_ref);
+  // measured against the leader (path) pose: smc 9.74e-6 m / 5.63e-6 m / 1.94e-5 rad, pfsmc
+  // 4.29e-6 / 2.66e-6 / 1.68e-5, ratios 0.44 / 0.47 / 0.87; heading against the tracker's own
+  // reference heading atan2(v_r): smc 6.90e-6 rad, pfsmc 5.45e-6 rad, ratio 0.79. Paper: 0.50 /
+  // 0.57 / 0.71.
+  EXPECT_LT(ratio(0), 0.50);
+  EXPECT_LT(ratio(1), 0.57);
+  // Not the paper's 0.71. Against the leader, both also carry the integrator's heading lag
+  // behind the path, common to both (pfsmc: 1.68e-5 rad against the leader, 5.45e-6 rad against
+  // its reference). Against their own reference, SMC gains more from the
+  // smoother reference (9.26e-6 -> 6.90e-6 rad; pfsmc 5.89e-6 -> 5.45e-6): the consensus
+  // integrator smooths the curvature jumps at the arc joints that make SMC's heading error on
+  // the raw path.
+  EXPECT_GT(ratio(2), 0.71);
+  EXPECT_LT(ratio(2), 1.0);
+  EXPECT_GT(ratio_ref, 0.71);
+  EXPECT_LT(ratio_ref, 1.0);
 }
 
 // The claim depends on the 1 ms control period: the discrete finite-time terms chatter with an
