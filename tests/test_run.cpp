@@ -176,6 +176,16 @@ TEST(FormationRun, LockstepEqualsSimRollerRacer) {
                      "--set time.duration_s=2 --set output.controller_state_every=10");
 }
 
+// Seed 001's mobile manipulator (11 states, 5 inputs: past the old 8 / 2 capacities of the
+// plant_state and command messages) under both trackers; the arm's joint states reach the
+// byte comparison through the platform (coupled both ways) and the trackers' logged state.
+TEST(FormationRun, LockstepEqualsSimMobileManipulator) {
+  expect_same_as_sim("seeds/seed001_arm_pfsmc.yaml", 178, "shm",
+                     "--set time.duration_s=2 --set output.controller_state_every=100");
+  expect_same_as_sim("seeds/seed001_arm_smc.yaml", 178, "shm",
+                     "--set time.duration_s=0.5 --set output.controller_state_every=50");
+}
+
 // Samples that the transport loses are recovered, whatever topic they were on: one sample of
 // each lockstep data topic is lost on the wire (--test-drop, at the DDS writer), its readers
 // ask its writer for it, and the run still equals `formation sim` byte for byte. Over both
