@@ -10,6 +10,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "core/catalog.hpp"
 #include "core/seeds/seed001_arm.hpp"
@@ -294,9 +295,9 @@ struct ArmRun {
 };
 
 // configs/seeds/seed001_arm_<tracker>.yaml through the scenario reader and the simulator.
-ArmRun run_config(const std::string& name) {
+ArmRun run_config(const std::string& name, const std::vector<std::string>& sets = {}) {
   const scenario::Scenario sc = scenario::load_scenario(
-      std::string(FORMATION_SOURCE_DIR) + "/configs/seeds/" + name + ".yaml", {});
+      std::string(FORMATION_SOURCE_DIR) + "/configs/seeds/" + name + ".yaml", sets);
   Simulator sim(scenario::make_sim_setup(sc));
   const MobileManipulatorSmcParams defaults;
   Vec3 sq = Vec3::Zero();
@@ -343,6 +344,22 @@ TEST(Seed001ArmClaim, Table3PfsmcBelowSmcAtTheJointsAndTheEndEffector) {
   EXPECT_NEAR(ee_reduction, 0.52, 0.05);
   EXPECT_LT(pfsmc.ee_rms_m, 1e-3);
   EXPECT_LT(pfsmc.platform_rms_m, smc.platform_rms_m);  // measured 2.1e-5 m vs 8.9e-5 m
+}
+
+// As for the platform (test_seed001.cpp), the finite-time gain depends on the control period:
+// the discrete sig(s)^0.5 term chatters, joint 3 (smallest inertia) first.
+TEST(Seed001ArmClaim, Table3NeedsTheFastControlPeriod) {
+  const ArmRun smc_05 = run_config("seed001_arm_smc", {"time.dt_s=0.0005"});
+  const ArmRun pfsmc_05 = run_config("seed001_arm_pfsmc", {"time.dt_s=0.0005"});
+  const ArmRun smc_1 = run_config("seed001_arm_smc", {"time.dt_s=0.001"});
+  const ArmRun pfsmc_1 = run_config("seed001_arm_pfsmc", {"time.dt_s=0.001"});
+  // measured at 0.5 ms: joint 3 smc 1.92e-3 rad, pfsmc 3.06e-3 rad; EE 2.90e-4 / 3.72e-4 m.
+  EXPECT_GT(pfsmc_05.joint_rms_rad(2), smc_05.joint_rms_rad(2));
+  EXPECT_GT(pfsmc_05.ee_rms_m, smc_05.ee_rms_m);
+  // measured at 1 ms: joint 3 smc 6.82e-3 rad, pfsmc 8.32e-3 rad; EE 8.22e-4 / 9.90e-4 m.
+  EXPECT_GT(pfsmc_1.joint_rms_rad(2), smc_1.joint_rms_rad(2));
+  EXPECT_GT(pfsmc_1.ee_rms_m, smc_1.ee_rms_m);
+  EXPECT_GT(smc_1.ee_rms_m, 2.0 * smc_05.ee_rms_m);
 }
 
 }  // namespace

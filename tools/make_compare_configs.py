@@ -11,6 +11,10 @@ with small heading errors; 60 s at dt = 1 ms. Each robot carries its seed's mode
 Every tracker but seed 003's roller-racer law (roller_racer_pfl): this task needs each robot to
 hold a slot, and that law steers only (the racer's forward speed is zero dynamics), so there is
 no common task for it (docs/controllers.md; its own task: configs/seeds/seed003_roller_racer.yaml).
+Nor seed 001's mobile manipulator (mm_smc, mm_pfsmc): its platform law is smc / pfsmc, already
+here, its arm's task (an end-effector path in the robot frame) has no counterpart on the other
+robots, and its claim needs a 0.2 ms control period, not this task's 1 ms (docs/controllers.md;
+its own task: configs/seeds/seed001_arm_{smc,pfsmc}.yaml).
 
 Run from the repository root: /usr/bin/python3 tools/make_compare_configs.py
 """
