@@ -68,13 +68,13 @@ TEST(Seed001ArmKinematics, ForwardKinematicsIsTheRotationChainAndJacobianItsDeri
     for (int j = 0; j < 3; ++j) {
       Vec3 dq = Vec3::Zero();
       dq(j) = h;
-      fd.col(j) = (arm_forward_kinematics(kArm, q + dq) - arm_forward_kinematics(kArm, q - dq)) /
-                  (2.0 * h);
+      fd.col(j) =
+          (arm_forward_kinematics(kArm, q + dq) - arm_forward_kinematics(kArm, q - dq)) / (2.0 * h);
     }
     EXPECT_NEAR((arm_jacobian(kArm, q) - fd).norm(), 0.0, 1e-9);
     const double rho = kArm.l_2_m * std::sin(q(1)) + kArm.l_3_m * std::sin(q(1) + q(2));
-    EXPECT_NEAR(arm_jacobian(kArm, q).determinant(),
-                rho * kArm.l_2_m * kArm.l_3_m * std::sin(q(2)), 1e-12);
+    EXPECT_NEAR(arm_jacobian(kArm, q).determinant(), rho * kArm.l_2_m * kArm.l_3_m * std::sin(q(2)),
+                1e-12);
   }
 }
 
@@ -138,8 +138,8 @@ TEST(Seed001ArmPath, JointReferenceRatesAreTheIkDifferentiated) {
   };
   for (const double t : {0.5, 6.3, 13.7, 19.5}) {
     const JointReference r = tracker.joint_reference(t);
-    EXPECT_NEAR((arm_forward_kinematics(kArm, r.q) - end_effector_path(params.path, t)).norm(),
-                0.0, 1e-14);
+    EXPECT_NEAR((arm_forward_kinematics(kArm, r.q) - end_effector_path(params.path, t)).norm(), 0.0,
+                1e-14);
     // The derivations' script: central differences of the IK, h = 1e-4 s.
     const double h = 1e-4;
     const Vec3 q_dot = (ik(t + h) - ik(t - h)) / (2.0 * h);
@@ -177,9 +177,9 @@ TEST(Seed001ArmModel, MassMatrixSymmetricPositiveDefiniteAndIndependentOfThePose
 
 TEST(Seed001ArmModel, YawRowFeelsTheJointOneReactionAndGravityIsHeldByG) {
   const MobileManipulatorPlant plant(kArm);
-  const double i_v = 0.2 + 2.0 * kArm.I_zw_kgm2 +
-                     2.0 * kArm.d_m * kArm.d_m *
-                         (kArm.m_w_kg + kArm.I_w_kgm2 / (kArm.r_m * kArm.r_m));
+  const double i_v =
+      0.2 + 2.0 * kArm.I_zw_kgm2 +
+      2.0 * kArm.d_m * kArm.d_m * (kArm.m_w_kg + kArm.I_w_kgm2 / (kArm.r_m * kArm.r_m));
   std::mt19937 rng(5);
   std::normal_distribution<double> n(0.0, 1.0);
   for (int k = 0; k < 20; ++k) {
@@ -244,10 +244,9 @@ TEST(Seed001ArmSmc, TorqueIsEq47WithModelGravity) {
     const double r = ref.q_dot(i) - g.lambda_m(i) * e;
     const double r_dot = ref.q_ddot(i) - g.lambda_m(i) * (q_dot(i) - ref.q_dot(i));
     const double s = q_dot(i) - r;
-    const double expected = -0.2 * s + g.K_mm(i) * r_dot + g.K_cm(i) * r -
-                            0.75 * s / (std::abs(s) + 0.1) -
-                            0.9 * std::copysign(std::sqrt(std::abs(s)), s) +
-                            arm_gravity(kArm, q)(i);
+    const double expected =
+        -0.2 * s + g.K_mm(i) * r_dot + g.K_cm(i) * r - 0.75 * s / (std::abs(s) + 0.1) -
+        0.9 * std::copysign(std::sqrt(std::abs(s)), s) + arm_gravity(kArm, q)(i);
     EXPECT_NEAR(tau(i), expected, 1e-14) << i;
   }
 }
@@ -332,8 +331,8 @@ TEST(Seed001ArmClaim, Table3PfsmcBelowSmcAtTheJointsAndTheEndEffector) {
       "platform RMS smc %.2e m, pfsmc %.2e m\n",
       smc.joint_rms_rad(0), smc.joint_rms_rad(1), smc.joint_rms_rad(2), pfsmc.joint_rms_rad(0),
       pfsmc.joint_rms_rad(1), pfsmc.joint_rms_rad(2), 100 * reduction(0), 100 * reduction(1),
-      100 * reduction(2), 100 * reduction.mean(), smc.ee_rms_m, pfsmc.ee_rms_m,
-      100 * ee_reduction, smc.platform_rms_m, pfsmc.platform_rms_m);
+      100 * reduction(2), 100 * reduction.mean(), smc.ee_rms_m, pfsmc.ee_rms_m, 100 * ee_reduction,
+      smc.platform_rms_m, pfsmc.platform_rms_m);
   // Seed 001 Table 3 (experiment; the table's numbers are missing from the text): "the RMS
   // error in the PFSMC system is averagely 52 % smaller". Tolerance: see docs/controllers.md.
   // measured: joint RMS smc [2.69e-4, 6.74e-4, 1.87e-3] rad, pfsmc [1.73e-4, 1.48e-4, 9.94e-4]

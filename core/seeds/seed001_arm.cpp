@@ -136,7 +136,7 @@ Mat5 MobileManipulatorPlant::mass_matrix(const Vec3& q_m) const {
   const double m_t = mobile_mass_kg(p) + p.m_2_kg + p.m_3_kg;
   Mat5 h;
   // derivations section 9, reduced coupled model: H = S^T M S
-  h << m_t, -a_y, -a_y, t.b2 * c1, t.b3 * c1,                  //
+  h << m_t, -a_y, -a_y, t.b2 * c1, t.b3 * c1,                 //
       -a_y, mobile_inertia_kgm2(p) + t.m11, t.m11, 0.0, 0.0,  //
       -a_y, t.m11, t.m11, 0.0, 0.0,                           //
       t.b2 * c1, 0.0, 0.0, t.m22, t.m23,                      //
@@ -151,7 +151,7 @@ Vec5 MobileManipulatorPlant::bias(const Vec3& q_m, const Vec5& z) const {
   const double s2 = std::sin(q_m(1));
   const double s23 = std::sin(q_m(1) + q_m(2));
   const double v = z(0), w = z(1), d1 = z(2), d2 = z(3), d3 = z(4);
-  const double om = w + d1;                  // Om = omega + th1'
+  const double om = w + d1;                    // Om = omega + th1'
   const double a_dot = t.b2 * d2 + t.b3 * d3;  // a'
   const double kappa = -(p.m_2_kg * p.r_2_m + p.m_3_kg * p.l_2_m) * s2 * d2 * d2 -
                        p.m_3_kg * p.r_3_m * s23 * (d2 + d3) * (d2 + d3);
@@ -159,9 +159,9 @@ Vec5 MobileManipulatorPlant::bias(const Vec3& q_m, const Vec5& z) const {
   const double a_x = t.a * c1;
   Vec5 n;
   // derivations section 9, n(q_m, zeta)
-  n << -2.0 * a_dot * s1 * om - t.a * c1 * om * om + c1 * kappa,  //
-      m11_dot * om + v * w * a_x,                                  //
-      m11_dot * om + v * w * a_x,                                  //
+  n << -2.0 * a_dot * s1 * om - t.a * c1 * om * om + c1 * kappa,                       //
+      m11_dot * om + v * w * a_x,                                                      //
+      m11_dot * om + v * w * a_x,                                                      //
       -t.h * (2.0 * d2 * d3 + d3 * d3) - 0.5 * t.m11_2 * om * om + t.b2 * v * w * s1,  //
       t.h * d2 * d2 - 0.5 * t.m11_3 * om * om + t.b3 * v * w * s1;
   return n;
@@ -204,9 +204,8 @@ double MobileManipulatorPlant::energy_J(const PlantState& x) const {
   const Vec3 q_m = x.segment<3>(3);
   const Vec5 zeta = x.segment<5>(6);
   const double c2 = std::cos(q_m(1)), c23 = std::cos(q_m(1) + q_m(2));
-  const double potential =
-      p.g_mps2 * (p.m_2_kg * (p.l_1_m + p.r_2_m * c2) +
-                  p.m_3_kg * (p.l_1_m + p.l_2_m * c2 + p.r_3_m * c23));
+  const double potential = p.g_mps2 * (p.m_2_kg * (p.l_1_m + p.r_2_m * c2) +
+                                       p.m_3_kg * (p.l_1_m + p.l_2_m * c2 + p.r_3_m * c23));
   return 0.5 * zeta.dot(mass_matrix(q_m) * zeta) + potential;
 }
 
@@ -229,19 +228,19 @@ Vec3 end_effector_path(const EndEffectorPathParams& path, double t_s) {
 
 EndEffectorRates end_effector_path_rates(const EndEffectorPathParams& path, double t_s) {
   EndEffectorRates r;
-  if (t_s < 0.0 || t_s >= path.duration_s) return r;  // at rest before and after the path
+  if (t_s < 0.0 || t_s >= path.duration_s) return r;           // at rest before and after the path
   const double w = path.z_wavenumber_radpm * path.y_rate_mps;  // rad/s
   r.v = Vec3(0.0, path.y_rate_mps, -path.z_amplitude_m * w * std::cos(w * t_s));
   r.a = Vec3(0.0, 0.0, path.z_amplitude_m * w * w * std::sin(w * t_s));
   return r;
 }
 
-Vec3 joint_smc_torque(const JointSmcGains& g, const MobileManipulatorParams& model,
-                      const Vec3& q_m, const Vec3& q_m_dot, const JointReference& ref) {
-  const Vec3 e = q_m - ref.q;                                         // seed 001 eq. (43)
-  const Vec3 r = ref.q_dot - g.lambda_m.cwiseProduct(e);              // eq. (44)
+Vec3 joint_smc_torque(const JointSmcGains& g, const MobileManipulatorParams& model, const Vec3& q_m,
+                      const Vec3& q_m_dot, const JointReference& ref) {
+  const Vec3 e = q_m - ref.q;                             // seed 001 eq. (43)
+  const Vec3 r = ref.q_dot - g.lambda_m.cwiseProduct(e);  // eq. (44)
   const Vec3 r_dot = ref.q_ddot - g.lambda_m.cwiseProduct(q_m_dot - ref.q_dot);
-  const Vec3 s = q_m_dot - r;                                         // eq. (45)
+  const Vec3 s = q_m_dot - r;  // eq. (45)
   Vec3 tau;
   for (int i = 0; i < 3; ++i) {
     // eq. (47)-(50), signed feed-forward (derivations section 9)
@@ -294,10 +293,9 @@ JointReference MobileManipulatorTracker::joint_reference(double t_s) const {
 PlantInput MobileManipulatorTracker::step(const TrackerInput& in,
                                           PlatformDualLoopState& state) const {
   const PlantState& x = *in.x;
-  const Vec2 tau_v =
-      platform_.wheel_torques(Vec3(x(0), x(1), x(2)), Vec2(x(6), x(7)), in, state);
-  const Vec3 tau_m = joint_smc_torque(joint_, model_, x.segment<3>(3), x.segment<3>(8),
-                                      joint_reference(in.t_s));
+  const Vec2 tau_v = platform_.wheel_torques(Vec3(x(0), x(1), x(2)), Vec2(x(6), x(7)), in, state);
+  const Vec3 tau_m =
+      joint_smc_torque(joint_, model_, x.segment<3>(3), x.segment<3>(8), joint_reference(in.t_s));
   PlantInput u(5);
   u << tau_v(0), tau_v(1), tau_m(0), tau_m(1), tau_m(2);
   return u;
@@ -421,14 +419,14 @@ void add_seed001_arm_kinds(Catalog& catalog) {
     k.defaults = Params::of(defaults);
     return k;
   };
+  catalog.trackers.push_back(
+      kind("mm_pfsmc",
+           "seed 001 mobile manipulator: platform dual-loop finite-time SMC (29) + (39), joint "
+           "finite-time SMC (47)-(50) on IK (72) of section 4's end-effector path",
+           true));
   catalog.trackers.push_back(kind(
-      "mm_pfsmc",
-      "seed 001 mobile manipulator: platform dual-loop finite-time SMC (29) + (39), joint "
-      "finite-time SMC (47)-(50) on IK (72) of section 4's end-effector path",
-      true));
-  catalog.trackers.push_back(kind(
-      "mm_smc",
-      "seed 001 mobile manipulator: mm_pfsmc without the finite-time terms (Remark 3)", false));
+      "mm_smc", "seed 001 mobile manipulator: mm_pfsmc without the finite-time terms (Remark 3)",
+      false));
 }
 
 FORMATION_BUILTIN_KINDS(21, add_seed001_arm_kinds);

@@ -24,12 +24,12 @@ using Mat5 = Eigen::Matrix<double, 5, 5>;
 /// m_1..m_3 (m_1 is inside m_p), l_1..l_3; the inertias and the link centres of mass are
 /// assumptions of derivations sections 4 and 9 (uniform slender links).
 struct MobileManipulatorParams {
-  double m_p_kg = 5.0;                           // body + link 1, Table 1
-  double m_w_kg = 0.58;                          // each driving wheel, Table 1
-  double d_m = 0.145;                            // C to each wheel, Table 1
-  double r_m = 0.075;                            // wheel radius, Table 1
-  double I_z_kgm2 = 0.2;                         // body about the vertical through C (assumed)
-  double I_w_kgm2 = 0.5 * 0.58 * 0.075 * 0.075;  // wheel spin, m_w r^2 / 2 (assumed)
+  double m_p_kg = 5.0;                             // body + link 1, Table 1
+  double m_w_kg = 0.58;                            // each driving wheel, Table 1
+  double d_m = 0.145;                              // C to each wheel, Table 1
+  double r_m = 0.075;                              // wheel radius, Table 1
+  double I_z_kgm2 = 0.2;                           // body about the vertical through C (assumed)
+  double I_w_kgm2 = 0.5 * 0.58 * 0.075 * 0.075;    // wheel spin, m_w r^2 / 2 (assumed)
   double I_zw_kgm2 = 0.25 * 0.58 * 0.075 * 0.075;  // wheel about its diameter (assumed)
   double m_2_kg = 0.5;                             // link 2, Table 1
   double m_3_kg = 0.5;                             // link 3, Table 1
@@ -113,8 +113,8 @@ class MobileManipulatorPlant final : public Plant {
 // End-effector path and joint reference
 
 /// Section 4's end-effector command in the robot frame, for 0 <= t <= duration_s (then held):
-/// x_e = x_m, y_e = y_start + y_rate t, z_e = z_mid - z_amplitude sin(z_wavenumber (y_e - y_start)).
-/// Printed: x_e = 400 mm (out of reach, derivations section 9), y_e = -195 + 19.5 t mm,
+/// x_e = x_m, y_e = y_start + y_rate t, z_e = z_mid - z_amplitude sin(z_wavenumber (y_e -
+/// y_start)). Printed: x_e = 400 mm (out of reach, derivations section 9), y_e = -195 + 19.5 t mm,
 /// z_e = 130 - 120 sin(0.016 (y_e + 195)) mm. Default x_e = 250 mm (derivations' choice).
 struct EndEffectorPathParams {
   double x_m = 0.25;
@@ -154,18 +154,18 @@ struct JointSmcGains {
   double k_m3 = 0.9;   // finite-time term; 0 for the plain SMC
   double eps_m = 0.1;  // rad/s
   double gamma_m = 0.5;
-  Vec3 lambda_m = Vec3(3.0, 3.0, 1.0);   // 1/s
-  Vec3 K_mm = Vec3(0.5, 0.5, 0.5);       // kg m^2 (diagonal)
-  Vec3 K_cm = Vec3(0.0, 0.063, 0.075);   // N m s/rad (diagonal)
-  Vec3 K_fm = Vec3::Zero();              // N m
+  Vec3 lambda_m = Vec3(3.0, 3.0, 1.0);  // 1/s
+  Vec3 K_mm = Vec3(0.5, 0.5, 0.5);      // kg m^2 (diagonal)
+  Vec3 K_cm = Vec3(0.0, 0.063, 0.075);  // N m s/rad (diagonal)
+  Vec3 K_fm = Vec3::Zero();             // N m
 };
 
 /// Seed 001 eq. (43)-(50), reading of derivations section 9 (B_m = I):
 ///   e = q_m - q_md, r = q_md' - Lambda e, s = q_m' - r, r' = q_md'' - Lambda (q_m' - q_md'),
 ///   tau = -k_m1 s + K_mm r' + K_cm r + G_m(q_m) + K_fm - k_m2 s/(|s| + eps) - k_m3 sig(s)^gamma.
 /// `model` supplies the gravity feed-forward G_m (the nominal arm).
-Vec3 joint_smc_torque(const JointSmcGains& g, const MobileManipulatorParams& model,
-                      const Vec3& q_m, const Vec3& q_m_dot, const JointReference& ref);
+Vec3 joint_smc_torque(const JointSmcGains& g, const MobileManipulatorParams& model, const Vec3& q_m,
+                      const Vec3& q_m_dot, const JointReference& ref);
 
 /// The parameters of mm_pfsmc / mm_smc: the platform dual loop of seed001_platform.hpp (its
 /// keys), the joint SMC and the end-effector path. The finite-time keys exist for mm_pfsmc only.
