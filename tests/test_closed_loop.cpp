@@ -167,8 +167,7 @@ struct WindowRms {
   double tracking_m = 0.0;
   Summary summary;
 };
-WindowRms window_rms(const scenario::Scenario& sc, double from_s) {
-  Simulator sim(scenario::make_sim_setup(sc));
+WindowRms window_rms(Simulator& sim, double from_s) {
   double f2 = 0.0, t2 = 0.0;
   long n = 0;
   while (!sim.done()) {
@@ -184,6 +183,11 @@ WindowRms window_rms(const scenario::Scenario& sc, double from_s) {
   return w;
 }
 
+WindowRms window_rms(const scenario::Scenario& sc, double from_s) {
+  Simulator sim(scenario::make_sim_setup(sc));
+  return window_rms(sim, from_s);
+}
+
 const std::vector<std::string> kNoSlip = {
     "robots.plant.slip.gamma_rate_right_mps=0", "robots.plant.slip.gamma_rate_left_mps=0",
     "robots.plant.slip.eta_rate_mps=0", "robots.plant.slip.torque_right_Nm=0",
@@ -191,12 +195,18 @@ const std::vector<std::string> kNoSlip = {
 
 // Seed 000 section 5B's comparison: square formation on the curve, slip WMRs under wheel slip
 // and external disturbance. ADP + DOB (eq. 41-61) against the "traditional" dynamic FL
-// (eq. 37) on the nominal model. Measured over 15-30 s: formation 1.00 mm vs 5.26 mm, tracking
-// 1.70 mm vs 42.2 mm.
-TEST(SeedFormation, AdpDobBeatsDynamicFlUnderSlipOnTheCurve) {
-  const WindowRms adp = window_rms(scenario::load_scenario(config("seeds/seed000_adp_slip")), 15.0);
-  const WindowRms fl = window_rms(scenario::load_scenario(config("seeds/seed000_fl_slip")), 15.0);
-  std::printf("15-30 s: formation rms adp %.4g m, fl %.4g m; tracking rms adp %.4g m, fl %.4g m\n",
+// (eq. 37) on the nominal model. The ADP critic learns online from zero weights, probed for
+// 60 s (seed000_adp_slip.yaml); compared after learning, over 80-120 s. Measured: formation
+// 1.12 mm vs 5.45 mm, tracking 1.83 mm vs 38.2 mm.
+TEST(SeedFormation, LearnedAdpDobBeatsDynamicFlUnderSlipOnTheCurve) {
+  WindowRms adp, fl;
+  {
+    Simulator sim(
+        scenario::make_sim_setup(scenario::load_scenario(config("seeds/seed000_adp_slip"))));
+    adp = window_rms(sim, 80.0);
+  }
+  fl = window_rms(scenario::load_scenario(config("seeds/seed000_fl_slip")), 80.0);
+  std::printf("80-120 s: formation rms adp %.4g m, fl %.4g m; tracking rms adp %.4g m, fl %.4g m\n",
               adp.formation_m, fl.formation_m, adp.tracking_m, fl.tracking_m);
   EXPECT_LT(adp.formation_m, 0.5 * fl.formation_m) << adp.formation_m << " vs " << fl.formation_m;
   EXPECT_LT(adp.tracking_m, 0.1 * fl.tracking_m) << adp.tracking_m << " vs " << fl.tracking_m;
@@ -204,12 +214,74 @@ TEST(SeedFormation, AdpDobBeatsDynamicFlUnderSlipOnTheCurve) {
   EXPECT_GT(fl.tracking_m, 0.02);  // slip really hurts the uncompensated FL
 }
 
+// Where the learned weights settle (every robot, at 120 s), against the Riccati weights of the
+// linear error system (lambda = 1, Q = I, R = I; the pretrained variant's start). Measured
+// 0.30-0.39 relative distance. They differ because the closed loop is not that system: the
+// drift E(theta, omega) of eq. (47) is not zero on the curve, slip and the observer's lag enter
+// the regression, and the curve (mostly along -x) excites e_x more than e_y: the e_x^2 weight
+// settles at 0.85-1.0 (Riccati 0.476), the e_y^2 weight at 0.20-0.25.
+TEST(SeedFormation, LearnedCriticWeightsSettleNearButNotAtTheRiccatiWeights) {
+  Simulator sim(
+      scenario::make_sim_setup(scenario::load_scenario(config("seeds/seed000_adp_slip"))));
+  (void)window_rms(sim, 0.0);
+  const std::vector<double> riccati = {0.476489, 0.0,      0.433691, 0.0, 0.476489,
+                                       0.0,      0.433691, 1.197368, 0.0, 1.197368};
+  for (int i = 0; i < sim.robot_count(); ++i) {
+    const AgentController& agent = sim.agent_runtime(i).agent();
+    const std::vector<std::string> names = agent.state_names();
+    std::vector<double> values;
+    agent.append_state_values(values);
+    std::vector<double> w(10, 0.0);
+    int found = 0;
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      for (int j = 0; j < 10; ++j) {
+        if (names[k] == "tracker.critic_w[" + std::to_string(j) + "]") {
+          w[j] = values[k];
+          ++found;
+        }
+      }
+    }
+    ASSERT_EQ(found, 10);
+    double d2 = 0.0, r2 = 0.0;
+    for (int j = 0; j < 10; ++j) {
+      d2 += (w[j] - riccati[j]) * (w[j] - riccati[j]);
+      r2 += riccati[j] * riccati[j];
+    }
+    const double rel = std::sqrt(d2 / r2);
+    std::printf(
+        "robot %d: critic weights %.3f from the Riccati weights (relative), e_x^2 %.3f, e_y^2 "
+        "%.3f\n",
+        i, rel, w[0], w[4]);
+    EXPECT_GT(rel, 0.1) << "robot " << i;  // learned, not the Riccati weights
+    EXPECT_LT(rel, 0.5) << "robot " << i;
+    EXPECT_GT(w[0], 1.5 * riccati[0]) << "robot " << i;  // e_x excited more
+    EXPECT_LT(w[4], 0.7 * riccati[4]) << "robot " << i;
+  }
+}
+
+// The pretrained variant (critic at the Riccati weights, nothing learned: an LQR plus observer)
+// over 15-30 s, as before the ADP learned: formation 1.00 mm vs 5.26 mm, tracking 1.70 mm vs
+// 42.2 mm.
+TEST(SeedFormation, PretrainedAdpDobBeatsDynamicFlUnderSlipOnTheCurve) {
+  const WindowRms adp =
+      window_rms(scenario::load_scenario(config("seeds/seed000_adp_slip_pretrained")), 15.0);
+  const WindowRms fl = window_rms(
+      scenario::load_scenario(config("seeds/seed000_fl_slip"), {"time.duration_s=30"}), 15.0);
+  EXPECT_LT(adp.formation_m, 0.5 * fl.formation_m) << adp.formation_m << " vs " << fl.formation_m;
+  EXPECT_LT(adp.tracking_m, 0.1 * fl.tracking_m) << adp.tracking_m << " vs " << fl.tracking_m;
+  EXPECT_LT(adp.tracking_m, 5e-3);
+}
+
 // Without slip or disturbance both converge. FL is then exact (error at rounding level); the
 // ADP tracker keeps a floor of about 1.7 mm: eq. (46) leaves known terms (S' v, lambda e',
 // E v_r) inside d, and the first-order observer lags them by about 1/l.
 TEST(SeedFormation, WithoutSlipBothConverge) {
-  const WindowRms adp = window_rms(scenario::load_scenario(config("seeds/seed000_adp_slip"), kNoSlip), 15.0);
-  const WindowRms fl = window_rms(scenario::load_scenario(config("seeds/seed000_fl_slip"), kNoSlip), 15.0);
+  std::vector<std::string> no_slip = kNoSlip;
+  no_slip.push_back("time.duration_s=30");
+  const WindowRms adp = window_rms(
+      scenario::load_scenario(config("seeds/seed000_adp_slip_pretrained"), kNoSlip), 15.0);
+  const WindowRms fl =
+      window_rms(scenario::load_scenario(config("seeds/seed000_fl_slip"), no_slip), 15.0);
   std::printf("no slip, 15-30 s: formation rms adp %.4g m, fl %.4g m; tracking rms adp %.4g m, fl %.4g m\n",
               adp.formation_m, fl.formation_m, adp.tracking_m, fl.tracking_m);
   EXPECT_LT(fl.tracking_m, 1e-3);

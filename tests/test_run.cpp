@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -102,7 +103,8 @@ std::set<std::string> sockets_of(pid_t pid) {
 }
 
 void expect_same_as_sim(const std::string& config, int domain, const std::string& transport,
-                        const std::string& sets = "") {
+                        const std::string& sets = "",
+                        const std::function<void(const fs::path&)>& check_run = nullptr) {
   const std::string dir = temp_dir();
   std::string out;
   ASSERT_EQ(sh(kBin + "/formation sim " + kSrc + "/configs/" + config + " --quiet " + sets +
@@ -135,6 +137,7 @@ void expect_same_as_sim(const std::string& config, int domain, const std::string
   }
   EXPECT_EQ(b["mode"], "lockstep");
   EXPECT_EQ(b["halted_steps"], 0);
+  if (check_run) check_run(dir + "/run");
   fs::remove_all(dir);
 }
 
@@ -174,6 +177,34 @@ TEST(FormationRun, LockstepEqualsSimRollerRacer) {
                      "--set time.duration_s=8 --set output.controller_state_every=25");
   expect_same_as_sim("seeds/seed003_roller_racer_leading.yaml", 177, "shm",
                      "--set time.duration_s=2 --set output.controller_state_every=10");
+}
+
+// Seed 000's claim in distributed lockstep: the ADP critic learns online from zero weights
+// (60 s of probing) in each agent process, the run equals `formation sim` byte for byte (the
+// logged critic weights too), and over 80-120 s, after learning, its tracking error is below a
+// tenth of dynamic FL's (measured 1.83 mm against 38.2 mm; tests/test_closed_loop.cpp).
+TEST(FormationRun, LockstepLearnedAdpBeatsDynamicFl) {
+  expect_same_as_sim("seeds/seed000_adp_slip.yaml", 179, "shm",
+                     "--set output.controller_state_every=100", [](const fs::path& run) {
+                       double sum = 0.0;
+                       long n = 0;
+                       std::ifstream in(run / "metrics.csv");
+                       std::string line;
+                       std::getline(in, line);  // step,t_s,...,tracking_rms_m (column 7)
+                       while (std::getline(in, line)) {
+                         std::stringstream ss(line);
+                         std::string cell;
+                         std::vector<std::string> cells;
+                         while (std::getline(ss, cell, ',')) cells.push_back(cell);
+                         if (std::stod(cells[1]) < 80.0) continue;
+                         const double e = std::stod(cells[7]);
+                         sum += e * e;
+                         ++n;
+                       }
+                       ASSERT_GT(n, 3000);
+                       EXPECT_LT(std::sqrt(sum / static_cast<double>(n)),
+                                 3.8e-3);  // a tenth of FL's 38.2 mm
+                     });
 }
 
 // Samples that the transport loses are recovered, whatever topic they were on: one sample of

@@ -8,7 +8,7 @@
 name: seed000-fl-slip
 description: "Seed 000 section 5B with slip: square, curve, slip WMR + dynamic FL of the slip-free model"
 seed: 1
-time: {dt_s: 0.01, duration_s: 30, substeps: 2}
+time: {dt_s: 0.01, duration_s: 120, substeps: 2}
 robots:
   count: 4
   plant:

@@ -49,8 +49,9 @@ print("robots %d, %d steps of %.3g s; trackers %s and %s"
       % (adp.robots, adp.steps, adp.t_s[1], adp.trackers[0], fl.trackers[0]))
 
 
-# %% The seed's measure, over 15-30 s (after the transient): formation and tracking RMS
-def window_rms(res, name, t0=15.0):
+# %% The seed's measure, over 80-120 s (after the critic learned from zero with 60 s of
+# probing): formation and tracking RMS
+def window_rms(res, name, t0=80.0):
     values = res.metrics[name][res.t_s >= t0]
     return math.sqrt(np.mean(values ** 2))
 
@@ -59,11 +60,11 @@ rows = []
 for label, res in (("ADP + DOB (adp_dob)", adp), ("dynamic FL (dynamic_fl)", fl)):
     rows.append((label, 1e3 * window_rms(res, "formation_rms_m"),
                  1e3 * window_rms(res, "tracking_rms_m"), res.summary["control_effort"]))
-print("\n| controller | formation RMS 15-30 s (mm) | tracking RMS 15-30 s (mm) | effort |")
+print("\n| controller | formation RMS 80-120 s (mm) | tracking RMS 80-120 s (mm) | effort |")
 print("|---|---|---|---|")
 for label, f, t, e in rows:
     print("| %s | %.3g | %.3g | %.4g |" % (label, f, t, e))
-print("(docs/controllers.md: 1.00 / 5.26 mm formation, 1.70 / 42.2 mm tracking)")
+print("(docs/controllers.md: 1.12 / 5.45 mm formation, 1.83 / 38.2 mm tracking)")
 claim = rows[0][1] < rows[1][1] and rows[0][2] < rows[1][2]
 print("seed 000's claim, ADP beats FL under slip:", "reproduced" if claim else "NOT reproduced")
 
@@ -94,7 +95,9 @@ for robot in range(adp.robots):
     ax.plot(adp.t_s[steps], w, label="robot %d" % robot)
 ax.set_xlabel("t (s)")
 ax.set_ylabel("critic weight W[0]")
-ax.set_title("ADP critic: first weight (starts at the Riccati solution 0.4765)")
+ax.axhline(0.4765, color="black", ls="--", lw=0.8, label="Riccati solution 0.4765")
+ax.axvline(60.0, color="grey", ls=":", lw=0.8, label="probing ends")
+ax.set_title("ADP critic: first weight, learned online from zero")
 ax.grid(True, alpha=0.3)
 ax.legend(fontsize=8)
 fig.savefig(os.path.join(args.out, "critic_weights.png"), dpi=110, bbox_inches="tight")
