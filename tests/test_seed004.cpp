@@ -447,6 +447,55 @@ TEST(Seed004Flnn, PayloadMseLowerAfterSwitchOnThanFlSmc) {
   EXPECT_LT(r_nn.max_W_norm, 3.0);
 }
 
+// seed 004 eq. (1)-(2)'s disturbances delta_r, delta_v, delta_omega: each enters its state's rate
+// exactly, delta_r also the velocity of h, and absent ones change nothing.
+TEST(Seed004Model, DisturbanceTermsEnterTheirRates) {
+  const PioneerParams params;
+  PioneerDisturbance d;
+  d.r1 = Signal::constant(0.01);
+  d.r2 = Signal::constant(-0.02);
+  d.v = Signal::sinusoid(0.0, 0.05, 0.5, 0.0);
+  d.w = Signal::constant(0.03);
+  const PioneerPlant plain(params);
+  const PioneerPlant disturbed(params, d);
+  PlantState x(5);
+  x << 0.3, -0.4, 0.6, 0.25, -0.1;
+  const PlantInput u = input_of(Vec2(0.2, 0.1));
+  const double t = 0.5;  // sin(2 pi 0.5 0.5) = 1: delta_v = 0.05
+  const PlantState diff = disturbed.derivative(t, x, u) - plain.derivative(t, x, u);
+  EXPECT_NEAR(diff(0), 0.01, 1e-15);
+  EXPECT_NEAR(diff(1), -0.02, 1e-15);
+  EXPECT_EQ(diff(2), 0.0);
+  EXPECT_NEAR(diff(3), 0.05, 1e-15);
+  EXPECT_NEAR(diff(4), 0.03, 1e-15);
+  const Vec2 dv = disturbed.output(t, x).velocity - plain.output(t, x).velocity;
+  EXPECT_NEAR(dv(0), 0.01, 1e-15);
+  EXPECT_NEAR(dv(1), -0.02, 1e-15);
+  EXPECT_EQ(PioneerPlant(params, PioneerDisturbance{}).derivative(t, x, u),
+            plain.derivative(t, x, u));
+}
+
+// With the payload and bounded disturbances on v' and w' (0.05 m/s^2 and 0.05 rad/s^2
+// sinusoids), the FLNN still lowers the error after it is switched on (the SMC alone leaves the
+// disturbance's effect through its boundary layer).
+TEST(Seed004Flnn, DisturbedPlantFlnnStillLowersTheError) {
+  const PioneerParams params;
+  PioneerDisturbance d;
+  d.v = Signal::sinusoid(0.0, 0.05, 0.05, 0.0);
+  d.w = Signal::sinusoid(0.0, 0.05, 0.08, 1.0);
+  const PioneerPlant plant(params, d);
+  const LoopSetup setup;
+  FlSmcTracker smc(params.model, SmcGains{});
+  FlSmcNnTracker smc_nn(params.model, SmcGains{}, FlnnParams{});
+  const LoopResult r_smc = run_hexagon(plant, smc, setup);
+  const LoopResult r_nn = run_hexagon(plant, smc_nn, setup, true);
+  std::printf("disturbed, MSE over [75, 150 s): FL + SMC %.3e, FLNN %.3e m^2 (ratio %.3f)\n",
+              r_smc.mse_after_on, r_nn.mse_after_on, r_nn.mse_after_on / r_smc.mse_after_on);
+  EXPECT_GT(r_smc.mse_after_on, 3e-3);  // measured 3.38e-3 m^2 (2.79e-3 undisturbed)
+  EXPECT_LT(r_nn.mse_after_on, 0.3 * r_smc.mse_after_on);  // measured 5.37e-4 m^2, ratio 0.16
+  EXPECT_LT(r_nn.max_W_norm, 3.0);
+}
+
 TEST(Seed004Flnn, ClaimHoldsForTenInitialWeightSeeds) {
   const PioneerParams params;
   const PioneerPlant plant(params);

@@ -86,13 +86,26 @@ PlantState PioneerPlant::initial_state(const Pose2& pose) const {
 PlantState PioneerPlant::derivative(double t_s, const PlantState& x, const PlantInput& u) const {
   PioneerModel actual = params_.model;
   actual.theta = theta_at(t_s);
-  return pioneer_derivative(actual, x, Vec2(u(0), u(1)));
+  PlantState dx = pioneer_derivative(actual, x, Vec2(u(0), u(1)));
+  // seed 004 eq. (1)-(2): + delta_r, delta_v, delta_omega (an absent one adds nothing, not
+  // even the sign of a zero)
+  auto add = [&](int i, const Signal& d) {
+    if (!d.is_zero()) dx(i) += d.eval(t_s).value;
+  };
+  add(0, disturbance_.r1);
+  add(1, disturbance_.r2);
+  add(3, disturbance_.v);
+  add(4, disturbance_.w);
+  return dx;
 }
 
-PlantOutput PioneerPlant::output(double /*t_s*/, const PlantState& x) const {
+PlantOutput PioneerPlant::output(double t_s, const PlantState& x) const {
   PlantOutput out;
   out.position = Vec2(x(0), x(1));
-  out.velocity = pioneer_point_velocity(params_.model, x);  // kinematics: a does not change
+  // kinematics (a does not change) plus delta_r: the velocity h has
+  out.velocity = pioneer_point_velocity(params_.model, x);
+  if (!disturbance_.r1.is_zero()) out.velocity(0) += disturbance_.r1.eval(t_s).value;
+  if (!disturbance_.r2.is_zero()) out.velocity(1) += disturbance_.r2.eval(t_s).value;
   out.heading_rad = x(2);
   return out;
 }
@@ -260,7 +273,7 @@ void add_seed004_kinds(Catalog& catalog) {
       "pioneer",
       "seed 004 eq. (1)-(3): Pioneer velocity-input model, h a ahead of the axle, payload scales "
       "theta",
-      [](const PioneerParams& p, const PlantContext&) {
+      [](const PioneerParams& p, const PlantContext& ctx) {
         nominal_model(p);  // checks theta_1, theta_2, a_m
         for (double k : p.payload_theta_scale) {
           if (!(k > 0.0)) {
@@ -269,7 +282,12 @@ void add_seed004_kinds(Catalog& catalog) {
                 std::to_string(k));
           }
         }
-        return std::make_unique<PioneerPlant>(p);
+        const std::uint64_t base = 16u * static_cast<std::uint64_t>(ctx.robot);
+        PioneerDisturbance d{make_signal(p.delta_r1, ctx.seed, base + 0),
+                             make_signal(p.delta_r2, ctx.seed, base + 1),
+                             make_signal(p.delta_v, ctx.seed, base + 2),
+                             make_signal(p.delta_w, ctx.seed, base + 3)};
+        return std::make_unique<PioneerPlant>(p, std::move(d));
       }));
   catalog.trackers.push_back(typed_tracker_kind<SmcGains>(
       "fl_smc", "seed 004 eq. (9)-(14): feedback linearisation of h + SMC on the nominal model",

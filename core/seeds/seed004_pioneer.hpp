@@ -10,6 +10,7 @@
 #include "core/control/tracker.hpp"
 #include "core/model/plant.hpp"
 #include "core/params.hpp"
+#include "core/signal.hpp"
 
 namespace formation {
 
@@ -36,6 +37,12 @@ struct PioneerParams {
   PioneerModel model;
   double payload_at_s = 0.0;
   std::array<double, 6> payload_theta_scale = {1.5, 1.5, 1.5, 1.2, 1.5, 1.2};
+  // seed 004 eq. (1)-(2): the disturbances delta_r = [delta_r1, delta_r2], delta_v, delta_w
+  // (constant 0 unless configured; random ones draw from stream 16 * robot + 0..3).
+  SignalSpec delta_r1;
+  SignalSpec delta_r2;
+  SignalSpec delta_v;
+  SignalSpec delta_w;
   void fields(FieldVisitor& v) {
     v.vector("theta", model.theta, {-100.0, 100.0},
              "theta_1..6 (s, s, s m/rad^2, 1, s/m, 1), seed 004 Table 1 (th5 sign as printed); "
@@ -49,7 +56,21 @@ struct PioneerParams {
         "payload_theta_scale", payload_theta_scale, {0.0, 100.0, true},
         "factors on theta_1..6 with the payload (mass: th1, th2, th3, th5; friction: th4, th6; "
         "seed 004 section 7.1, App. B); all 1 = no payload; unknown to the tracker");
+    v.begin_group(
+        "disturbance",
+        "seed 004 eq. (1)-(2) disturbances, each a signal (constant 0 if absent); unknown to "
+        "the tracker");
+    v.signal("delta_r1_mps", delta_r1, "delta_r1 on r_x' (m/s)");
+    v.signal("delta_r2_mps", delta_r2, "delta_r2 on r_y' (m/s)");
+    v.signal("delta_v_mps2", delta_v, "delta_v on v' (m/s^2)");
+    v.signal("delta_w_radps2", delta_w, "delta_omega on w' (rad/s^2)");
+    v.end_group();
   }
+};
+
+/// The disturbance signals of seed 004 eq. (1)-(2): delta_r1, delta_r2, delta_v, delta_w.
+struct PioneerDisturbance {
+  Signal r1, r2, v, w;
 };
 
 /// Seed 004 eq. (1)-(3): state [r_x, r_y, Psi, v, w] (m, m, rad, m/s, rad/s), where h = (r_x, r_y)
@@ -57,7 +78,8 @@ struct PioneerParams {
 /// Output: position and velocity of h, heading Psi.
 class PioneerPlant final : public Plant {
  public:
-  explicit PioneerPlant(const PioneerParams& params) : params_(params) {}
+  explicit PioneerPlant(const PioneerParams& params, PioneerDisturbance disturbance = {})
+      : params_(params), disturbance_(std::move(disturbance)) {}
   const PioneerParams& params() const { return params_; }
   /// theta the simulated robot has at time t (nominal, or scaled by the payload).
   std::array<double, 6> theta_at(double t_s) const;
@@ -68,10 +90,12 @@ class PioneerPlant final : public Plant {
   std::vector<std::string> input_names() const override;
   PlantState initial_state(const Pose2& pose) const override;
   PlantState derivative(double t_s, const PlantState& x, const PlantInput& u) const override;
+  /// h and its velocity (delta_r included), heading Psi.
   PlantOutput output(double t_s, const PlantState& x) const override;
 
  private:
   PioneerParams params_;
+  PioneerDisturbance disturbance_;
 };
 
 /// Seed 004 eq. (4) with theta and a of `model`: x' = f(x) + g u.
