@@ -150,7 +150,8 @@ bool AgentIo::await_start() {
 
 msg::Command AgentIo::command_msg(long k, double t, const msg::PlantState& pm,
                                   const PlantOutput& output, const AgentShared& shared,
-                                  const Vec2& command, const PlantInput& input, bool halt) const {
+                                  const Vec2& reference, const Vec2& command,
+                                  const PlantInput& input, bool halt) const {
   msg::Command cm;
   cm.robot_id(static_cast<std::uint32_t>(id));
   cm.step(k);
@@ -166,6 +167,8 @@ msg::Command AgentIo::command_msg(long k, double t, const msg::PlantState& pm,
   cm.vy_mps(output.velocity.y());
   cm.xd_m(shared.desired.p.x());
   cm.yd_m(shared.desired.p.y());
+  cm.xr_m(reference.x());
+  cm.yr_m(reference.y());
   cm.halted(halt);
   cm.send_time_s(steady_now_s());
   return cm;

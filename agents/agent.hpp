@@ -59,8 +59,8 @@ class AgentIo {
 
   /// The command message for step k (the output and desired state it was computed from).
   msg::Command command_msg(long k, double t, const msg::PlantState& pm, const PlantOutput& output,
-                           const AgentShared& shared, const Vec2& command, const PlantInput& input,
-                           bool halt) const;
+                           const AgentShared& shared, const Vec2& reference, const Vec2& command,
+                           const PlantInput& input, bool halt) const;
   /// The leader's writers matched (of formation/leader or, in lockstep, formation/leader_batch).
   int leader_writers() const;
   /// The readers command_writer waits for: the plant, and in realtime the monitor.

@@ -108,7 +108,9 @@ class LockstepAgent {
     if (c.halted) ++counters_.halted_steps;
     if (controller_state_ && io::controller_state_due(k, sc_.steps(), sc_.controller_state_every))
       controller_state_->write(k, t, io_.id, runtime_.agent());
-    msg::Command cm = io_.command_msg(k, t, pm, output, shared, c.command, c.input, c.halted);
+    msg::Command cm =
+        io_.command_msg(k, t, pm, output, shared, runtime_.agent().reference_point(shared),
+                        c.command, c.input, c.halted);
     io_.command_writer->write(cm);
     commands_.add(cm);
     record(k, cm, pm);

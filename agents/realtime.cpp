@@ -146,7 +146,8 @@ class RealtimeAgent {
       next_state_log_ = (k / sc_.controller_state_every + 1) * sc_.controller_state_every;
     }
     if (halt) ++halts_;
-    const msg::Command cm = io_.command_msg(k, t, pm, output, shared_, command, input, halt);
+    const msg::Command cm = io_.command_msg(k, t, pm, output, shared_,
+                                            agent_->reference_point(shared_), command, input, halt);
     msg::Command out = cm;
     io_.command_writer->write(out);
     // Deadline: the command must be out within one period of the state it uses.

@@ -152,7 +152,7 @@ RunRecorder::RunRecorder(fs::path dir, const scenario::Scenario& sc, const RunIn
   std::fputs("step,t_s,robot,x_m,y_m,theta_rad,vx_mps,vy_mps,xd_m,yd_m,ux,uy,in0,in1\n", states_);
   std::fputs(
       "step,t_s,leader_x_m,leader_y_m,leader_theta_rad,formation_rms_m,formation_max_m,"
-      "tracking_rms_m,tracking_max_m,consensus_disagreement_m\n",
+      "tracking_rms_m,tracking_max_m,consensus_disagreement_m,reference_rms_m\n",
       metrics_);
   inputs_.resize(sc.robot_count);
 }
@@ -192,9 +192,9 @@ void RunRecorder::record(const StepRecord& step, bool write_rows, bool applied) 
   const StepMetrics& m = step.metrics;
   line_.clear();
   line_ += std::to_string(step.k);
-  for (double v :
-       {step.t_s, step.leader.p.x(), step.leader.p.y(), step.leader.heading_rad, m.formation_rms_m,
-        m.formation_max_m, m.tracking_rms_m, m.tracking_max_m, m.consensus_disagreement_m}) {
+  for (double v : {step.t_s, step.leader.p.x(), step.leader.p.y(), step.leader.heading_rad,
+                   m.formation_rms_m, m.formation_max_m, m.tracking_rms_m, m.tracking_max_m,
+                   m.consensus_disagreement_m, m.reference_rms_m}) {
     line_ += ',';
     append(line_, v);
   }
@@ -306,6 +306,9 @@ std::string summary_json(const Summary& s, double wall_time_s) {
   j["rms_tracking_error"] = s.rms_tracking_error;
   j["max_tracking_error"] = s.max_tracking_error;
   j["final_tracking_error"] = s.final_tracking_error;
+  j["rms_reference_error"] = s.rms_reference_error;
+  j["max_reference_error"] = s.max_reference_error;
+  j["final_reference_error"] = s.final_reference_error;
   j["mse"] = s.mse;
   j["iae"] = s.iae;
   j["ise"] = s.ise;

@@ -249,12 +249,15 @@ class Monitor {
       RobotRecord& r = rec_.robots[i];
       if (plants_[i].has_latest()) r.output = dds::output_of(plants_[i].latest());
       set_command(r, commands_[i].latest(), plant_models_[i]->input_dim());
+      // Before its first command a robot follows nothing yet: measure it against its slot.
+      if (!commands_[i].has_latest()) r.reference = agents_[i]->desired(rec_.leader).p;
     }
     return true;
   }
 
   void set_command(RobotRecord& r, const msg::Command& c, int input_dim) {
     r.command = Vec2(c.ux(), c.uy());
+    r.reference = Vec2(c.xr_m(), c.yr_m());
     r.input = PlantInput::Zero(input_dim);
     for (std::size_t j = 0; j < c.input().size() && j < static_cast<std::size_t>(input_dim); ++j) {
       r.input(static_cast<Eigen::Index>(j)) = c.input()[j];
@@ -363,7 +366,7 @@ int Monitor::run() {
   const long steps = sc_.steps();
   rec_.robots.resize(n_);
   const auto edges = graph_edges(sc_.adjacency);
-  std::vector<Vec2> positions(n_), desired(n_);
+  std::vector<Vec2> positions(n_), desired(n_), references(n_);
   process::RateLoop loop(node_.start_time_s(), sc_.dt_s, 0.6 * sc_.dt_s);
   const double wall0 = steady_now_s();
   double next_line = wall0 + 1.0;
@@ -403,8 +406,9 @@ int Monitor::run() {
       rec_.robots[i].desired = agents_[i]->desired(rec_.leader);
       positions[i] = rec_.robots[i].output.position;
       desired[i] = rec_.robots[i].desired.p;
+      references[i] = rec_.robots[i].reference;
     }
-    rec_.metrics = compute_step_metrics(positions, desired, edges);
+    rec_.metrics = compute_step_metrics(positions, desired, references, edges);
     recorder.record(rec_, k % sc_.output_every == 0 || k == steps, k < steps);
     if (node_.lockstep() && (k % lockstep::kProgressEvery == 0 || k == steps)) {
       node_.report(process::StatusState::kProgress, k);

@@ -215,10 +215,11 @@ py::dict simulate(const Scenario& sc) {
                               heading = zeros({T, N}), velocity = zeros({T, N, 2}),
                               desired = zeros({T, N, 2}), command = zeros({T, N, 2}),
                               input = zeros({T, N, static_cast<py::ssize_t>(inputs)});
-  const char* const metric_names[] = {"formation_rms_m", "formation_max_m", "tracking_rms_m",
-                                      "tracking_max_m", "consensus_disagreement_m"};
+  const char* const metric_names[] = {"formation_rms_m",          "formation_max_m",
+                                      "tracking_rms_m",           "tracking_max_m",
+                                      "consensus_disagreement_m", "reference_rms_m"};
   std::vector<py::array_t<double>> metrics;
-  for (int j = 0; j < 5; ++j) metrics.emplace_back(T);
+  for (int j = 0; j < 6; ++j) metrics.emplace_back(T);
   auto tv = t.mutable_unchecked<1>();
   auto lv = leader.mutable_unchecked<2>();
   auto pv = position.mutable_unchecked<3>();
@@ -262,8 +263,8 @@ py::dict simulate(const Scenario& sc) {
       applied[i] = rr.input;
     }
     const StepMetrics& m = r.metrics;
-    const double mvals[] = {m.formation_rms_m, m.formation_max_m, m.tracking_rms_m,
-                            m.tracking_max_m, m.consensus_disagreement_m};
+    const double mvals[] = {m.formation_rms_m, m.formation_max_m,          m.tracking_rms_m,
+                            m.tracking_max_m,  m.consensus_disagreement_m, m.reference_rms_m};
     for (std::size_t j = 0; j < mv.size(); ++j) mv[j][k] = mvals[j];
     acc.add(r.t_s, m, final ? std::span<const PlantInput>() : std::span<const PlantInput>(applied));
     if (!final && io::controller_state_due(k, steps, sc.controller_state_every)) {
@@ -286,7 +287,7 @@ py::dict simulate(const Scenario& sc) {
   out["command"] = command;
   out["input"] = input;
   py::dict md;
-  for (int j = 0; j < 5; ++j) md[metric_names[j]] = metrics[j];
+  for (int j = 0; j < 6; ++j) md[metric_names[j]] = metrics[j];
   out["metrics"] = md;
   out["summary_json"] = io::summary_json(acc.summary(), wall);
   py::list input_names, plants, trackers;

@@ -312,7 +312,7 @@ void read_consensus(MapReader& root, Scenario& sc) {
   read_params(c, sc.consensus_law_params);
   sc.consensus.kp = c.number("kp", 1.0, Range::non_negative());
   if (sc.consensus.order == ConsensusOrder::kSingle) {
-    for (const char* k : {"kv", "acceleration_feedforward", "reference_start"}) {
+    for (const char* k : {"kv", "acceleration_feedforward", "reference_start", "reference"}) {
       if (c.has(k)) c.fail(k, "only used with consensus.order: double (this plant runs single-integrator consensus)");
     }
   }
@@ -321,6 +321,8 @@ void read_consensus(MapReader& root, Scenario& sc) {
     sc.consensus.acceleration_feedforward = c.boolean("acceleration_feedforward", true);
     sc.consensus.reference_start =
         parse_reference_start(c.choice("reference_start", "robot", {"robot", "desired"}));
+    sc.consensus.reference =
+        parse_reference_mode(c.choice("reference", "filtered", {"filtered", "raw"}));
   }
   c.finish();
 }
@@ -834,6 +836,7 @@ std::string to_yaml(const Scenario& sc) {
       << sc.consensus.acceleration_feedforward;
     e << YAML::Key << "reference_start" << YAML::Value
       << reference_start_name(sc.consensus.reference_start);
+    e << YAML::Key << "reference" << YAML::Value << reference_mode_name(sc.consensus.reference);
   }
   e << YAML::EndMap;
 

@@ -218,7 +218,11 @@ json consensus() {
         {"acceleration_feedforward", boolean("double only: adds p_i^d'' to eq. 31")},
         {"reference_start", choice({"robot", "desired"},
                                    "double only: where a reference tracker's virtual "
-                                   "double integrator starts")}};
+                                   "double integrator starts")},
+        {"reference",
+         choice({"filtered", "raw"},
+                "double only: a reference tracker follows the virtual double integrator "
+                "(filtered, rounds corners) or its slot on the leader's path as given (raw)")}};
     kinds.push_back(kind_branch("law", k.name, k.summary, k.defaults, common, k.name != "linear"));
   }
   return one_of(kinds, "the consensus law (default linear) and its gains");

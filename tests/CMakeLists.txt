@@ -22,6 +22,8 @@ formation_add_test(test_sensor test_sensor.cpp)
 target_link_libraries(test_sensor PRIVATE formation_scenario)
 formation_add_test(test_actuators test_actuators.cpp)
 target_link_libraries(test_actuators PRIVATE formation_scenario)
+formation_add_test(test_reference test_reference.cpp)
+target_link_libraries(test_reference PRIVATE formation_scenario)
 # The seeds' controllers and their papers' claims (one file per seed).
 formation_add_test(test_seed000 test_seed000.cpp)
 formation_add_test(test_seed001 test_seed001.cpp)

@@ -15,7 +15,10 @@
 namespace formation {
 namespace {
 
-scenario::Scenario seed002(const std::string& name, const std::vector<std::string>& sets = {}) {
+// The seed 002 configs, tracking the consensus filter's reference (they track the raw square by
+// default; the numbers below were measured on the filtered one).
+scenario::Scenario seed002(const std::string& name, std::vector<std::string> sets = {}) {
+  sets.insert(sets.begin(), "consensus.reference=filtered");
   return scenario::load_scenario(
       std::string(FORMATION_SOURCE_DIR) + "/configs/seeds/" + name + ".yaml", sets);
 }

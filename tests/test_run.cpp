@@ -179,6 +179,14 @@ TEST(FormationRun, LockstepEqualsSimRollerRacer) {
                      "--set time.duration_s=2 --set output.controller_state_every=10");
 }
 
+// A raw reference (seed 004's hexagon, corners and all, consensus.reference: raw) with the
+// plant's disturbances on: the robot's tracker reads its slot, the monitor its reference error.
+TEST(FormationRun, LockstepEqualsSimRawReferenceWithDisturbances) {
+  expect_same_as_sim("seeds/seed004_flnn.yaml", 180, "shm",
+                     "--set time.duration_s=90 --set robots.plant.disturbance.delta_v_mps2=0.02 "
+                     "--set robots.plant.disturbance.delta_r1_mps=0.01");
+}
+
 // Seed 000's claim in distributed lockstep: the ADP critic learns online from zero weights
 // (60 s of probing) in each agent process, the run equals `formation sim` byte for byte (the
 // logged critic weights too), and over 80-120 s, after learning, its tracking error is below a

@@ -22,4 +22,6 @@ robots:
 graph: {topology: complete}
 formation: {shape: explicit, offsets: [[0.0, 0.0]]}
 leader: {trajectory: square, centre_m: [15.0, 15.0], side_m: 30.0, speed_mps: 3.0}
-consensus: {order: double, kp: 1.0, kv: 2.0, reference_start: desired}
+# reference: raw: the tracker follows the path as given, corners and all, as the paper does;
+# --set consensus.reference=filtered follows the consensus filter's rounded reference instead.
+consensus: {order: double, kp: 1.0, kv: 2.0, reference_start: desired, reference: raw}

@@ -26,4 +26,6 @@ robots:
 graph: {topology: complete}
 formation: {shape: explicit, offsets: [[0.0, 0.0]]}
 leader: {trajectory: hexagon, centre_m: [0.0, 0.0], radius_m: 2.0, speed_mps: 0.2}
-consensus: {order: double, kp: 1.0, kv: 2.0, reference_start: desired}
+# reference: raw: the tracker follows the path as given, corners and all, as the paper does;
+# --set consensus.reference=filtered follows the consensus filter's rounded reference instead.
+consensus: {order: double, kp: 1.0, kv: 2.0, reference_start: desired, reference: raw}

@@ -28,7 +28,10 @@ AgentController::AgentController(ConsensusParams params, Vec2 offset_m, bool rot
 AgentShared AgentController::share(const LeaderState& leader, const PlantOutput& output) {
   AgentShared s;
   s.desired = desired_state(leader, offset_, rotate_);
-  if (!tracker_->follows_reference()) {
+  desired_ = s.desired;
+  if (!tracker_->follows_reference() || params_.reference == ReferenceMode::kRaw) {
+    // A command tracker's robot is the integrator; a raw-reference robot follows its slot and
+    // shares where it is.
     s.p = output.position;
     s.v = output.velocity;
     return s;
@@ -61,9 +64,11 @@ PlantInput AgentController::plant_input(double t_s, double dt_s, const PlantStat
   in.x = &x;
   in.output = output;
   in.command = command;
-  in.reference = {reference_.p, reference_.v, command};
+  const bool raw = params_.reference == ReferenceMode::kRaw;
+  in.reference = raw ? TrackingReference{desired_.p, desired_.v, desired_.a}
+                     : TrackingReference{reference_.p, reference_.v, command};
   const PlantInput u = tracker_->compute(in, tracker_state_);
-  if (tracker_->follows_reference()) {
+  if (tracker_->follows_reference() && !raw) {
     // seed 000 eq. (30), exact over the step with u_i held.
     reference_.p += reference_.v * dt_s + 0.5 * command * dt_s * dt_s;
     reference_.v += command * dt_s;

@@ -70,6 +70,11 @@ class AgentController {
                          const Vec2& command);
 
   bool follows_reference() const { return tracker_->follows_reference(); }
+  /// The point this robot's tracker follows at the step that shared `s`: the virtual reference
+  /// (a filtered reference tracker's s.p), else its slot p_d (raw reference, command trackers).
+  Vec2 reference_point(const AgentShared& s) const {
+    return follows_reference() && params_.reference == ReferenceMode::kFiltered ? s.p : s.desired.p;
+  }
   const ConsensusParams& params() const { return params_; }
   const Vec2& offset() const { return offset_; }
   const Tracker& tracker() const { return *tracker_; }
@@ -96,6 +101,7 @@ class AgentController {
   bool rotate_;
   std::unique_ptr<const Tracker> tracker_;
   ReferenceState reference_;
+  DesiredState desired_;  // this step's, from share(), for a raw reference (not carried over)
   ControllerState law_state_;
   ControllerState tracker_state_;
 };

@@ -24,6 +24,16 @@ const char* reference_start_name(ReferenceStart start) {
   return start == ReferenceStart::kRobot ? "robot" : "desired";
 }
 
+ReferenceMode parse_reference_mode(const std::string& name) {
+  if (name == "filtered") return ReferenceMode::kFiltered;
+  if (name == "raw") return ReferenceMode::kRaw;
+  throw std::invalid_argument("unknown reference mode '" + name + "' (filtered | raw)");
+}
+
+const char* reference_mode_name(ReferenceMode mode) {
+  return mode == ReferenceMode::kFiltered ? "filtered" : "raw";
+}
+
 Vec2 consensus_input(const ConsensusParams& params, const ConsensusSelf& self,
                      std::span<const NeighbourTerm> neighbours) {
   const Vec2 e_i = self.p - self.desired.p;

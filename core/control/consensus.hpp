@@ -22,6 +22,13 @@ enum class ReferenceStart { kRobot, kDesired };
 ReferenceStart parse_reference_start(const std::string& name);  // "robot" | "desired"
 const char* reference_start_name(ReferenceStart start);
 
+/// What a reference tracker follows: the consensus layer's virtual double integrator (seed 000
+/// eq. 30, which rounds a path's corners) or its slot on the leader's path as given (p_d, v_d,
+/// a_d of eq. 39, corners and all; the consensus command then does not shape the reference).
+enum class ReferenceMode { kFiltered, kRaw };
+ReferenceMode parse_reference_mode(const std::string& name);  // "filtered" | "raw"
+const char* reference_mode_name(ReferenceMode mode);
+
 struct ConsensusParams {
   ConsensusOrder order = ConsensusOrder::kSingle;
   double kp = 1.0;  // leader pinning gain (1/s for single, 1/s^2 for double)
@@ -31,6 +38,7 @@ struct ConsensusParams {
   /// formation error of every agent obeys e'' = -kv e' - ((kp I + L) (x) I2) e exactly.
   bool acceleration_feedforward = true;
   ReferenceStart reference_start = ReferenceStart::kRobot;
+  ReferenceMode reference = ReferenceMode::kFiltered;
 };
 
 /// What agent i knows of itself at step k: its consensus state (position and, for the

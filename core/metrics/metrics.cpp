@@ -18,6 +18,12 @@ std::vector<std::pair<int, int>> graph_edges(const Eigen::MatrixXd& adjacency) {
 
 StepMetrics compute_step_metrics(std::span<const Vec2> positions, std::span<const Vec2> desired,
                                  std::span<const std::pair<int, int>> edges) {
+  return compute_step_metrics(positions, desired, desired, edges);
+}
+
+StepMetrics compute_step_metrics(std::span<const Vec2> positions, std::span<const Vec2> desired,
+                                 std::span<const Vec2> references,
+                                 std::span<const std::pair<int, int>> edges) {
   StepMetrics m;
   const std::size_t n = positions.size();
   if (n == 0) return m;
@@ -37,6 +43,9 @@ StepMetrics compute_step_metrics(std::span<const Vec2> positions, std::span<cons
   mean_error /= nd;
   m.tracking_mean_m = sum_abs / nd;
   m.tracking_rms_m = std::sqrt(sum_sq / nd);
+  double reference_sq = 0.0;
+  for (std::size_t i = 0; i < n; ++i) reference_sq += (positions[i] - references[i]).squaredNorm();
+  m.reference_rms_m = std::sqrt(reference_sq / nd);
 
   double disagreement_sq = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -69,6 +78,8 @@ void MetricsAccumulator::add(double t_s, const StepMetrics& m, std::span<const P
   tracking_mean_.push_back(m.tracking_mean_m);
   tracking_rms_.push_back(m.tracking_rms_m);
   formation_rms_.push_back(m.formation_rms_m);
+  reference_rms_.push_back(m.reference_rms_m);
+  max_reference_ = std::max(max_reference_, m.reference_rms_m);
   max_formation_ = std::max(max_formation_, m.formation_max_m);
   max_tracking_ = std::max(max_tracking_, m.tracking_max_m);
 
@@ -121,6 +132,8 @@ Summary MetricsAccumulator::summary() const {
 
   double sum_formation_sq = 0.0;
   double sum_tracking_sq = 0.0;
+  double sum_reference_sq = 0.0;
+  for (const double e : reference_rms_) sum_reference_sq += e * e;
   for (std::size_t k = 0; k < n; ++k) {
     sum_formation_sq += formation_rms_[k] * formation_rms_[k];
     sum_tracking_sq += tracking_rms_[k] * tracking_rms_[k];
@@ -138,6 +151,9 @@ Summary MetricsAccumulator::summary() const {
   s.mse = sum_tracking_sq / nd;
   s.final_formation_error = formation_rms_.back();
   s.final_tracking_error = tracking_rms_.back();
+  s.rms_reference_error = std::sqrt(sum_reference_sq / nd);
+  s.max_reference_error = max_reference_;
+  s.final_reference_error = reference_rms_.back();
   s.sim_time_s = times_.back();
   s.settling_time_s = settling_time(times_, tracking_rms_);
   s.formation_settling_time_s = settling_time(times_, formation_rms_);

@@ -27,12 +27,21 @@ struct StepMetrics {
   double tracking_rms_m = 0.0;
   double tracking_max_m = 0.0;
   double consensus_disagreement_m = 0.0;
+  /// RMS over robots of |p_i - r_i|, r_i the point robot i's tracker followed (its virtual
+  /// reference for a filtered reference tracker, else its desired point): the error against
+  /// the tracked reference, where tracking_* is against the raw path's desired points.
+  double reference_rms_m = 0.0;
 };
 
 /// Directed edges (i, j) with a_ij != 0 and i != j, row-major order.
 std::vector<std::pair<int, int>> graph_edges(const Eigen::MatrixXd& adjacency);
 
-/// Precondition: positions and desired have the same size n; edges index into them.
+/// Precondition: positions, desired and references have the same size n; edges index into
+/// them. references: the points the trackers followed (reference_rms_m).
+StepMetrics compute_step_metrics(std::span<const Vec2> positions, std::span<const Vec2> desired,
+                                 std::span<const Vec2> references,
+                                 std::span<const std::pair<int, int>> edges);
+/// The same with every robot's reference at its desired point.
 StepMetrics compute_step_metrics(std::span<const Vec2> positions, std::span<const Vec2> desired,
                                  std::span<const std::pair<int, int>> edges);
 
@@ -48,6 +57,11 @@ struct Summary {
   double rms_tracking_error = 0.0;   // m
   double max_tracking_error = 0.0;   // m
   double final_tracking_error = 0.0;  // m
+  /// The same errors against the tracked reference (StepMetrics::reference_rms_m): rms over
+  /// steps, max over steps of the robot RMS, and at the last step (m).
+  double rms_reference_error = 0.0;
+  double max_reference_error = 0.0;
+  double final_reference_error = 0.0;
   double mse = 0.0;   // m^2
   double iae = 0.0;   // m s
   double ise = 0.0;   // m^2 s
@@ -96,6 +110,8 @@ class MetricsAccumulator {
   std::vector<double> tracking_mean_;
   std::vector<double> tracking_rms_;
   std::vector<double> formation_rms_;
+  std::vector<double> reference_rms_;
+  double max_reference_ = 0.0;
   std::vector<PlantInput> last_inputs_;
   std::vector<PlantInput> input_max_;
   long saturated_steps_ = 0;

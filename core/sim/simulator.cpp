@@ -54,6 +54,7 @@ Simulator::Simulator(SimSetup setup) : setup_(std::move(setup)) {
   scratch_shares_.resize(max_degree);
   positions_.resize(n);
   desired_positions_.resize(n);
+  reference_positions_.resize(n);
   record_.robots.resize(n);
   last_heading_ = setup_.initial_heading_rad;
 }
@@ -79,8 +80,10 @@ void Simulator::evaluate() {
     rr.output = r.plant->output(t, states_[i]);
     rr.desired = agents_[i].agent().desired(record_.leader);
     rr.shared = agents_[i].share(k_, record_.leader, PlantSample{states_[i], rr.output});
+    rr.reference = agents_[i].agent().reference_point(rr.shared);
     positions_[i] = rr.output.position;
     desired_positions_[i] = rr.desired.p;
+    reference_positions_[i] = rr.reference;
   }
   for (int i = 0; i < n; ++i) {
     RobotRecord& rr = record_.robots[i];
@@ -95,7 +98,8 @@ void Simulator::evaluate() {
     rr.input = c.input;
     rr.applied = plants_[i].input_for(k_, c);
   }
-  record_.metrics = compute_step_metrics(positions_, desired_positions_, edges_);
+  record_.metrics =
+      compute_step_metrics(positions_, desired_positions_, reference_positions_, edges_);
 }
 
 const StepRecord& Simulator::step() {

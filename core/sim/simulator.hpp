@@ -51,6 +51,8 @@ struct RobotRecord {
   PlantOutput output;           // the plant's true output at t_k
   DesiredState desired;         // the true desired state at t_k (eq. 39 from the true leader)
   AgentShared shared;           // what the agent shared (from what its links delivered)
+  Vec2 reference =
+      Vec2::Zero();             // the point its tracker followed (AgentController::reference_point)
   Vec2 command = Vec2::Zero();  // consensus command the agent computed
   PlantInput input;             // plant input the agent computed (recorded, effort)
   PlantInput applied;           // input the plant held over [t_k, t_k + dt] after its link
@@ -98,6 +100,7 @@ class Simulator {
   std::vector<AgentShared> scratch_shares_;
   std::vector<Vec2> positions_;
   std::vector<Vec2> desired_positions_;
+  std::vector<Vec2> reference_positions_;
   double last_heading_ = 0.0;
   long applied_events_through_ = -1;
   long k_ = 0;
