@@ -8,6 +8,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "core/catalog.hpp"
 #include "core/seeds/seed001_platform.hpp"
@@ -421,9 +422,9 @@ struct ConfigRms {
 // configs/seeds/seed001_<tracker>.yaml through the scenario reader and the simulator. There the
 // tracker follows the agent's virtual double integrator (consensus kp 1, kv 2 on the leader),
 // not the raw path.
-ConfigRms run_platform_config(const std::string& name) {
+ConfigRms run_platform_config(const std::string& name, const std::vector<std::string>& sets = {}) {
   const scenario::Scenario sc = scenario::load_scenario(
-      std::string(FORMATION_SOURCE_DIR) + "/configs/seeds/" + name + ".yaml", {});
+      std::string(FORMATION_SOURCE_DIR) + "/configs/seeds/" + name + ".yaml", sets);
   Simulator sim(scenario::make_sim_setup(sc));
   Vec3 sq = Vec3::Zero();
   double s_ref = 0.0, hold = 0.0;
@@ -447,7 +448,7 @@ ConfigRms run_platform_config(const std::string& name) {
 
 // The same claim from the configs, where the reference is the consensus integrator: x and y
 // hold at the paper's ratios, the heading does not (see docs/controllers.md).
-TEST(Seed001Claim, ConfigsHoldTable2InPositionNotInHeading) {
+TEST(Seed001Claim, ConfigsHoldTable2HeadingOnlyOnTheRawReference) {
   const ConfigRms smc = run_platform_config("seed001_smc");
   const ConfigRms pfsmc = run_platform_config("seed001_pfsmc");
   const Vec3 ratio = pfsmc.against_path.cwiseQuotient(smc.against_path);
@@ -475,6 +476,17 @@ TEST(Seed001Claim, ConfigsHoldTable2InPositionNotInHeading) {
   EXPECT_LT(ratio(2), 1.0);
   EXPECT_GT(ratio_ref, 0.71);
   EXPECT_LT(ratio_ref, 1.0);
+
+  // With consensus.reference: raw the configs' tracker follows the path itself, as the in-process
+  // test above, and the heading claim holds too. measured: 0.35 / 0.38 / 0.64.
+  const ConfigRms smc_raw = run_platform_config("seed001_smc", {"consensus.reference=raw"});
+  const ConfigRms pfsmc_raw = run_platform_config("seed001_pfsmc", {"consensus.reference=raw"});
+  const Vec3 ratio_raw = pfsmc_raw.against_path.cwiseQuotient(smc_raw.against_path);
+  std::printf("configs, raw reference: ratios %.2f / %.2f / %.2f\n", ratio_raw(0), ratio_raw(1),
+              ratio_raw(2));
+  EXPECT_LT(ratio_raw(0), 0.50);
+  EXPECT_LT(ratio_raw(1), 0.57);
+  EXPECT_LT(ratio_raw(2), 0.71);
 }
 
 // The claim depends on the 1 ms control period: the discrete finite-time terms chatter with an
