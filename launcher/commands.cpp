@@ -58,7 +58,8 @@ void print_summary(const Summary& s, double wall_s, const fs::path& dir) {
               s.control_effort, s.chattering);
   if (std::isfinite(s.formation_growth_rate)) {
     std::printf("growth rate          %.6g 1/s (formation error, fitted over %.6g-%.6g s)\n",
-                s.formation_growth_rate, s.formation_growth_fit_from_s, s.formation_growth_fit_to_s);
+                s.formation_growth_rate, s.formation_growth_fit_from_s,
+                s.formation_growth_fit_to_s);
   } else {
     std::printf("growth rate          too little above the numerical floor to fit (%ld samples)\n",
                 s.formation_growth_fit_samples);

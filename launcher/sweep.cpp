@@ -360,11 +360,13 @@ int run_sweep(const SweepOptions& o) {
     for (const std::string& value : grid[0].second) {
       const double delay = std::stod(value);
       predicted.push_back({{"delay_s", delay},
-                           {"formation_growth_rate", delay_consensus_growth_rate(base.adjacency, base.pinning(), delay)}});
+                           {"formation_growth_rate",
+                            delay_consensus_growth_rate(base.adjacency, base.pinning(), delay)}});
     }
-    meta["theory"]["growth_rate"] = {
-        {"formula", "max over lambda > 0 of L + diag(b) of Re W_0(-lambda tau) / tau (rightmost root of s + lambda e^{-s tau} = 0)"},
-        {"points", predicted}};
+    meta["theory"]["growth_rate"] = {{"formula",
+                                      "max over lambda > 0 of L + diag(b) of Re W_0(-lambda tau) / "
+                                      "tau (rightmost root of s + lambda e^{-s tau} = 0)"},
+                                     {"points", predicted}};
     // Measured: where the seed-mean growth rate of the formation error changes sign.
     std::vector<double> delays, rates;
     for (std::size_t v = 0; v < grid[0].second.size(); ++v) {

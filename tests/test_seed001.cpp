@@ -415,7 +415,7 @@ TEST(Seed001Claim, PfsmcBeatsSmcOnLineAndRotaryWith4xPayload) {
 }
 
 struct ConfigRms {
-  Vec3 against_path = Vec3::Zero();       // x, y, heading: C - leader point, phi - leader heading
+  Vec3 against_path = Vec3::Zero();  // x, y, heading: C - leader point, phi - leader heading
   double heading_against_reference_rad = 0.0;  // phi - atan2(v_r) of the tracker's reference
 };
 

@@ -82,7 +82,8 @@ void expect_critical_delay(const std::string& config, double theory_s, bool rate
     std::size_t lowest = 0;
     for (std::size_t k = 0; k < predicted.size(); ++k) {
       const double p = predicted[k]["formation_growth_rate"];
-      EXPECT_NEAR(measured_rates[k], p, 0.01 + 0.03 * std::abs(p)) << "delay " << predicted[k]["delay_s"];
+      EXPECT_NEAR(measured_rates[k], p, 0.01 + 0.03 * std::abs(p))
+          << "delay " << predicted[k]["delay_s"];
       if (p < predicted[lowest]["formation_growth_rate"].get<double>()) lowest = k;
     }
     EXPECT_GT(lowest, 3u);
@@ -98,7 +99,9 @@ void expect_critical_delay(const std::string& config, double theory_s, bool rate
   fs::remove_all(dir);
 }
 
-TEST(Theory, SymmetricDelayCriticalValueRing4) { expect_critical_delay("delay_ring4.yaml", kPi / 8.0, true); }
+TEST(Theory, SymmetricDelayCriticalValueRing4) {
+  expect_critical_delay("delay_ring4.yaml", kPi / 8.0, true);
+}
 
 TEST(Theory, SymmetricDelayCriticalValuePath4) {
   // Not rate_tracks_theory: at 0.28-0.32 s the path's two slowest modes decay at close rates

@@ -191,7 +191,8 @@ Summary MetricsAccumulator::summary() const {
     s.formation_growth_fit_from_s = from;
     s.formation_growth_fit_to_s = times_[last - 1];
     s.formation_growth_fit_samples = m;
-    if (m >= kMinGrowthFitSamples && den > 0.0) s.formation_growth_rate = (md * sty - st * sy) / den;
+    if (m >= kMinGrowthFitSamples && den > 0.0)
+      s.formation_growth_rate = (md * sty - st * sy) / den;
   }
   return s;
 }

@@ -13,7 +13,7 @@
 namespace formation {
 
 inline constexpr int kMaxPlantState = 12;  // idl/formation.idl PlantState.state bound
-inline constexpr int kMaxPlantInput = 5;  // idl/formation.idl Command.input bound
+inline constexpr int kMaxPlantInput = 5;   // idl/formation.idl Command.input bound
 using PlantState = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxPlantState, 1>;
 using PlantInput = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxPlantInput, 1>;
 
