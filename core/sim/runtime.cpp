@@ -165,7 +165,7 @@ const PlantInput& PlantRuntime::input_for(long k, const CommandSample& command) 
   if (c == nullptr || c->halted) return zero_;
   if (input_max_.size() == 0) return c->input;
   applied_ = c->input;
-  if (saturate(applied_, input_max_)) ++saturated_;
+  saturate(applied_, input_max_);  // summary.json counts saturation (MetricsAccumulator)
   return applied_;
 }
 

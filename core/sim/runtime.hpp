@@ -293,8 +293,6 @@ class PlantRuntime {
   void set_input_max(const PlantInput& max) { input_max_ = max; }
   /// Offers command k and returns the input to hold over [t_k, t_k + dt], saturated.
   const PlantInput& input_for(long k, const CommandSample& command);
-  /// Steps whose delivered input input_for() had to clamp.
-  long saturated_steps() const { return saturated_; }
   const StepLink<CommandSample>& link() const { return link_; }
   int reconfigure(const LinkChange& change);
 
@@ -304,7 +302,6 @@ class PlantRuntime {
   PlantInput zero_;
   PlantInput input_max_;
   PlantInput applied_;
-  long saturated_ = 0;
 };
 
 }  // namespace formation
