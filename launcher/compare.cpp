@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/catalog.hpp"
 #include "io/run_dir.hpp"
 #include "launcher/commands.hpp"
 #include "scenario/scenario.hpp"
@@ -148,7 +149,18 @@ int run_compare(const CompareOptions& o) {
     rows.push_back(r);
   }
 
-  const std::string table = markdown(rows);
+  // The catalogue's trackers that no scenario here runs: said, not silently left out.
+  std::set<std::string> used;
+  for (const scenario::Scenario& sc : scenarios)
+    for (long i = 0; i < sc.robot_count; ++i) used.insert(sc.tracker_of(i).type);
+  std::string absent;
+  for (const TrackerKind& k : tracker_kinds())
+    if (!used.count(k.name)) absent += (absent.empty() ? "" : ", ") + k.name;
+  std::string table = markdown(rows);
+  if (!absent.empty()) {
+    table += "\nNot compared here (no scenario runs them): " + absent +
+             ". docs/controllers.md says why for the seeds' trackers.\n";
+  }
   std::ofstream(out / "compare.md") << table;
   std::ofstream csv(out / "compare.csv");
   for (std::size_t i = 0; i < std::size(kHeader); ++i) csv << (i ? "," : "") << kHeader[i];

@@ -173,8 +173,11 @@ TEST(FormationRun, LockstepEqualsSimMixedTrackersSixRobots) {
 // docs/controllers.md): its one-input plant and heading tracker on their own, past the start
 // of the manoeuvre at t1 = 5 s, and the leading-axle variant through the joint's fold.
 TEST(FormationRun, LockstepEqualsSimRollerRacer) {
+  // Noisy sensors, and a torque limit below the manoeuvre's 0.038 N m peak.
   expect_same_as_sim("seeds/seed003_roller_racer.yaml", 177, "shm",
-                     "--set time.duration_s=8 --set output.controller_state_every=25");
+                     "--set time.duration_s=8 --set output.controller_state_every=25 "
+                     "--set robots.plant.input_max=0.03" +
+                         kNoisySensors);
   expect_same_as_sim("seeds/seed003_roller_racer_leading.yaml", 177, "shm",
                      "--set time.duration_s=2 --set output.controller_state_every=10");
 }
@@ -182,7 +185,12 @@ TEST(FormationRun, LockstepEqualsSimRollerRacer) {
 // Seed 001's mobile manipulator (11 states, 5 inputs: past the old 8 / 2 capacities of the
 // plant_state and command messages) under both trackers; the arm's joint states reach the
 // byte comparison through the platform (coupled both ways) and the trackers' logged state.
+// Then the formation of end effectors (compare/12: mm_kanayama_smc, torque limits, a heavier
+// link 3) with noisy sensors: the output is the end effector, moved by the arm.
 TEST(FormationRun, LockstepEqualsSimMobileManipulator) {
+  expect_same_as_sim("compare/12_mm_end_effector.yaml", 178, "shm",
+                     "--set time.duration_s=1.5 --set output.controller_state_every=50" +
+                         kNoisySensors);
   expect_same_as_sim("seeds/seed001_arm_pfsmc.yaml", 178, "shm",
                      "--set time.duration_s=2 --set output.controller_state_every=100");
   expect_same_as_sim("seeds/seed001_arm_smc.yaml", 178, "shm",

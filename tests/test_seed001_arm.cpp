@@ -289,8 +289,9 @@ TEST(Seed001ArmCatalog, KindsAndFiniteTimeKeys) {
 
 struct ArmRun {
   Vec3 joint_rms_rad = Vec3::Zero();
-  double ee_rms_m = 0.0;        // |FK(q_m) - p_e(t)|, robot frame
-  double platform_rms_m = 0.0;  // |C - reference|
+  Vec3 joint_rms_late_rad = Vec3::Zero();  // over t >= 10 s
+  double ee_rms_m = 0.0;                   // |FK(q_m) - p_e(t)|, robot frame
+  double platform_rms_m = 0.0;             // |C - reference|
 };
 
 // configs/seeds/seed001_arm_<tracker>.yaml through the scenario reader and the simulator.
@@ -299,9 +300,9 @@ ArmRun run_config(const std::string& name, const std::vector<std::string>& sets 
       std::string(FORMATION_SOURCE_DIR) + "/configs/seeds/" + name + ".yaml", sets);
   Simulator sim(scenario::make_sim_setup(sc));
   const MobileManipulatorSmcParams defaults;
-  Vec3 sq = Vec3::Zero();
+  Vec3 sq = Vec3::Zero(), sq_late = Vec3::Zero();
   double se = 0.0, sp = 0.0;
-  long n = 0;
+  long n = 0, n_late = 0;
   while (!sim.done()) {
     const StepRecord& r = sim.step();
     const PlantState& x = r.robots[0].state;
@@ -309,12 +310,17 @@ ArmRun run_config(const std::string& name, const std::vector<std::string>& sets 
     const Vec3 p_d = end_effector_path(defaults.path, r.t_s);
     arm_inverse_kinematics(kArm, p_d, q_d);
     sq += (x.segment<3>(3) - q_d).cwiseAbs2();
+    if (r.t_s >= 10.0) {
+      sq_late += (x.segment<3>(3) - q_d).cwiseAbs2();
+      ++n_late;
+    }
     se += (arm_forward_kinematics(kArm, x.segment<3>(3)) - p_d).squaredNorm();
     sp += (r.robots[0].output.position - r.leader.p).squaredNorm();
     ++n;
   }
   ArmRun a;
   a.joint_rms_rad = (sq / n).cwiseSqrt();
+  a.joint_rms_late_rad = (sq_late / std::max(n_late, 1L)).cwiseSqrt();
   a.ee_rms_m = std::sqrt(se / n);
   a.platform_rms_m = std::sqrt(sp / n);
   return a;
@@ -359,6 +365,158 @@ TEST(Seed001ArmClaim, Table3NeedsTheFastControlPeriod) {
   EXPECT_GT(pfsmc_1.joint_rms_rad(2), smc_1.joint_rms_rad(2));
   EXPECT_GT(pfsmc_1.ee_rms_m, smc_1.ee_rms_m);
   EXPECT_GT(smc_1.ee_rms_m, 2.0 * smc_05.ee_rms_m);
+}
+
+// Seed 001 section 4.1: link 3 four times as heavy (configs/seeds/seed001_arm_*_heavy.yaml,
+// m_3_factor 4) with the gains and feed-forward of the nominal arm. The paper claims both laws
+// still track, PFSMC better; the derivations (section 9) find joint 2 leaves the path for both
+// (RMS 1.38 rad SMC, 0.96 rad PFSMC: about 3.5 N m of gravity the reaching terms cannot
+// reject), and only Fig. 8(c)'s qualitative part holds: after 10 s PFSMC's joint-3 error is
+// below SMC's (0.028 against 0.19 rad). Then the same 2 kg link known to the feed-forward
+// (m_3_kg and I_t3 set on both): both track within 5 mrad, PFSMC lower on every joint
+// (derivations, 10 s: SMC [1.3e-3, 8.1e-4, 1.4e-3], PFSMC [8.3e-4, 3.9e-4, 1.9e-4] rad).
+TEST(Seed001ArmRobustness, FourTimesHeavierLinkThreeDefeatsTheNominalFeedForward) {
+  const ArmRun smc = run_config("seed001_arm_smc_heavy");
+  const ArmRun pfsmc = run_config("seed001_arm_pfsmc_heavy");
+  std::printf("heavy, nominal feed-forward: th2 RMS smc %.3f, pfsmc %.3f rad; th3 RMS after 10 s "
+              "smc %.4f, pfsmc %.4f rad\n",
+              smc.joint_rms_rad(1), pfsmc.joint_rms_rad(1), smc.joint_rms_late_rad(2),
+              pfsmc.joint_rms_late_rad(2));
+  EXPECT_GT(smc.joint_rms_rad(1), 0.3);  // joint 2 off the path (derived 1.38 / 0.96 rad)
+  EXPECT_GT(pfsmc.joint_rms_rad(1), 0.3);
+  EXPECT_LT(pfsmc.joint_rms_late_rad(2), 0.5 * smc.joint_rms_late_rad(2));  // Fig. 8(c)
+
+  const std::vector<std::string> known = {"robots.plant.m_3_kg=2.0",
+                                          "robots.plant.I_t3_kgm2=0.0024", "time.duration_s=10"};
+  const ArmRun smc_k = run_config("seed001_arm_smc", known);
+  const ArmRun pfsmc_k = run_config("seed001_arm_pfsmc", known);
+  std::printf("heavy, known: joint RMS smc [%.2e, %.2e, %.2e], pfsmc [%.2e, %.2e, %.2e] rad\n",
+              smc_k.joint_rms_rad(0), smc_k.joint_rms_rad(1), smc_k.joint_rms_rad(2),
+              pfsmc_k.joint_rms_rad(0), pfsmc_k.joint_rms_rad(1), pfsmc_k.joint_rms_rad(2));
+  EXPECT_LT(smc_k.joint_rms_rad.maxCoeff(), 5e-3);
+  EXPECT_LT(pfsmc_k.joint_rms_rad.maxCoeff(), 5e-3);
+  EXPECT_TRUE((pfsmc_k.joint_rms_rad.array() < smc_k.joint_rms_rad.array()).all());
+}
+
+// ---------------------------------------------------------------------------------------------
+// A formation of end effectors (robots.plant.end_effector_output; not in the seed)
+
+MobileManipulatorParams end_effector_arm() {
+  MobileManipulatorParams p;
+  p.end_effector_output = true;
+  p.initial_ee_m = Vec3(0.22, 0.0, 0.13);
+  return p;
+}
+
+// The output is the end effector's world (x, y) and its velocity the time derivative of that
+// (central difference along the plant's own derivative); `initial` places the end effector.
+TEST(Seed001MmEndEffector, OutputIsTheEndEffectorAndItsVelocity) {
+  const MobileManipulatorPlant plant(end_effector_arm());
+  const PlantState x0 = plant.initial_state(Pose2{1.0, 2.0, 0.7});
+  EXPECT_NEAR((plant.output(0.0, x0).position - Vec2(1.0, 2.0)).norm(), 0.0, 1e-14);
+  EXPECT_NEAR((arm_forward_kinematics(kArm, x0.segment<3>(3)) - Vec3(0.22, 0.0, 0.13)).norm(), 0.0,
+              1e-14);
+  EXPECT_GT((Vec2(x0(0), x0(1)) - Vec2(1.0, 2.0)).norm(), 0.2);  // C is behind it
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Vec3 q(u(rng), 0.6 + 0.3 * u(rng), 1.2 + 0.3 * u(rng));
+    Vec5 zeta;
+    zeta << u(rng), u(rng), u(rng), u(rng), u(rng);
+    PlantState x = arm_state(q, zeta);
+    x(2) = 3.0 * u(rng);
+    const PlantOutput out = plant.output(0.0, x);
+    EXPECT_NEAR((out.position - plant.end_effector_world(x).head<2>()).norm(), 0.0, 1e-15);
+    const PlantState f = plant.derivative(0.0, x, torques(u(rng), u(rng), u(rng), u(rng), u(rng)));
+    const double h = 1e-6;
+    const Vec3 rate =
+        (plant.end_effector_world(x + h * f) - plant.end_effector_world(x - h * f)) / (2.0 * h);
+    EXPECT_NEAR((plant.end_effector_world_velocity(x) - rate).norm(), 0.0, 1e-8) << trial;
+    EXPECT_NEAR((out.velocity - rate.head<2>()).norm(), 0.0, 1e-8) << trial;
+    EXPECT_EQ(out.heading_rad, x(2));
+  }
+}
+
+// The end-effector mode's keys: mm_kanayama_smc has Kanayama's platform keys and the joint
+// finite-time ones; the path keys are refused with end_effector_output, ee_max_correction_m
+// without it, and a correction disc the arm cannot reach at setup.
+TEST(Seed001MmEndEffector, KeysAreCheckedAtSetup) {
+  const std::string base = std::string(FORMATION_SOURCE_DIR) + "/configs/compare/12_mm_end_effector.yaml";
+  const scenario::Scenario sc = scenario::load_scenario(base, {});
+  EXPECT_EQ(sc.tracker_of(0).type, "mm_kanayama_smc");
+  EXPECT_NO_THROW(scenario::make_sim_setup(sc));
+  const auto rejected = [&](const std::vector<std::string>& sets, const std::string& text) {
+    try {
+      scenario::make_sim_setup(scenario::load_scenario(base, sets));
+      ADD_FAILURE() << "accepted: " << sets.front();
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+    }
+  };
+  rejected({"robots.tracker.ee_x_m=0.2"}, "ee_* path keys do not apply");
+  rejected({"robots.plant.end_effector_output=false", "robots.tracker.ee_max_correction_m=0.05"},
+           "ee_max_correction_m applies only with the plant's end_effector_output");
+  rejected({"robots.tracker.ee_max_correction_m=0.2"}, "is out of the arm's reach");
+  for (const TrackerKind& k : tracker_kinds()) {
+    if (k.name != "mm_kanayama_smc") continue;
+    for (const char* key : {"k_v1", "k_v2", "k_v3", "k_vi3", "k_m3", "ee_max_correction_m"})
+      EXPECT_FALSE(k.defaults.numbers(key).empty()) << key;
+    EXPECT_THROW(k.defaults.numbers("k_vo3"), std::invalid_argument);
+  }
+}
+
+struct EndEffectorRun {
+  double tracking_rms_late_m = 0.0;   // over t >= 40 s: end effectors against their slots
+  double formation_rms_late_m = 0.0;
+  double platform_lag_late_m = 0.0;   // RMS |C - (slot - R(heading) home)|, t >= 40 s
+  double final_formation_m = 0.0;
+};
+
+EndEffectorRun run_end_effectors(const std::vector<std::string>& sets) {
+  const scenario::Scenario sc = scenario::load_scenario(
+      std::string(FORMATION_SOURCE_DIR) + "/configs/compare/12_mm_end_effector.yaml", sets);
+  Simulator sim(scenario::make_sim_setup(sc));
+  EndEffectorRun a;
+  double st = 0.0, sf = 0.0, sp = 0.0;
+  long n = 0;
+  const Vec2 home(0.22, 0.0);
+  while (!sim.done()) {
+    const StepRecord& r = sim.step();
+    a.final_formation_m = r.metrics.formation_rms_m;
+    if (r.t_s < 40.0) continue;
+    st += r.metrics.tracking_rms_m * r.metrics.tracking_rms_m;
+    sf += r.metrics.formation_rms_m * r.metrics.formation_rms_m;
+    for (const RobotRecord& robot : r.robots) {
+      const double c = std::cos(robot.state(2)), s = std::sin(robot.state(2));
+      const Vec2 platform_slot = robot.desired.p - Vec2(c * home.x() - s * home.y(),
+                                                        s * home.x() + c * home.y());
+      sp += (Vec2(robot.state(0), robot.state(1)) - platform_slot).squaredNorm() / r.robots.size();
+    }
+    ++n;
+  }
+  a.tracking_rms_late_m = std::sqrt(st / n);
+  a.formation_rms_late_m = std::sqrt(sf / n);
+  a.platform_lag_late_m = std::sqrt(sp / n);
+  return a;
+}
+
+// configs/compare/12_mm_end_effector.yaml: four mobile manipulators (link 3 twice as heavy,
+// torque limits) whose end effectors hold the square on the circle. The arm makes up the
+// platforms' tracking error: with it the end effectors are within a tenth of the error they
+// have when the arm holds its home (ee_max_correction_m = 0). Measured over 40-60 s: tracking
+// 1.14 mm against 12.6 mm, formation 0.28 mm against 4.6 mm; the platforms lag their own
+// slots by about as much either way.
+TEST(Seed001MmEndEffector, EndEffectorsHoldTheFormationTheArmMakesUpThePlatformsError) {
+  const EndEffectorRun arm = run_end_effectors({});
+  const EndEffectorRun rigid = run_end_effectors({"robots.tracker.ee_max_correction_m=0"});
+  std::printf("t >= 40 s: tracking %.3e m (arm) vs %.3e m (rigid), formation %.3e vs %.3e m, "
+              "platform lag %.3e vs %.3e m\n",
+              arm.tracking_rms_late_m, rigid.tracking_rms_late_m, arm.formation_rms_late_m,
+              rigid.formation_rms_late_m, arm.platform_lag_late_m, rigid.platform_lag_late_m);
+  EXPECT_LT(arm.tracking_rms_late_m, 0.15 * rigid.tracking_rms_late_m);
+  EXPECT_LT(arm.formation_rms_late_m, 0.15 * rigid.formation_rms_late_m);
+  EXPECT_LT(arm.final_formation_m, 1e-3);
+  EXPECT_GT(arm.platform_lag_late_m, 3.0 * arm.tracking_rms_late_m);  // the arm, not the platform
 }
 
 }  // namespace

@@ -11,10 +11,12 @@ with small heading errors; 60 s at dt = 1 ms. Each robot carries its seed's mode
 Every tracker but seed 003's roller-racer law (roller_racer_pfl): this task needs each robot to
 hold a slot, and that law steers only (the racer's forward speed is zero dynamics), so there is
 no common task for it (docs/controllers.md; its own task: configs/seeds/seed003_roller_racer.yaml).
-Nor seed 001's mobile manipulator (mm_smc, mm_pfsmc): its platform law is smc / pfsmc, already
-here, its arm's task (an end-effector path in the robot frame) has no counterpart on the other
-robots, and its claim needs a 0.2 ms control period, not this task's 1 ms (docs/controllers.md;
-its own task: configs/seeds/seed001_arm_{smc,pfsmc}.yaml).
+Seed 001's mobile manipulator is here as a formation of end effectors (12_mm_end_effector: the
+plant's end_effector_output, mm_kanayama_smc: the platform follows its slot less the arm's home
+offset, the arm makes up the platform's error). mm_smc and mm_pfsmc are not: their platform law
+is smc / pfsmc (rows 02, 03), whose outer loop keeps the robots' lateral start offsets, and
+their arm's own task (section 4's end-effector path in the robot frame) has no counterpart on
+the other robots and needs a 0.2 ms control period (configs/seeds/seed001_arm_{smc,pfsmc}.yaml).
 
 Run from the repository root: /usr/bin/python3 tools/make_compare_configs.py
 """
@@ -34,6 +36,11 @@ PLANTS = {
     "dc_motor_wmr": "{model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3, input_max: 24}",
     "two_wheel": "{model: two_wheel, payload_kg: 0.5, payload_time_s: 5.0}",
     "pioneer": "{model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2]}",
+    # End effectors hold the slots; link 3 twice its nominal mass (a load in the gripper); wheel
+    # and joint torque limits assumed (the seed gives none): 3 N m per wheel, 2 / 6 / 2 N m at
+    # the joints (joint 2 holds about 3.1 N m of gravity with the heavier link 3).
+    "mobile_manipulator": "{model: mobile_manipulator, end_effector_output: true, initial_ee_m: [0.22, 0.0, 0.13], "
+                          "m_3_factor: 2.0, input_max: [3.0, 3.0, 2.0, 6.0, 2.0]}",
 }
 
 TRACKERS = {
@@ -98,6 +105,11 @@ def main():
     common = COMMON.replace("formation: {shape: square, radius_m: 1.0}", "formation: {shape: polygon, radius_m: 1.5}")
     write(f"{len(TRACKERS) + 1:02d}_mixed_six", "seeds 000 (FL), 001 (SMC, PFSMC), 002 (LQI), 003, 004 (FL + SMC) in one hexagon",
           block, count=6, common=common, initial=initial)
+
+    block = f"  plant: {PLANTS['mobile_manipulator']}\n  tracker: {{type: mm_kanayama_smc}}\n"
+    write(f"{len(TRACKERS) + 2:02d}_mm_end_effector",
+          "seed 001 mobile manipulators, Kanayama + SMC platform and joint finite-time SMC; the end "
+          "effectors hold the square formation on a circle", block)
 
 
 if __name__ == "__main__":

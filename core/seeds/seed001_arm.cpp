@@ -100,6 +100,10 @@ Vec3 arm_gravity(const MobileManipulatorParams& p, const Vec3& q_m) {
 
 MobileManipulatorPlant::MobileManipulatorPlant(const MobileManipulatorParams& params)
     : params_(params) {
+  params_.m_3_kg *= params.m_3_factor;  // seed 001 section 4.1's heavier link 3
+  params_.I_t3_kgm2 *= params.m_3_factor;
+  params_.I_a3_kgm2 *= params.m_3_factor;
+  params_.m_3_factor = 1.0;
   if (!arm_inverse_kinematics(params_, params_.initial_ee_m, initial_q_m_)) {
     throw std::invalid_argument(
         "mobile_manipulator: initial_ee_m " + vec3_text(params_.initial_ee_m) +
@@ -123,6 +127,12 @@ PlantState MobileManipulatorPlant::initial_state(const Pose2& pose) const {
   PlantState x = PlantState::Zero(11);
   x(0) = pose.x;
   x(1) = pose.y;
+  if (params_.end_effector_output) {  // the end effector (the controlled point) at the pose
+    const double c = std::cos(pose.theta), s = std::sin(pose.theta);
+    const Vec3 p_e = arm_forward_kinematics(params_, initial_q_m_);
+    x(0) -= c * p_e(0) - s * p_e(1);
+    x(1) -= s * p_e(0) + c * p_e(1);
+  }
   x(2) = pose.theta;
   x.segment<3>(3) = initial_q_m_;
   return x;
@@ -193,8 +203,13 @@ PlantState MobileManipulatorPlant::derivative(double /*t_s*/, const PlantState& 
 
 PlantOutput MobileManipulatorPlant::output(double /*t_s*/, const PlantState& x) const {
   PlantOutput out;
-  out.position = Vec2(x(0), x(1));
-  out.velocity = x(6) * Vec2(std::cos(x(2)), std::sin(x(2)));
+  if (params_.end_effector_output) {
+    out.position = end_effector_world(x).head<2>();
+    out.velocity = end_effector_world_velocity(x).head<2>();
+  } else {
+    out.position = Vec2(x(0), x(1));
+    out.velocity = x(6) * Vec2(std::cos(x(2)), std::sin(x(2)));
+  }
   out.heading_rad = x(2);
   return out;
 }
@@ -213,6 +228,16 @@ Vec3 MobileManipulatorPlant::end_effector_world(const PlantState& x) const {
   const Vec3 p_e = arm_forward_kinematics(params_, x.segment<3>(3));
   const double c = std::cos(x(2)), s = std::sin(x(2));
   return Vec3(x(0) + c * p_e(0) - s * p_e(1), x(1) + s * p_e(0) + c * p_e(1), p_e(2));
+}
+
+Vec3 MobileManipulatorPlant::end_effector_world_velocity(const PlantState& x) const {
+  const Vec3 q_m = x.segment<3>(3);
+  const Vec3 p_e = arm_forward_kinematics(params_, q_m);
+  const Vec3 v_e = arm_jacobian(params_, q_m) * x.segment<3>(8);  // robot frame
+  const double c = std::cos(x(2)), s = std::sin(x(2)), w = x(7);
+  // d/dt (p_C + R(phi) p_e) = v_l (c, s) + omega J R p_e + R v_e
+  return Vec3(x(6) * c - w * (s * p_e(0) + c * p_e(1)) + c * v_e(0) - s * v_e(1),
+              x(6) * s + w * (c * p_e(0) - s * p_e(1)) + s * v_e(0) + c * v_e(1), v_e(2));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -259,9 +284,38 @@ MobileManipulatorTracker::MobileManipulatorTracker(const char* type_name,
       joint_(params.joint),
       path_(params.path),
       model_(model),
-      platform_(type_name, PlatformOuterLaw::kSlidingMode, params.platform.outer, KanayamaGains{},
-                params.platform.inner, params.platform.limits, model.r_m, model.d_m,
-                params.platform.min_speed_mps) {
+      ee_max_correction_m_(params.ee_max_correction_m),
+      min_speed_mps_(params.outer_law == PlatformOuterLaw::kKanayama
+                         ? params.kanayama.min_speed_mps
+                         : params.platform.min_speed_mps),
+      platform_(params.outer_law == PlatformOuterLaw::kKanayama
+                    ? PlatformDualLoopTracker(type_name, PlatformOuterLaw::kKanayama,
+                                              PlatformOuterSmcGains{}, params.kanayama.kanayama,
+                                              params.kanayama.inner, params.kanayama.limits,
+                                              model.r_m, model.d_m, min_speed_mps_)
+                    : PlatformDualLoopTracker(type_name, PlatformOuterLaw::kSlidingMode,
+                                              params.platform.outer, KanayamaGains{},
+                                              params.platform.inner, params.platform.limits,
+                                              model.r_m, model.d_m, min_speed_mps_)) {
+  if (model_.end_effector_output) {
+    // Setup check: the whole correction disc around home in reach (its rim, 64 points, and
+    // home itself; the reachable set is a shell, so the rim and the centre bound the disc).
+    const Vec3& home = model_.initial_ee_m;
+    for (int k = 0; k <= 64; ++k) {
+      const double a = 2.0 * kPi * k / 64.0;
+      const double r = k == 64 ? 0.0 : ee_max_correction_m_;
+      const Vec3 p = home + r * Vec3(std::cos(a), std::sin(a), 0.0);
+      Vec3 q;
+      if (!arm_inverse_kinematics(model_, p, q)) {
+        throw std::invalid_argument(
+            std::string(type_name) + ": with end_effector_output, the end effector must reach " +
+            "every point within ee_max_correction_m = " + std::to_string(ee_max_correction_m_) +
+            " m of initial_ee_m " + vec3_text(home) + " m; " + vec3_text(p) +
+            " m is out of the arm's reach");
+      }
+    }
+    return;
+  }
   // Setup check: the whole path in reach (sampled every 10 ms and at its end).
   const int samples = static_cast<int>(std::ceil(path_.duration_s / 0.01));
   for (int k = 0; k <= samples; ++k) {
@@ -290,12 +344,66 @@ JointReference MobileManipulatorTracker::joint_reference(double t_s) const {
   return r;
 }
 
+TrackingReference MobileManipulatorTracker::platform_reference(const TrackingReference& ref,
+                                                                double heading_rad,
+                                                                double heading_rate_radps) const {
+  const double c = std::cos(heading_rad), s = std::sin(heading_rad);
+  const Vec2 h = model_.initial_ee_m.head<2>();
+  const Vec2 offset(c * h.x() - s * h.y(), s * h.x() + c * h.y());  // R(th_r) h_xy
+  const Vec2 turn(-offset.y(), offset.x());                          // J R(th_r) h_xy
+  TrackingReference p;
+  p.p = ref.p - offset;
+  p.v = ref.v - heading_rate_radps * turn;
+  p.a = ref.a + heading_rate_radps * heading_rate_radps * offset;
+  return p;
+}
+
+JointReference MobileManipulatorTracker::holding_joint_reference(
+    const PlantState& x, const TrackingReference& ref) const {
+  const double c = std::cos(x(2)), s = std::sin(x(2)), w = x(7);
+  const Vec2 d = ref.p - Vec2(x(0), x(1));
+  const Vec2 home = model_.initial_ee_m.head<2>();
+  Vec2 target(c * d.x() + s * d.y(), -s * d.x() + c * d.y());  // R(phi)^T (p_r - p_C)
+  const Vec2 v_rel = ref.v - x(6) * Vec2(c, s);
+  Vec2 rate(c * v_rel.x() + s * v_rel.y() - (-w * target.y()),
+            -s * v_rel.x() + c * v_rel.y() - w * target.x());  // R^T (v_r - v_C) - omega J w
+  const Vec2 correction = target - home;
+  if (correction.norm() > ee_max_correction_m_) {
+    target = home + (ee_max_correction_m_ / correction.norm()) * correction;
+    rate.setZero();
+  }
+  JointReference r;
+  // The disc around home is in reach (checked at construction).
+  arm_inverse_kinematics(model_, Vec3(target.x(), target.y(), model_.initial_ee_m.z()), r.q);
+  const Eigen::PartialPivLU<Mat3> j(arm_jacobian(model_, r.q));
+  r.q_dot = j.solve(Vec3(rate.x(), rate.y(), 0.0));
+  const double h = kJacobianStep;
+  const Vec3 j_dot_q_dot =
+      (arm_jacobian(model_, r.q + h * r.q_dot) - arm_jacobian(model_, r.q - h * r.q_dot)) *
+      r.q_dot / (2.0 * h);
+  r.q_ddot = j.solve(-j_dot_q_dot);  // zero target acceleration
+  return r;
+}
+
 PlantInput MobileManipulatorTracker::step(const TrackerInput& in,
                                           PlatformDualLoopState& state) const {
   const PlantState& x = *in.x;
-  const Vec2 tau_v = platform_.wheel_torques(Vec3(x(0), x(1), x(2)), Vec2(x(6), x(7)), in, state);
-  const Vec3 tau_m =
-      joint_smc_torque(joint_, model_, x.segment<3>(3), x.segment<3>(8), joint_reference(in.t_s));
+  Vec2 tau_v;
+  Vec3 tau_m;
+  if (model_.end_effector_output) {
+    const ReferencePose pose = reference_pose(
+        in.reference, state.started ? state.heading_hold_rad : x(2), min_speed_mps_);
+    TrackerInput platform_in = in;
+    platform_in.reference =
+        platform_reference(in.reference, pose.heading_rad, pose.heading_rate_radps);
+    tau_v = platform_.wheel_torques(Vec3(x(0), x(1), x(2)), Vec2(x(6), x(7)), platform_in, state);
+    tau_m = joint_smc_torque(joint_, model_, x.segment<3>(3), x.segment<3>(8),
+                             holding_joint_reference(x, in.reference));
+  } else {
+    tau_v = platform_.wheel_torques(Vec3(x(0), x(1), x(2)), Vec2(x(6), x(7)), in, state);
+    tau_m = joint_smc_torque(joint_, model_, x.segment<3>(3), x.segment<3>(8),
+                             joint_reference(in.t_s));
+  }
   PlantInput u(5);
   u << tau_v(0), tau_v(1), tau_m(0), tau_m(1), tau_m(2);
   return u;
@@ -343,12 +451,24 @@ void MobileManipulatorParams::fields(FieldVisitor& v) {
   v.number("g_mps2", g_mps2, kNonNegative, "gravity (m/s^2)");
   v.vec3("initial_ee_m", initial_ee_m, Bounds::any(),
          "initial end effector in the robot frame [forward, left, up] from C (m), the arm starts "
-         "at rest there (elbow branch of (72)); default: section 4's path start for x_e = 0.25 m");
+         "at rest there (elbow branch of (72)); default: section 4's path start for x_e = 0.25 m. "
+         "With end_effector_output: the arm's home, where the end effector sits when the "
+         "platform is on its reference");
+  v.number("m_3_factor", m_3_factor, kPositive,
+           "the simulated link 3's mass and inertias are this times m_3_kg, I_t3_kgm2, "
+           "I_a3_kgm2, unknown to the trackers (model mismatch); seed 001 section 4.1: 4");
+  v.flag("end_effector_output", end_effector_output,
+         "the controlled point is the end effector's world (x, y), not C: the formation holds "
+         "the end effectors and `initial` places them (not in the seed)");
 }
 
 void MobileManipulatorSmcParams::fields(FieldVisitor& v) {
-  platform.finite_time = finite_time;
-  platform.fields(v);
+  if (outer_law == PlatformOuterLaw::kKanayama) {
+    kanayama.fields(v);
+  } else {
+    platform.finite_time = finite_time;
+    platform.fields(v);
+  }
   v.number("k_m1", joint.k_m1, kPositive,
            "joint linear gain of (47) (N m s/rad), times I3; seed 001 section 4: 0.2");
   v.number("k_m2", joint.k_m2, kNonNegative,
@@ -371,6 +491,9 @@ void MobileManipulatorSmcParams::fields(FieldVisitor& v) {
     v.number("gamma_m", joint.gamma_m, {0.0, 1.0, true},
              "exponent of the joint finite-time term, (0, 1]; seed 001 section 4: 0.5");
   }
+  v.number("ee_max_correction_m", ee_max_correction_m, kNonNegative,
+           "end_effector_output plants only: how far (m, robot frame x-y) the arm moves the end "
+           "effector from its home initial_ee_m to make up the platform's tracking error");
   v.number("ee_x_m", path.x_m, Bounds::any(),
            "end-effector path x_e in the robot frame (m); printed 0.4 is out of reach, default "
            "0.25 (derivations section 9)");
@@ -386,7 +509,8 @@ void MobileManipulatorSmcParams::fields(FieldVisitor& v) {
   v.number("ee_z_wavenumber_radpm", path.z_wavenumber_radpm, Bounds::any(),
            "end-effector path wavenumber k (rad/m); seed 001 section 4: 16 (0.016 1/mm)");
   v.number("ee_duration_s", path.duration_s, kNonNegative,
-           "end-effector path length in time (s), then held at its end; seed 001 section 4: 20");
+           "end-effector path length in time (s), then held at its end; seed 001 section 4: 20 "
+           "(the ee_* path keys: plants without end_effector_output only)");
 }
 
 void add_seed001_arm_kinds(Catalog& catalog) {
@@ -400,21 +524,40 @@ void add_seed001_arm_kinds(Catalog& catalog) {
   // The trackers take the plant's parameters as their nominal model (r, d for B'_v^-1, the arm
   // for the IK and the gravity feed-forward); the platform's feed-forward K_mv, K_cv, K_dv and
   // the joints' K_mm, K_cm are their own assumed model.
-  const auto kind = [](const char* name, const char* summary, bool finite_time) {
+  const auto kind = [](const char* name, const char* summary, bool finite_time,
+                       PlatformOuterLaw outer_law) {
     TrackerKind k = typed_tracker_kind<MobileManipulatorSmcParams>(
         name, summary, {"mobile_manipulator"},
         [name](const MobileManipulatorSmcParams& p, const TrackerContext& ctx) {
+          const auto& plant = ctx.plant_params.as<MobileManipulatorParams>();
+          const MobileManipulatorSmcParams defaults;
+          if (plant.end_effector_output) {
+            const EndEffectorPathParams& a = p.path;
+            const EndEffectorPathParams& b = defaults.path;
+            if (a.x_m != b.x_m || a.y_start_m != b.y_start_m || a.y_rate_mps != b.y_rate_mps ||
+                a.z_mid_m != b.z_mid_m || a.z_amplitude_m != b.z_amplitude_m ||
+                a.z_wavenumber_radpm != b.z_wavenumber_radpm || a.duration_s != b.duration_s) {
+              throw std::invalid_argument(
+                  std::string(name) +
+                  ": the ee_* path keys do not apply with the plant's end_effector_output (the "
+                  "formation places the end effector; its height is initial_ee_m's)");
+            }
+          } else if (p.ee_max_correction_m != defaults.ee_max_correction_m) {
+            throw std::invalid_argument(
+                std::string(name) +
+                ": ee_max_correction_m applies only with the plant's end_effector_output: true");
+          }
           MobileManipulatorSmcParams q = p;
           if (!p.finite_time) {  // seed 001 Remark 3: the plain SMC drops the terms
             q.platform.outer.k_vo3 = Vec3::Zero();
             q.platform.inner.k_vi3 = Vec2::Zero();
             q.joint.k_m3 = 0.0;
           }
-          return std::make_unique<MobileManipulatorTracker>(
-              name, q, ctx.plant_params.as<MobileManipulatorParams>());
+          return std::make_unique<MobileManipulatorTracker>(name, q, plant);
         });
     MobileManipulatorSmcParams defaults;
     defaults.finite_time = finite_time;
+    defaults.outer_law = outer_law;
     defaults.platform.finite_time = finite_time;
     k.defaults = Params::of(defaults);
     return k;
@@ -423,10 +566,15 @@ void add_seed001_arm_kinds(Catalog& catalog) {
       kind("mm_pfsmc",
            "seed 001 mobile manipulator: platform dual-loop finite-time SMC (29) + (39), joint "
            "finite-time SMC (47)-(50) on IK (72) of section 4's end-effector path",
-           true));
+           true, PlatformOuterLaw::kSlidingMode));
   catalog.trackers.push_back(kind(
       "mm_smc", "seed 001 mobile manipulator: mm_pfsmc without the finite-time terms (Remark 3)",
-      false));
+      false, PlatformOuterLaw::kSlidingMode));
+  catalog.trackers.push_back(
+      kind("mm_kanayama_smc",
+           "seed 001 mobile manipulator: platform as kanayama_smc ((22) + (39), removes lateral "
+           "offsets), joints as mm_pfsmc",
+           true, PlatformOuterLaw::kKanayama));
 }
 
 FORMATION_BUILTIN_KINDS(21, add_seed001_arm_kinds);

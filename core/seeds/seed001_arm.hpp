@@ -45,7 +45,13 @@ struct MobileManipulatorParams {
   double I_z0_kgm2 = 1e-4;                         // link 1 about its axis (assumed, > 0)
   double g_mps2 = 9.81;
   Vec3 initial_ee_m = Vec3(0.25, -0.195, 0.13);  // robot frame; the path's start (section 4)
-  void fields(FieldVisitor& v);                  // seed001_arm.cpp
+  /// The controlled point (output) is the end effector's world (x, y), not C: the formation
+  /// and tracking errors are the end effectors' (not in the seed).
+  bool end_effector_output = false;
+  /// The simulated link 3 is m_3_factor times m_3, I_t3 and I_a3 (a denser link of the same
+  /// shape); trackers keep the nominal values (seed 001 section 4.1: four times the mass).
+  double m_3_factor = 1.0;
+  void fields(FieldVisitor& v);  // seed001_arm.cpp
 };
 
 /// The arm's configuration-dependent quantities of derivations section 9 (all of q_m only).
@@ -81,11 +87,13 @@ Vec3 arm_gravity(const MobileManipulatorParams& p, const Vec3& q_m);
 /// The arm's motion loads the platform (forward row: the arm's CoM as a moving mass; yaw row:
 /// the reaction of joint 1) and the platform's motion loads the arm (F_dm).
 /// State [x, y, phi, th1, th2, th3, v_l, omega, th1', th2', th3'], input
-/// [tau_r, tau_l, tau_1, tau_2, tau_3] (N m). Output point: C (platform).
+/// [tau_r, tau_l, tau_1, tau_2, tau_3] (N m). Output point: C (platform), or the end effector's
+/// world (x, y) with end_effector_output (velocity: its world velocity; heading: phi).
 class MobileManipulatorPlant final : public Plant {
  public:
   /// Throws std::invalid_argument if initial_ee_m is out of the arm's reach.
   explicit MobileManipulatorPlant(const MobileManipulatorParams& params);
+  /// The simulated arm: link 3 scaled by m_3_factor (then 1).
   const MobileManipulatorParams& params() const { return params_; }
   const char* model_name() const override { return "mobile_manipulator"; }
   int state_dim() const override { return 11; }
@@ -103,6 +111,8 @@ class MobileManipulatorPlant final : public Plant {
   double energy_J(const PlantState& x) const;
   /// End effector in the world frame (x, y; z above C's plane).
   Vec3 end_effector_world(const PlantState& x) const;
+  /// Its world velocity (x, y, z): C's velocity, the platform's turn and the arm's motion.
+  Vec3 end_effector_world_velocity(const PlantState& x) const;
 
  private:
   MobileManipulatorParams params_;
@@ -170,31 +180,54 @@ Vec3 joint_smc_torque(const JointSmcGains& g, const MobileManipulatorParams& mod
 /// The parameters of mm_pfsmc / mm_smc: the platform dual loop of seed001_platform.hpp (its
 /// keys), the joint SMC and the end-effector path. The finite-time keys exist for mm_pfsmc only.
 struct MobileManipulatorSmcParams {
-  bool finite_time = true;  // which kind: not a key
-  PlatformSmcParams platform;
+  bool finite_time = true;                                 // which kind: not a key
+  PlatformOuterLaw outer_law = PlatformOuterLaw::kSlidingMode;  // which kind: not a key
+  PlatformSmcParams platform;           // mm_smc, mm_pfsmc
+  PlatformKanayamaSmcParams kanayama;   // mm_kanayama_smc
   JointSmcGains joint;
-  EndEffectorPathParams path;
-  void fields(FieldVisitor& v);  // seed001_arm.cpp
+  EndEffectorPathParams path;           // platform output only
+  double ee_max_correction_m = 0.08;    // end-effector output only
+  void fields(FieldVisitor& v);         // seed001_arm.cpp
 };
 
-/// The platform follows the tracking reference with the dual-loop SMC (29) + (39); the arm
-/// follows IK(p_e(t)) (section 4's end-effector path in the robot frame) with the joint SMC
-/// (47)-(50). mm_smc drops every finite-time term (Remark 3).
+/// Platform output: the platform follows the tracking reference with the dual-loop SMC (29) +
+/// (39) (mm_kanayama_smc: (22) + (39)); the arm follows IK(p_e(t)) (section 4's end-effector
+/// path in the robot frame) with the joint SMC (47)-(50). mm_smc drops every finite-time term
+/// (Remark 3).
+///
+/// End-effector output (the plant's end_effector_output; not in the seed): the reference is
+/// the end effector's. With home h = initial_ee_m (robot frame) and th_r the reference heading,
+/// the platform follows p_C = p_r - R(th_r) h_xy, v_C = v_r - th_r' J R(th_r) h_xy,
+/// a_C = a_r + th_r'^2 R(th_r) h_xy (the th_r'' term dropped: the reference's jerk is not
+/// known). The arm puts the end effector where the platform's error leaves it: the target
+/// w = R(phi)^T (p_r - p_C,measured) in the robot frame, within ee_max_correction_m of h_xy,
+/// at height h_z, with w' = R(phi)^T (v_r - v_C) - omega J w (0 where the correction is
+/// clamped) and zero target acceleration, through IK (72) and the joint SMC.
 class MobileManipulatorTracker final : public StatefulTracker<PlatformDualLoopState> {
  public:
-  /// Throws std::invalid_argument if the path leaves the arm's reach.
+  /// Throws std::invalid_argument if the path (platform output) or the correction disc around
+  /// home (end-effector output) leaves the arm's reach.
   MobileManipulatorTracker(const char* type_name, const MobileManipulatorSmcParams& params,
                            const MobileManipulatorParams& model);
   const char* type_name() const override { return type_name_; }
   bool follows_reference() const override { return true; }
   PlantInput step(const TrackerInput& in, PlatformDualLoopState& state) const override;
   JointReference joint_reference(double t_s) const;
+  /// End-effector output: the platform's reference for the end effector's reference `ref`
+  /// at reference heading th_r (rad) and heading rate (rad/s).
+  TrackingReference platform_reference(const TrackingReference& ref, double heading_rad,
+                                       double heading_rate_radps) const;
+  /// End-effector output: the joint reference that puts the end effector at the reference
+  /// point from the measured state x.
+  JointReference holding_joint_reference(const PlantState& x, const TrackingReference& ref) const;
 
  private:
   const char* type_name_;
   JointSmcGains joint_;
   EndEffectorPathParams path_;
   MobileManipulatorParams model_;
+  double ee_max_correction_m_;
+  double min_speed_mps_;
   PlatformDualLoopTracker platform_;
 };
 
