@@ -2,6 +2,7 @@
 add_library(formation_io STATIC
   run_dir.cpp
   controller_state.cpp
+  plant_state.cpp
 )
 target_include_directories(formation_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(formation_io PUBLIC formation_core formation_scenario

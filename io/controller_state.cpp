@@ -32,13 +32,21 @@ void ControllerStateWriter::write(long k, double t_s, int robot, const AgentCont
     throw std::logic_error("controller state of robot " + std::to_string(robot) +
                            " changed its size during the run");
   }
+  write_values(k, t_s, robot, names, values_, flush);
+}
+
+void ControllerStateWriter::write_values(long k, double t_s, int robot,
+                                         std::span<const std::string> names,
+                                         std::span<const double> values, bool flush) {
+  if (names.size() != values.size())
+    throw std::logic_error("ControllerStateWriter: names and values differ in size");
   const std::string prefix =
       std::to_string(k) + ',' + format_double(t_s) + ',' + std::to_string(robot) + ',';
   for (std::size_t i = 0; i < names.size(); ++i) {
     line_ = prefix;
     line_ += names[i];
     line_ += ',';
-    line_ += format_double(values_[i]);
+    line_ += format_double(values[i]);
     line_ += '\n';
     std::fwrite(line_.data(), 1, line_.size(), file_);
   }
@@ -77,11 +85,17 @@ struct Cursor {
 }  // namespace
 
 long merge_controller_state(const fs::path& run_dir, int robots) {
+  return merge_robot_rows(run_dir, robots, "controller_state.csv",
+                          [&](int i) { return agent_controller_state_file(run_dir, i); });
+}
+
+long merge_robot_rows(const fs::path& run_dir, int robots, const std::string& out_name,
+                      const std::function<fs::path(int)>& file_of) {
   std::vector<Cursor> cursors(static_cast<std::size_t>(robots));
   bool any = false;
   for (int i = 0; i < robots; ++i) {
     Cursor& c = cursors[i];
-    c.in.open(agent_controller_state_file(run_dir, i));
+    c.in.open(file_of(i));
     c.open = c.in.is_open();
     if (c.open) {
       any = true;
@@ -89,7 +103,7 @@ long merge_controller_state(const fs::path& run_dir, int robots) {
     }
   }
   if (!any) return 0;
-  const fs::path out_path = run_dir / "controller_state.csv";
+  const fs::path out_path = run_dir / out_name;
   std::ofstream out(out_path);
   if (!out) throw std::runtime_error("cannot write " + out_path.string());
   out << kControllerStateHeader << '\n';

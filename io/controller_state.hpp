@@ -9,6 +9,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -35,6 +36,10 @@ class ControllerStateWriter {
 
   /// The rows of one agent's state after step k; flushed when flush is true.
   void write(long k, double t_s, int robot, const AgentController& agent, bool flush = false);
+  /// The rows of any named numbers (plant_state.csv: io/plant_state.hpp). Precondition:
+  /// names.size() == values.size().
+  void write_values(long k, double t_s, int robot, std::span<const std::string> names,
+                    std::span<const double> values, bool flush = false);
 
  private:
   std::FILE* file_ = nullptr;
@@ -49,6 +54,10 @@ std::filesystem::path agent_controller_state_file(const std::filesystem::path& r
 /// Merges the agents' files into run_dir/controller_state.csv in `formation sim`'s order
 /// (missing files contribute nothing). Returns the number of rows written.
 long merge_controller_state(const std::filesystem::path& run_dir, int robots);
+/// The same for any per-robot files of these rows: file_of(i) for robots 0..robots-1 into
+/// run_dir/out_name, with the header if any file exists.
+long merge_robot_rows(const std::filesystem::path& run_dir, int robots, const std::string& out_name,
+                      const std::function<std::filesystem::path(int)>& file_of);
 
 /// The last complete state in an agent's file: the values of the highest step whose rows name
 /// exactly `names`, in order (a block cut short by a kill is skipped). Nothing if none.

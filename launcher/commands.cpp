@@ -20,6 +20,7 @@
 #include "core/graph.hpp"
 #include "core/sim/simulator.hpp"
 #include "io/controller_state.hpp"
+#include "io/plant_state.hpp"
 #include "io/run_dir.hpp"
 #include "scenario/build.hpp"
 #include "scenario/plugins.hpp"
@@ -192,12 +193,26 @@ Summary simulate_to_dir(const Scenario& sc, const fs::path& dir, const std::stri
   io::RunRecorder recorder(dir, sc, info);
   std::optional<io::ControllerStateWriter> controller_state;
   if (sc.controller_state_every > 0) controller_state.emplace(dir / "controller_state.csv");
+  std::optional<io::ControllerStateWriter> plant_state;
+  std::vector<std::vector<std::string>> plant_state_names;
+  if (sc.plant_state_every > 0) {
+    plant_state.emplace(dir / "plant_state.csv");
+    for (int i = 0; i < sim.robot_count(); ++i)
+      plant_state_names.push_back(io::plant_state_names(*sim.setup().robots[i].plant));
+  }
   while (!sim.done()) {
     const StepRecord& rec = sim.step();
     recorder.record(rec, rec.k % sc.output_every == 0, true);
     if (controller_state && io::controller_state_due(rec.k, steps, sc.controller_state_every)) {
       for (int i = 0; i < sim.robot_count(); ++i)
         controller_state->write(rec.k, rec.t_s, i, sim.agent_runtime(i).agent());
+    }
+    if (plant_state && io::controller_state_due(rec.k, steps, sc.plant_state_every)) {
+      for (int i = 0; i < sim.robot_count(); ++i) {
+        const RobotRecord& r = rec.robots[i];
+        plant_state->write_values(rec.k, rec.t_s, i, plant_state_names[i],
+                                  io::plant_state_values(r.state, r.applied));
+      }
     }
     if (!quiet && (rec.k & 255) == 0 && std::chrono::steady_clock::now() >= next_progress) {
       next_progress += std::chrono::seconds(1);

@@ -9,6 +9,7 @@
 
 #include "core/stats.hpp"
 #include "io/controller_state.hpp"
+#include "io/plant_state.hpp"
 #include "io/run_dir.hpp"
 #include "process/counters.hpp"
 
@@ -243,6 +244,7 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
   const io::LinkTotals links = io::write_links_csv(dir, rows);
   // controller_state.csv from the agents' files (output.controller_state_every > 0).
   io::merge_controller_state(dir, facts.robots);
+  io::merge_plant_state(dir, facts.robots);  // output.plant_state_every > 0
   summary["delivery_ratio"] = links.delivery_ratio;
   summary["age_mean_s"] = links.age_mean_s;
   summary["age_p99_s"] = links.age_p99_s;  // the worst link's p99, as `formation sim` writes it

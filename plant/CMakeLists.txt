@@ -1,2 +1,2 @@
 add_executable(formation-plant plant.cpp)
-target_link_libraries(formation-plant PRIVATE formation_process formation_dds formation_scenario formation_core)
+target_link_libraries(formation-plant PRIVATE formation_io formation_process formation_dds formation_scenario formation_core)

@@ -17,6 +17,8 @@
 #include "dds/mailbox.hpp"
 #include "dds/topics.hpp"
 #include "process/lockstep.hpp"
+#include "io/controller_state.hpp"
+#include "io/plant_state.hpp"
 #include "process/node.hpp"
 #include "process/rate_loop.hpp"
 #include "process/resend.hpp"
@@ -49,6 +51,18 @@ class PlantIo {
     reader = std::make_unique<dds::Reader<msg::CommandPubSubType>>(
         node.participant(), dds::command_topic(id), qos,
         [this](const msg::Command& c, const auto&) { store(c); });
+    if (sc.plant_state_every > 0 && !node.options().run_dir.empty()) {
+      plant_state = std::make_unique<io::ControllerStateWriter>(
+          io::plant_state_file(node.options().run_dir, id));
+      plant_state_names = io::plant_state_names(*plant);
+    }
+  }
+
+  /// plant_state.csv's rows of step k (output.plant_state_every): x at t_k and the input u held
+  /// from t_k, flushed (a killed plant keeps what it logged).
+  void log_state(long k, double t, const PlantInput& u) {
+    if (plant_state && io::controller_state_due(k, sc.steps(), sc.plant_state_every))
+      plant_state->write_values(k, t, id, plant_state_names, io::plant_state_values(x, u), true);
   }
 
   bool await_start() {
@@ -94,6 +108,8 @@ class PlantIo {
   Samples latency_s;
   std::unique_ptr<dds::Writer<msg::PlantStatePubSubType>> writer;
   std::unique_ptr<dds::Reader<msg::CommandPubSubType>> reader;
+  std::unique_ptr<io::ControllerStateWriter> plant_state;  // output.plant_state_every > 0
+  std::vector<std::string> plant_state_names;
 
  private:
   void store(const msg::Command& c) {
@@ -159,6 +175,7 @@ class LockstepPlant {
       apply_faults(k);
       // The command link decides, as in `formation sim`, which command is held this step.
       const PlantInput& u = runtime_.input_for(k, sample);
+      io_.log_state(k, t, u);
       io_.x = rk4_step(*io_.plant, t, io_.x, u, io_.sc.dt_s, static_cast<int>(io_.sc.substeps));
       node.report_counters_every_second(k, counters());
     }
@@ -255,6 +272,7 @@ class RealtimePlant {
         halted_ = true;
       }
       io_.publish(k, step_time(k, io_.sc.dt_s));
+      io_.log_state(k, step_time(k, io_.sc.dt_s), u_);
       loop_.finished_tick(k);
       node.report_counters_every_second(k, counters());
     }

@@ -682,6 +682,7 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   sc.output_dir = out.text("dir", "runs");
   sc.output_every = out.integer("every", 1, Range::closed(1, 1e9));
   sc.controller_state_every = out.integer("controller_state_every", 0, Range::closed(0, 1e9));
+  sc.plant_state_every = out.integer("plant_state_every", 0, Range::closed(0, 1e9));
   for (std::size_t i = 0; i < sc.faults.size(); ++i) {
     if (sc.faults[i].restore_state && sc.controller_state_every == 0) {
       out.fail("controller_state_every",
@@ -909,6 +910,7 @@ std::string to_yaml(const Scenario& sc) {
   e << YAML::Key << "dir" << YAML::Value << sc.output_dir;
   e << YAML::Key << "every" << YAML::Value << sc.output_every;
   e << YAML::Key << "controller_state_every" << YAML::Value << sc.controller_state_every;
+  e << YAML::Key << "plant_state_every" << YAML::Value << sc.plant_state_every;
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

@@ -160,6 +160,7 @@ struct Scenario {
   /// controller_state.csv: every agent's explicit state (virtual reference, law, tracker) after
   /// steps k with k % every = 0; 0 writes none.
   long controller_state_every = 0;
+  long plant_state_every = 0;  // output.plant_state_every: plant_state.csv (io/plant_state.hpp)
 
   long steps() const;  // round(duration / dt)
   /// Pinning gain of every agent: kp if pinned, else 0.

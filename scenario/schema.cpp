@@ -367,7 +367,11 @@ std::string scenario_schema() {
        {"output", object({{"dir", text("where run directories go")},
                           {"every", integer(1, 1e9, "write every n-th step")},
                           {"controller_state_every",
-                           integer(0, 1e9, "controller_state.csv every n-th step (0: none)")}})}},
+                           integer(0, 1e9, "controller_state.csv every n-th step (0: none)")},
+                          {"plant_state_every",
+                           integer(0, 1e9,
+                                   "plant_state.csv (full plant state, applied input) every "
+                                   "n-th step (0: none)")}})}},
       {"time", "robots", "graph", "formation", "leader"});
   top["$schema"] = "https://json-schema.org/draft/2020-12/schema";
   top["title"] = "Formation scenario";

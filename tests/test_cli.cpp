@@ -267,6 +267,13 @@ TEST_F(FormationCli, CompareRunsEveryScenarioOfADirectory) {
   std::snprintf(cell, sizeof cell, "%.4g", s["rms_formation_error"].get<double>());
   expect_contains(r.out, std::string("| a_mrac | mrac | dc_motor_wmr | ") + cell + " |");
   EXPECT_GT(s["rms_formation_error"].get<double>(), 0.01);
+  // The catalogue's trackers that no scenario ran are named, in the table's file too.
+  const std::string left_out = "Not compared here (no scenario runs them): direct, kinematic_fl,";
+  expect_contains(r.out, left_out);
+  expect_contains(read_text(tmp_ / "out" / "compare.md"), left_out);
+  const std::string line = r.out.substr(r.out.find(left_out));
+  EXPECT_EQ(line.find("mrac"), std::string::npos) << line;
+  expect_contains(line, "roller_racer_pfl");
 
   fs::create_directories(tmp_ / "empty");
   const Result bad = run({"compare", (tmp_ / "empty").string()});

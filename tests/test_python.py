@@ -161,6 +161,22 @@ class SimulateTest(unittest.TestCase):
                 self.assertEqual(run.summary[key], value, key)
         self.assertEqual(len(res.links), run.links.shape[0])
         self.assertEqual(run.manifest["mode"], "sim")
+        self.assertIsNone(run.plant_state)
+
+    def test_plant_state_holds_every_state_and_the_applied_input(self):
+        """plant_state.csv: the plant's whole state and the input it held, by name."""
+        out = os.path.join(self.tmp, "ps")
+        formation_sim([config("seed000_square_circle.yaml"), "--set", "time.duration_s=4",
+                       "--set", "output.plant_state_every=1"], out)
+        res = formation.simulate(config("seed000_square_circle.yaml"), ["time.duration_s=4"])
+        run = formation.read_run(out)
+        robot = run.manifest["robots"][2]
+        names = robot["state_names"] + ["applied." + n for n in robot["input_names"]]
+        rows = run.plant_state[run.plant_state["robot"] == 2]
+        self.assertEqual(list(rows["variable"][:len(names)]), names)
+        self.assertEqual(rows.shape[0], 400 * len(names))  # steps 0..399
+        applied = run.plant(2, "applied." + robot["input_names"][1]).to_numpy()
+        self.assertTrue(np.array_equal(applied, res.input[:400, 2, 1]))  # no faults: as computed
 
     def test_python_tracker_equals_the_builtin_one(self):
         builtin = formation.simulate(config("seed000_triangle_line.yaml"))
@@ -223,7 +239,7 @@ class SimulateTest(unittest.TestCase):
         for name in ("compare.md", "compare.csv"):
             with open(os.path.join(cli, name)) as a, open(os.path.join(py, name)) as b:
                 self.assertEqual(a.read(), b.read(), name)
-        self.assertEqual(md.count("\n"), 2 + 12)
+        self.assertEqual(md.count("\n"), 2 + 13 + 2)  # 13 rows, then the trackers left out
         # A folder with a scenario naming a Python tracker: its row is there.
         folder = os.path.join(self.tmp, "mine")
         os.makedirs(folder)
@@ -232,7 +248,10 @@ class SimulateTest(unittest.TestCase):
             f.write(formation.parse_scenario(POINT_SCENARIO % "py_counting_pd", "p.yaml").to_yaml())
         md = formation.compare(folder, ["time.duration_s=1"])
         lines = md.splitlines()
-        self.assertEqual(len(lines), 4)
+        self.assertEqual(len(lines), 6)
+        self.assertIn("Not compared here (no scenario runs them): direct,", lines[5])
+        self.assertNotIn("mrac", lines[5])
+        self.assertNotIn("py_", lines[5])  # Python's kinds: the command has none
         self.assertTrue(lines[2].startswith("| 05_mrac | mrac | dc_motor_wmr |"), lines[2])
         self.assertTrue(lines[3].startswith("| py | py_counting_pd | double_integrator |"),
                         lines[3])

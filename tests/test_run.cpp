@@ -128,6 +128,14 @@ void expect_same_as_sim(const std::string& config, int domain, const std::string
     EXPECT_GT(std::count(state.begin(), state.end(), '\n'), 100);
     EXPECT_EQ(state, read_file(dir + "/run/controller_state.csv"));
   }
+  // The plants' full state and applied input, when logged: the plants' merged files too.
+  const bool plant_logged = sets.find("output.plant_state_every") != std::string::npos;
+  EXPECT_EQ(fs::exists(dir + "/run/plant_state.csv"), plant_logged);
+  if (plant_logged) {
+    const std::string state = read_file(dir + "/sim/plant_state.csv");
+    EXPECT_GT(std::count(state.begin(), state.end(), '\n'), 100);
+    EXPECT_EQ(state, read_file(dir + "/run/plant_state.csv"));
+  }
   const auto a = summary(dir + "/sim");
   const auto b = summary(dir + "/run");
   for (const auto& [key, value] : a.items()) {
@@ -189,7 +197,8 @@ TEST(FormationRun, LockstepEqualsSimRollerRacer) {
 // link 3) with noisy sensors: the output is the end effector, moved by the arm.
 TEST(FormationRun, LockstepEqualsSimMobileManipulator) {
   expect_same_as_sim("compare/12_mm_end_effector.yaml", 178, "shm",
-                     "--set time.duration_s=1.5 --set output.controller_state_every=50" +
+                     "--set time.duration_s=1.5 --set output.controller_state_every=50 "
+                     "--set output.plant_state_every=50" +
                          kNoisySensors);
   expect_same_as_sim("seeds/seed001_arm_pfsmc.yaml", 178, "shm",
                      "--set time.duration_s=2 --set output.controller_state_every=100");
@@ -408,13 +417,15 @@ TEST(FormationRun, KilledAndRestartedAgentIsSurvivedAndReported) {
 // A restarted agent given its predecessor's controller state (faults[].restore_state): it
 // says which logged step it restored, and its first logged state continues that one: the LQI
 // integral (about 0.01-0.02 there) moves by dt (v_d - v), a few per cent in the first step
-// after the outage; a fresh agent would start it at 0.
+// after the outage; a fresh agent would start it at 0. The run lasts 12 s after the restart:
+// the restarted agent ticks once it has matched its peers again, 0.7-0.9 s after its start on
+// an idle machine, and it did not within 3 s once while the 50-agent test ran beside it.
 TEST(FormationRun, RestartedAgentRestoresItsLoggedControllerState) {
   const std::string dir = temp_dir();
   std::string out;
   ASSERT_EQ(sh(kBin + "/formation run " + kSrc +
                    "/configs/compare/06_lqi.yaml --mode realtime --quiet --domain 175 "
-                   "--set time.duration_s=6 --set output.controller_state_every=10 "
+                   "--set time.duration_s=15 --set output.controller_state_every=10 "
                    "--set 'faults=[{at_s: 2, kill: agent1}, "
                    "{at_s: 3, restart: agent1, restore_state: true}]' --out " +
                    dir + "/rs",
@@ -447,7 +458,8 @@ TEST(FormationRun, RestartedAgentRestoresItsLoggedControllerState) {
     if (step > restored && first_after < 0) first_after = step;
     if (step == restored || step == first_after) blocks[step][c[3]] = std::stod(c[4]);
   }
-  ASSERT_EQ(blocks.size(), 2u);
+  ASSERT_EQ(blocks.size(), 2u) << "restored step " << restored << ", first after " << first_after
+                               << "\n" << log;
   const auto& before = blocks.begin()->second;
   const auto& after = std::next(blocks.begin())->second;
   EXPECT_EQ(before.size(), after.size());
@@ -581,7 +593,8 @@ TEST(FormationRun, NonFiniteCommandsAreDroppedAndCounted) {
 /// other up to a period late; the loop still converges).
 void expect_realtime_converges(const std::string& config, int domain, const std::string& sets,
                                double min_max_formation_m, double final_formation_m,
-                               double final_tracking_m) {
+                               double final_tracking_m,
+                               const std::function<void(const fs::path&)>& check_run = nullptr) {
   const std::string dir = temp_dir();
   std::string out;
   ASSERT_EQ(sh(kBin + "/formation run " + kSrc + "/configs/" + config +
@@ -597,6 +610,7 @@ void expect_realtime_converges(const std::string& config, int domain, const std:
   EXPECT_LT(s["final_tracking_error"].get<double>(), final_tracking_m);
   EXPECT_TRUE(s.contains("deadline_miss_ratio"));
   EXPECT_GT(s["latency_p50_s"].get<double>(), 0.0);
+  if (check_run) check_run(dir + "/rt");
   fs::remove_all(dir);
 }
 
@@ -608,9 +622,40 @@ TEST(FormationRun, RealtimeAdpDobFormationConverges) {
                             "--set time.dt_s=0.01 --set time.duration_s=15", 0.3, 0.05, 0.05);
 }
 
-// 20 s at 100 Hz in real time; the robots start 2.5 m off.
+// 20 s at 100 Hz in real time; the robots start 2.5 m off. The plants log their state every
+// 100 steps (plant_state.csv, merged from the plant processes): every robot's rows at steps 0,
+// 100, ..., 1900, each block the manifest's state names then the applied inputs.
 TEST(FormationRun, RealtimeConvergesOnTheDefaultScenario) {
-  expect_realtime_converges("default.yaml", 152, "--set time.duration_s=20", 1.0, 0.05, 0.1);
+  expect_realtime_converges(
+      "default.yaml", 152, "--set time.duration_s=20 --set output.plant_state_every=100", 1.0,
+      0.05, 0.1, [](const fs::path& run) {
+        const auto manifest = nlohmann::json::parse(read_file(run / "manifest.json"));
+        const auto& robots = manifest["robots"];
+        std::map<std::pair<long, int>, std::vector<std::string>> blocks;
+        std::ifstream in(run / "plant_state.csv");
+        std::string line;
+        std::getline(in, line);
+        EXPECT_EQ(line, "step,t_s,robot,variable,value");
+        long last_step = -1;
+        while (std::getline(in, line)) {
+          std::stringstream ss(line);
+          std::vector<std::string> c;
+          std::string cell;
+          while (std::getline(ss, cell, ',')) c.push_back(cell);
+          ASSERT_EQ(c.size(), 5u) << line;
+          const long step = std::stol(c[0]);
+          EXPECT_GE(step, last_step) << line;  // ordered by step
+          last_step = step;
+          blocks[{step, std::stoi(c[2])}].push_back(c[3]);
+        }
+        EXPECT_EQ(blocks.size(), 20u * robots.size());
+        for (const auto& [key, names] : blocks) {
+          EXPECT_EQ(key.first % 100, 0);
+          std::vector<std::string> want = robots[key.second]["state_names"];
+          for (const std::string& n : robots[key.second]["input_names"]) want.push_back("applied." + n);
+          EXPECT_EQ(names, want) << key.first << " " << key.second;
+        }
+      });
 }
 
 // N = 20 in lockstep: 42 processes converge, and the run equals `formation sim` byte for byte.

@@ -36,9 +36,18 @@ from ._formation import (  # noqa: F401  (the public API)
     load_plugin,
     load_scenario,
     parse_scenario,
-    register_tracker,
 )
 from . import _formation
+
+_python_trackers = set()  # names registered from this process (the command has none of them)
+
+
+def register_tracker(*args, **kwargs):
+    _formation.register_tracker(*args, **kwargs)
+    _python_trackers.add(kwargs["name"] if "name" in kwargs else args[0])
+
+
+register_tracker.__doc__ = _formation.register_tracker.__doc__
 
 __all__ = [
     "Scenario", "ScenarioError", "TrackerStep", "SimResult", "Run", "catalog", "load_plugin",
@@ -99,7 +108,7 @@ def simulate(scenario, overrides=None):
 
 class Run:
     """A run directory (`formation sim` or `formation run`) read into pandas: states, metrics,
-    links, controller_state (None if not written), faults (None if not written): DataFrames,
+    links, controller_state, plant_state, faults (each None if not written): DataFrames,
     every number exactly the double that was written;
     manifest, summary: dicts; scenario: the resolved scenario text. position(), desired():
     (T, N, 2) arrays from states.csv."""
@@ -137,6 +146,7 @@ class Run:
                 self.summary = json.load(f)
         self.links = maybe_csv("links.csv")
         self.controller_state = maybe_csv("controller_state.csv")
+        self.plant_state = maybe_csv("plant_state.csv")
         self.faults = maybe_csv("faults.csv")
         with open(need("scenario.yaml")) as f:
             self.scenario = f.read()
@@ -158,6 +168,15 @@ class Run:
             raise ValueError("%s has no controller_state.csv" % self.dir)
         c = self.controller_state
         rows = c[(c["robot"] == robot) & (c["variable"] == name)]
+        return rows.set_index("t_s")["value"]
+
+    def plant(self, robot, name):
+        """One plant-state number (e.g. "th2_rad", "applied.tau_2_Nm") of one robot from
+        plant_state.csv (output.plant_state_every > 0): a Series indexed by t_s."""
+        if self.plant_state is None:
+            raise ValueError("%s has no plant_state.csv" % self.dir)
+        p = self.plant_state
+        rows = p[(p["robot"] == robot) & (p["variable"] == name)]
         return rows.set_index("t_s")["value"]
 
 
@@ -198,6 +217,11 @@ def compare(directory, overrides=None, out=None):
     md = "|" + "".join(" %s |" % h for h in header) + "\n|"
     md += "".join("---|" if i < 3 else "---:|" for i in range(len(header))) + "\n"
     md += "".join("|" + "".join(" %s |" % c for c in r) + "\n" for r in rows)
+    used = {t for sc in scenarios for t in sc.trackers}
+    absent = [t for t in catalog()["trackers"] if t not in used and t not in _python_trackers]
+    if absent:  # as the command: the catalogue's trackers no scenario ran (Python's not listed)
+        md += ("\nNot compared here (no scenario runs them): " + ", ".join(absent) +
+               ". docs/controllers.md says why for the seeds' trackers.\n")
     if out is not None:
         os.makedirs(out, exist_ok=True)
         with open(os.path.join(out, "compare.md"), "w") as f:
