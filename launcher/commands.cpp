@@ -42,7 +42,9 @@ namespace {
 
 void print_summary(const Summary& s, double wall_s, const fs::path& dir) {
   auto opt = [](const std::optional<double>& v) {
-    return v ? io::format_double(*v) + " s" : std::string("not settled");
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g s", v.value_or(0.0));  // as the lines above
+    return v ? std::string(buf) : std::string("not settled");
   };
   std::printf("run directory        %s\n", dir.c_str());
   std::printf("steps                %ld (%.6g s simulated, %.3f s wall)\n", s.steps, s.sim_time_s,
