@@ -46,7 +46,7 @@ const char* kHeader[] = {"scenario",        "tracker",          "plant",
                          "rms_formation_m", "max_formation_m",  "final_formation_m",
                          "rms_tracking_m",  "final_tracking_m", "iae_ms",
                          "ise_m2s",         "itae_ms2",         "control_effort",
-                         "chattering"};
+                         "chattering",      "saturated_steps"};
 
 std::vector<std::string> cells(const Row& r) {
   const Summary& s = r.summary;
@@ -62,7 +62,8 @@ std::vector<std::string> cells(const Row& r) {
           g(s.ise),
           g(s.itae),
           g(s.control_effort),
-          g(s.chattering)};
+          g(s.chattering),
+          std::to_string(s.saturated_steps)};
 }
 
 std::string markdown(const std::vector<Row>& rows) {

@@ -24,21 +24,29 @@ import pathlib
 
 OUT = pathlib.Path(__file__).resolve().parent.parent / "configs" / "compare"
 
+# Actuator limits (robots.plant.input_max), where no seed gives one: realistic values for robots
+# of each seed's size, documented in docs/controllers.md ("All trackers on one formation task"):
+# slip_wmr 2 N m per wheel (10 kg, 5 cm wheels: 80 N of traction), platform 3 N m per wheel
+# (5 kg, 7.5 cm wheels), dc_motor_wmr 24 V (seed 002's configs), two_wheel 2 N m per wheel,
+# pioneer 1.2 m/s and 5.24 rad/s (300 deg/s: the Pioneer 3-DX's maximum speeds), and the
+# mobile manipulator 3 N m per wheel and 2 / 6 / 2 N m at the joints.
 PLANTS = {
     "slip_wmr": """{model: slip_wmr, m_G_kg: 10.0, I_G_kgm2: 0.5, m_W_kg: 0.5, I_W_kgm2: 2.5e-3, I_D_kgm2: 1.25e-3, a_m: 0.05, b_m: 0.15, r_m: 0.05,
         slip: {gamma_rate_right_mps: {kind: sinusoid, amplitude: 0.03, frequency_hz: 0.3183099},
                gamma_rate_left_mps: {kind: sinusoid, amplitude: 0.03, frequency_hz: 0.2387324, phase_rad: 1.5707963},
                eta_rate_mps: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.1909859},
                torque_right_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0795775},
-               torque_left_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0636620, phase_rad: 1.5707963}}}""",
+               torque_left_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0636620, phase_rad: 1.5707963}},
+        input_max: 2.0}""",
     "platform": "{model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], "
-                "disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963]}",
+                "disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963], "
+                "input_max: 3.0}",
     "dc_motor_wmr": "{model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3, input_max: 24}",
-    "two_wheel": "{model: two_wheel, payload_kg: 0.5, payload_time_s: 5.0}",
-    "pioneer": "{model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2]}",
-    # End effectors hold the slots; link 3 twice its nominal mass (a load in the gripper); wheel
-    # and joint torque limits assumed (the seed gives none): 3 N m per wheel, 2 / 6 / 2 N m at
-    # the joints (joint 2 holds about 3.1 N m of gravity with the heavier link 3).
+    "two_wheel": "{model: two_wheel, payload_kg: 0.5, payload_time_s: 5.0, input_max: 2.0}",
+    "pioneer": "{model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2], "
+               "input_max: [1.2, 5.24]}",
+    # End effectors hold the slots; link 3 twice its nominal mass (a load in the gripper); joint
+    # 2 holds about 3.1 N m of gravity with the heavier link 3.
     "mobile_manipulator": "{model: mobile_manipulator, end_effector_output: true, initial_ee_m: [0.22, 0.0, 0.13], "
                           "m_3_factor: 2.0, input_max: [3.0, 3.0, 2.0, 6.0, 2.0]}",
 }

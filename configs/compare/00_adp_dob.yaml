@@ -10,7 +10,8 @@ robots:
                gamma_rate_left_mps: {kind: sinusoid, amplitude: 0.03, frequency_hz: 0.2387324, phase_rad: 1.5707963},
                eta_rate_mps: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.1909859},
                torque_right_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0795775},
-               torque_left_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0636620, phase_rad: 1.5707963}}}
+               torque_left_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0636620, phase_rad: 1.5707963}},
+        input_max: 2.0}
   tracker: {type: adp_dob}
   initial:
     - {x: 0.7, y: -4.2, theta: 0.3}

@@ -5,7 +5,7 @@ seed: 1
 time: {dt_s: 0.001, duration_s: 60, substeps: 1}
 robots:
   count: 4
-  plant: {model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963]}
+  plant: {model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963], input_max: 3.0}
   tracker: {type: kanayama_smc}
   initial:
     - {x: 0.7, y: -4.2, theta: 0.3}

@@ -5,7 +5,7 @@ seed: 1
 time: {dt_s: 0.001, duration_s: 60, substeps: 1}
 robots:
   count: 4
-  plant: {model: two_wheel, payload_kg: 0.5, payload_time_s: 5.0}
+  plant: {model: two_wheel, payload_kg: 0.5, payload_time_s: 5.0, input_max: 2.0}
   tracker: {type: computed_torque}
   initial:
     - {x: 0.7, y: -4.2, theta: 0.3}

@@ -5,7 +5,7 @@ seed: 1
 time: {dt_s: 0.001, duration_s: 60, substeps: 1}
 robots:
   count: 4
-  plant: {model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2]}
+  plant: {model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2], input_max: [1.2, 5.24]}
   tracker: {type: fl_smc_nn, nn_on_s: 20.0}
   initial:
     - {x: 0.7, y: -4.2, theta: 0.3}

@@ -10,17 +10,18 @@ robots:
                gamma_rate_left_mps: {kind: sinusoid, amplitude: 0.03, frequency_hz: 0.2387324, phase_rad: 1.5707963},
                eta_rate_mps: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.1909859},
                torque_right_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0795775},
-               torque_left_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0636620, phase_rad: 1.5707963}}}
+               torque_left_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0636620, phase_rad: 1.5707963}},
+        input_max: 2.0}
   tracker: {type: adp_dob}
   per_robot:
     - robot: 1
-      plant: {model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963]}
+      plant: {model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963], input_max: 3.0}
       tracker: {type: kanayama_smc}
     - robot: 2
       plant: {model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3, input_max: 24}
       tracker: {type: mrac}
     - robot: 3
-      plant: {model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2]}
+      plant: {model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2], input_max: [1.2, 5.24]}
       tracker: {type: fl_smc_nn, nn_on_s: 20.0}
   initial:
     - {x: 0.7, y: -4.2, theta: 0.3}

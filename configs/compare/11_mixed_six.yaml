@@ -5,20 +5,20 @@ seed: 1
 time: {dt_s: 0.001, duration_s: 60, substeps: 1}
 robots:
   count: 6
-  plant: {model: two_wheel, payload_kg: 0.5, payload_time_s: 5.0}
+  plant: {model: two_wheel, payload_kg: 0.5, payload_time_s: 5.0, input_max: 2.0}
   tracker: {type: computed_torque}
   per_robot:
     - robot: 1
-      plant: {model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963]}
+      plant: {model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963], input_max: 3.0}
       tracker: {type: pfsmc}
     - robot: 2
-      plant: {model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963]}
+      plant: {model: platform, payload_kg: 1.5, payload_at_s: 5.0, payload_offset_m: [0.3, 0.0], disturbance_force_N: [0.1, 0.05, 1.0, 0.0], disturbance_torque_Nm: [0.0, 0.005, 0.5, 1.5707963], input_max: 3.0}
       tracker: {type: smc}
     - robot: 3
       plant: {model: dc_motor_wmr, a_m: 0.3, perturbation: 0.3, input_max: 24}
       tracker: {type: lqi, k_x_1ps: [56.5685, 56.5685], k_r_1ps2: [1600.0, 1600.0]}
     - robot: 4
-      plant: {model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2]}
+      plant: {model: pioneer, payload_at_s: 0.0, payload_theta_scale: [1.5, 1.5, 1.5, 1.2, 1.5, 1.2], input_max: [1.2, 5.24]}
       tracker: {type: fl_smc}
     - robot: 5
       plant: {model: slip_wmr, m_G_kg: 10.0, I_G_kgm2: 0.5, m_W_kg: 0.5, I_W_kgm2: 2.5e-3, I_D_kgm2: 1.25e-3, a_m: 0.05, b_m: 0.15, r_m: 0.05,
@@ -26,7 +26,8 @@ robots:
                gamma_rate_left_mps: {kind: sinusoid, amplitude: 0.03, frequency_hz: 0.2387324, phase_rad: 1.5707963},
                eta_rate_mps: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.1909859},
                torque_right_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0795775},
-               torque_left_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0636620, phase_rad: 1.5707963}}}
+               torque_left_Nm: {kind: sinusoid, amplitude: 0.02, frequency_hz: 0.0636620, phase_rad: 1.5707963}},
+        input_max: 2.0}
       tracker: dynamic_fl
   initial:
     - {x: 1.700, y: -4.100, theta: 0.2}

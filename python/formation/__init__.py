@@ -190,6 +190,7 @@ COMPARE_COLUMNS = [
     ("final_formation_m", "final_formation_error"), ("rms_tracking_m", "rms_tracking_error"),
     ("final_tracking_m", "final_tracking_error"), ("iae_ms", "iae"), ("ise_m2s", "ise"),
     ("itae_ms2", "itae"), ("control_effort", "control_effort"), ("chattering", "chattering"),
+    ("saturated_steps", "saturated_steps"),
 ]
 
 
@@ -213,7 +214,8 @@ def compare(directory, overrides=None, out=None):
     for f, sc in zip(files, scenarios):
         summary = simulate(sc).summary
         rows.append([os.path.splitext(f)[0], distinct(sc.trackers), distinct(sc.plants)]
-                    + ["%.4g" % summary[key] for _, key in COMPARE_COLUMNS])
+                    + [str(summary[key]) if isinstance(summary[key], int) else
+                       "%.4g" % summary[key] for _, key in COMPARE_COLUMNS])
     md = "|" + "".join(" %s |" % h for h in header) + "\n|"
     md += "".join("---|" if i < 3 else "---:|" for i in range(len(header))) + "\n"
     md += "".join("|" + "".join(" %s |" % c for c in r) + "\n" for r in rows)
