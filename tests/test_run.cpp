@@ -200,10 +200,14 @@ TEST(FormationRun, LockstepEqualsSimMobileManipulator) {
                      "--set time.duration_s=1.5 --set output.controller_state_every=50 "
                      "--set output.plant_state_every=50" +
                          kNoisySensors);
+  // The seed's trackers with torque limits (the compare task's) and noisy sensors too.
+  const std::string limits = " --set robots.plant.input_max=[3,3,2,6,2]";
   expect_same_as_sim("seeds/seed001_arm_pfsmc.yaml", 178, "shm",
-                     "--set time.duration_s=2 --set output.controller_state_every=100");
+                     "--set time.duration_s=2 --set output.controller_state_every=100" + limits +
+                         kNoisySensors);
   expect_same_as_sim("seeds/seed001_arm_smc.yaml", 178, "shm",
-                     "--set time.duration_s=0.5 --set output.controller_state_every=50");
+                     "--set time.duration_s=0.5 --set output.controller_state_every=50" + limits +
+                         kNoisySensors);
 }
 
 // A raw reference (seed 004's hexagon, corners and all, consensus.reference: raw) with the
