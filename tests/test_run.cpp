@@ -120,21 +120,17 @@ void expect_same_as_sim(const std::string& config, int domain, const std::string
       << out;
   EXPECT_EQ(read_file(dir + "/sim/states.csv"), read_file(dir + "/run/states.csv"));
   EXPECT_EQ(read_file(dir + "/sim/metrics.csv"), read_file(dir + "/run/metrics.csv"));
-  // The controllers' explicit state, when logged: the agents' merged files equal the sim's.
-  const bool logged = sets.find("output.controller_state_every") != std::string::npos;
-  EXPECT_EQ(fs::exists(dir + "/run/controller_state.csv"), logged);
-  if (logged) {
-    const std::string state = read_file(dir + "/sim/controller_state.csv");
-    EXPECT_GT(std::count(state.begin(), state.end(), '\n'), 100);
-    EXPECT_EQ(state, read_file(dir + "/run/controller_state.csv"));
-  }
-  // The plants' full state and applied input, when logged: the plants' merged files too.
-  const bool plant_logged = sets.find("output.plant_state_every") != std::string::npos;
-  EXPECT_EQ(fs::exists(dir + "/run/plant_state.csv"), plant_logged);
-  if (plant_logged) {
-    const std::string state = read_file(dir + "/sim/plant_state.csv");
-    EXPECT_GT(std::count(state.begin(), state.end(), '\n'), 100);
-    EXPECT_EQ(state, read_file(dir + "/run/plant_state.csv"));
+  // The controllers' explicit state and the plants' full state, when logged: the agents' and
+  // the plants' merged files equal the sim's.
+  for (const auto& [key, file] : {std::pair<std::string, std::string>{
+                                      "output.controller_state_every", "controller_state.csv"},
+                                  {"output.plant_state_every", "plant_state.csv"}}) {
+    const bool logged = sets.find(key) != std::string::npos;
+    EXPECT_EQ(fs::exists(dir + "/run/" + file), logged) << file;
+    if (!logged) continue;
+    const std::string state = read_file(dir + "/sim/" + file);
+    EXPECT_GT(std::count(state.begin(), state.end(), '\n'), 100) << file;
+    EXPECT_EQ(state, read_file(dir + "/run/" + file)) << file;
   }
   const auto a = summary(dir + "/sim");
   const auto b = summary(dir + "/run");
