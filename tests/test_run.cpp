@@ -198,12 +198,12 @@ TEST(FormationRun, LockstepEqualsSimMobileManipulator) {
                          kNoisySensors);
   // The seed's trackers with torque limits (the compare task's) and noisy sensors too.
   const std::string limits = " --set robots.plant.input_max=[3,3,2,6,2]";
-  expect_same_as_sim("seeds/seed001_arm_pfsmc.yaml", 178, "shm",
-                     "--set time.duration_s=2 --set output.controller_state_every=100" + limits +
-                         kNoisySensors);
-  expect_same_as_sim("seeds/seed001_arm_smc.yaml", 178, "shm",
-                     "--set time.duration_s=0.5 --set output.controller_state_every=50" + limits +
-                         kNoisySensors);
+  expect_same_as_sim(
+      "seeds/seed001_arm_pfsmc.yaml", 178, "shm",
+      "--set time.duration_s=2 --set output.controller_state_every=100" + limits + kNoisySensors);
+  expect_same_as_sim(
+      "seeds/seed001_arm_smc.yaml", 178, "shm",
+      "--set time.duration_s=0.5 --set output.controller_state_every=50" + limits + kNoisySensors);
 }
 
 // A raw reference (seed 004's hexagon, corners and all, consensus.reference: raw) with the
@@ -459,7 +459,8 @@ TEST(FormationRun, RestartedAgentRestoresItsLoggedControllerState) {
     if (step == restored || step == first_after) blocks[step][c[3]] = std::stod(c[4]);
   }
   ASSERT_EQ(blocks.size(), 2u) << "restored step " << restored << ", first after " << first_after
-                               << "\n" << log;
+                               << "\n"
+                               << log;
   const auto& before = blocks.begin()->second;
   const auto& after = std::next(blocks.begin())->second;
   EXPECT_EQ(before.size(), after.size());
@@ -627,8 +628,8 @@ TEST(FormationRun, RealtimeAdpDobFormationConverges) {
 // 100, ..., 1900, each block the manifest's state names then the applied inputs.
 TEST(FormationRun, RealtimeConvergesOnTheDefaultScenario) {
   expect_realtime_converges(
-      "default.yaml", 152, "--set time.duration_s=20 --set output.plant_state_every=100", 1.0,
-      0.05, 0.1, [](const fs::path& run) {
+      "default.yaml", 152, "--set time.duration_s=20 --set output.plant_state_every=100", 1.0, 0.05,
+      0.1, [](const fs::path& run) {
         const auto manifest = nlohmann::json::parse(read_file(run / "manifest.json"));
         const auto& robots = manifest["robots"];
         std::map<std::pair<long, int>, std::vector<std::string>> blocks;
@@ -652,7 +653,8 @@ TEST(FormationRun, RealtimeConvergesOnTheDefaultScenario) {
         for (const auto& [key, names] : blocks) {
           EXPECT_EQ(key.first % 100, 0);
           std::vector<std::string> want = robots[key.second]["state_names"];
-          for (const std::string& n : robots[key.second]["input_names"]) want.push_back("applied." + n);
+          for (const std::string& n : robots[key.second]["input_names"])
+            want.push_back("applied." + n);
           EXPECT_EQ(names, want) << key.first << " " << key.second;
         }
       });

@@ -378,10 +378,11 @@ TEST(Seed001ArmClaim, Table3NeedsTheFastControlPeriod) {
 TEST(Seed001ArmRobustness, FourTimesHeavierLinkThreeDefeatsTheNominalFeedForward) {
   const ArmRun smc = run_config("seed001_arm_smc_heavy");
   const ArmRun pfsmc = run_config("seed001_arm_pfsmc_heavy");
-  std::printf("heavy, nominal feed-forward: th2 RMS smc %.3f, pfsmc %.3f rad; th3 RMS after 10 s "
-              "smc %.4f, pfsmc %.4f rad\n",
-              smc.joint_rms_rad(1), pfsmc.joint_rms_rad(1), smc.joint_rms_late_rad(2),
-              pfsmc.joint_rms_late_rad(2));
+  std::printf(
+      "heavy, nominal feed-forward: th2 RMS smc %.3f, pfsmc %.3f rad; th3 RMS after 10 s "
+      "smc %.4f, pfsmc %.4f rad\n",
+      smc.joint_rms_rad(1), pfsmc.joint_rms_rad(1), smc.joint_rms_late_rad(2),
+      pfsmc.joint_rms_late_rad(2));
   EXPECT_GT(smc.joint_rms_rad(1), 0.3);  // joint 2 off the path (derived 1.38 / 0.96 rad)
   EXPECT_GT(pfsmc.joint_rms_rad(1), 0.3);
   EXPECT_LT(pfsmc.joint_rms_late_rad(2), 0.5 * smc.joint_rms_late_rad(2));  // Fig. 8(c)
@@ -441,7 +442,8 @@ TEST(Seed001MmEndEffector, OutputIsTheEndEffectorAndItsVelocity) {
 // finite-time ones; the path keys are refused with end_effector_output, ee_max_correction_m
 // without it, and a correction disc the arm cannot reach at setup.
 TEST(Seed001MmEndEffector, KeysAreCheckedAtSetup) {
-  const std::string base = std::string(FORMATION_SOURCE_DIR) + "/configs/compare/12_mm_end_effector.yaml";
+  const std::string base =
+      std::string(FORMATION_SOURCE_DIR) + "/configs/compare/12_mm_end_effector.yaml";
   const scenario::Scenario sc = scenario::load_scenario(base, {});
   EXPECT_EQ(sc.tracker_of(0).type, "mm_kanayama_smc");
   EXPECT_NO_THROW(scenario::make_sim_setup(sc));
@@ -466,9 +468,9 @@ TEST(Seed001MmEndEffector, KeysAreCheckedAtSetup) {
 }
 
 struct EndEffectorRun {
-  double tracking_rms_late_m = 0.0;   // over t >= 40 s: end effectors against their slots
+  double tracking_rms_late_m = 0.0;  // over t >= 40 s: end effectors against their slots
   double formation_rms_late_m = 0.0;
-  double platform_lag_late_m = 0.0;   // RMS |C - (slot - R(heading) home)|, t >= 40 s
+  double platform_lag_late_m = 0.0;  // RMS |C - (slot - R(heading) home)|, t >= 40 s
   double final_formation_m = 0.0;
 };
 
@@ -488,8 +490,8 @@ EndEffectorRun run_end_effectors(const std::vector<std::string>& sets) {
     sf += r.metrics.formation_rms_m * r.metrics.formation_rms_m;
     for (const RobotRecord& robot : r.robots) {
       const double c = std::cos(robot.state(2)), s = std::sin(robot.state(2));
-      const Vec2 platform_slot = robot.desired.p - Vec2(c * home.x() - s * home.y(),
-                                                        s * home.x() + c * home.y());
+      const Vec2 platform_slot =
+          robot.desired.p - Vec2(c * home.x() - s * home.y(), s * home.x() + c * home.y());
       sp += (Vec2(robot.state(0), robot.state(1)) - platform_slot).squaredNorm() / r.robots.size();
     }
     ++n;
@@ -509,10 +511,11 @@ EndEffectorRun run_end_effectors(const std::vector<std::string>& sets) {
 TEST(Seed001MmEndEffector, EndEffectorsHoldTheFormationTheArmMakesUpThePlatformsError) {
   const EndEffectorRun arm = run_end_effectors({});
   const EndEffectorRun rigid = run_end_effectors({"robots.tracker.ee_max_correction_m=0"});
-  std::printf("t >= 40 s: tracking %.3e m (arm) vs %.3e m (rigid), formation %.3e vs %.3e m, "
-              "platform lag %.3e vs %.3e m\n",
-              arm.tracking_rms_late_m, rigid.tracking_rms_late_m, arm.formation_rms_late_m,
-              rigid.formation_rms_late_m, arm.platform_lag_late_m, rigid.platform_lag_late_m);
+  std::printf(
+      "t >= 40 s: tracking %.3e m (arm) vs %.3e m (rigid), formation %.3e vs %.3e m, "
+      "platform lag %.3e vs %.3e m\n",
+      arm.tracking_rms_late_m, rigid.tracking_rms_late_m, arm.formation_rms_late_m,
+      rigid.formation_rms_late_m, arm.platform_lag_late_m, rigid.platform_lag_late_m);
   EXPECT_LT(arm.tracking_rms_late_m, 0.15 * rigid.tracking_rms_late_m);
   EXPECT_LT(arm.formation_rms_late_m, 0.15 * rigid.formation_rms_late_m);
   EXPECT_LT(arm.final_formation_m, 1e-3);

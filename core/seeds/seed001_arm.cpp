@@ -345,12 +345,12 @@ JointReference MobileManipulatorTracker::joint_reference(double t_s) const {
 }
 
 TrackingReference MobileManipulatorTracker::platform_reference(const TrackingReference& ref,
-                                                                double heading_rad,
-                                                                double heading_rate_radps) const {
+                                                               double heading_rad,
+                                                               double heading_rate_radps) const {
   const double c = std::cos(heading_rad), s = std::sin(heading_rad);
   const Vec2 h = model_.initial_ee_m.head<2>();
   const Vec2 offset(c * h.x() - s * h.y(), s * h.x() + c * h.y());  // R(th_r) h_xy
-  const Vec2 turn(-offset.y(), offset.x());                          // J R(th_r) h_xy
+  const Vec2 turn(-offset.y(), offset.x());                         // J R(th_r) h_xy
   TrackingReference p;
   p.p = ref.p - offset;
   p.v = ref.v - heading_rate_radps * turn;
@@ -391,8 +391,8 @@ PlantInput MobileManipulatorTracker::step(const TrackerInput& in,
   Vec2 tau_v;
   Vec3 tau_m;
   if (model_.end_effector_output) {
-    const ReferencePose pose = reference_pose(
-        in.reference, state.started ? state.heading_hold_rad : x(2), min_speed_mps_);
+    const ReferencePose pose =
+        reference_pose(in.reference, state.started ? state.heading_hold_rad : x(2), min_speed_mps_);
     TrackerInput platform_in = in;
     platform_in.reference =
         platform_reference(in.reference, pose.heading_rad, pose.heading_rate_radps);
@@ -401,8 +401,8 @@ PlantInput MobileManipulatorTracker::step(const TrackerInput& in,
                              holding_joint_reference(x, in.reference));
   } else {
     tau_v = platform_.wheel_torques(Vec3(x(0), x(1), x(2)), Vec2(x(6), x(7)), in, state);
-    tau_m = joint_smc_torque(joint_, model_, x.segment<3>(3), x.segment<3>(8),
-                             joint_reference(in.t_s));
+    tau_m =
+        joint_smc_torque(joint_, model_, x.segment<3>(3), x.segment<3>(8), joint_reference(in.t_s));
   }
   PlantInput u(5);
   u << tau_v(0), tau_v(1), tau_m(0), tau_m(1), tau_m(2);

@@ -180,14 +180,14 @@ Vec3 joint_smc_torque(const JointSmcGains& g, const MobileManipulatorParams& mod
 /// The parameters of mm_pfsmc / mm_smc: the platform dual loop of seed001_platform.hpp (its
 /// keys), the joint SMC and the end-effector path. The finite-time keys exist for mm_pfsmc only.
 struct MobileManipulatorSmcParams {
-  bool finite_time = true;                                 // which kind: not a key
+  bool finite_time = true;                                      // which kind: not a key
   PlatformOuterLaw outer_law = PlatformOuterLaw::kSlidingMode;  // which kind: not a key
-  PlatformSmcParams platform;           // mm_smc, mm_pfsmc
-  PlatformKanayamaSmcParams kanayama;   // mm_kanayama_smc
+  PlatformSmcParams platform;                                   // mm_smc, mm_pfsmc
+  PlatformKanayamaSmcParams kanayama;                           // mm_kanayama_smc
   JointSmcGains joint;
-  EndEffectorPathParams path;           // platform output only
-  double ee_max_correction_m = 0.08;    // end-effector output only
-  void fields(FieldVisitor& v);         // seed001_arm.cpp
+  EndEffectorPathParams path;         // platform output only
+  double ee_max_correction_m = 0.08;  // end-effector output only
+  void fields(FieldVisitor& v);       // seed001_arm.cpp
 };
 
 /// Platform output: the platform follows the tracking reference with the dual-loop SMC (29) +
