@@ -2,6 +2,7 @@
 # the mailbox template, message conversions. No scenario, no command line.
 add_library(formation_dds STATIC
   participant.cpp
+  security.cpp
   ids.cpp
   endpoint.cpp
   convert.cpp

@@ -19,6 +19,7 @@
 #include <stdexcept>
 
 #include "dds/ids.hpp"
+#include "dds/security.hpp"
 
 namespace formation::dds {
 
@@ -218,6 +219,8 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
   const std::string user_data = run_user_data(o.run_id);
   qos.user_data().data_vec(
       std::vector<eprosima::fastrtps::rtps::octet>(user_data.begin(), user_data.end()));
+
+  if (!o.security_dir.empty()) add_security_properties(qos, o.security_dir, o.name);
 
   switch (o.transport) {
     case Transport::kShm: {

@@ -61,6 +61,9 @@ struct ParticipantOptions {
   /// and the participant announces run_user_data(run_id), so two runs on one domain never match
   /// each other's endpoints (their participants still see each other: foreign_runs()).
   std::string run_id;
+  /// DDS Security (dds/security.hpp): the directory `formation certs` made; the participant
+  /// authenticates as identity `name`, encrypts and is held to its permissions. Empty: off.
+  std::string security_dir;
 };
 
 /// "formation-<run_id>" ("formation" for an empty id): the partition of a run's endpoints.

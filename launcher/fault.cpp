@@ -56,6 +56,7 @@ int run_fault(const FaultOptions& o) {
   po.transport = dds::parse_transport(o.transport);
   po.name = "formation-fault";
   po.run_id = o.run_id;
+  po.security_dir = o.security_dir;
   std::unique_ptr<dds::IdClaim> own_id;  // shm/udp: this tool's participant id, a guest's
   if (po.transport != dds::Transport::kLan) {
     // A run on shm/udp holds a block of participant ids on its domain; its lock files name it.
@@ -80,6 +81,7 @@ int run_fault(const FaultOptions& o) {
     own_id = std::make_unique<dds::IdClaim>(o.domain, 1, runs[0].run_id, -1,
                                             po.transport == dds::Transport::kUdp);
     po = dds::guest_options(runs[0], own_id->block().first, po.transport, po.name);
+    po.security_dir = o.security_dir;
   } else if (po.run_id.empty()) {
     // lan: find the run by discovery (the participants of a run announce its id).
     po.run_id = "formation-fault-probe";

@@ -18,6 +18,8 @@ struct FaultOptions {
   bool down = false;
   bool up = false;
   double timeout_s = 10.0;
+  std::string
+      security_dir;  // a secured run's `formation certs` directory (identity formation-fault)
 };
 
 int run_fault(const FaultOptions& options);

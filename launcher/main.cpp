@@ -1,10 +1,12 @@
 // formation: run, simulate, validate and inspect multi-robot formation experiments.
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "dds/security.hpp"
 #include "launcher/commands.hpp"
 #include "launcher/compare.hpp"
 #include "launcher/fault.hpp"
@@ -119,6 +121,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   sweep_cmd->add_flag("--keep-runs", sweep.keep_runs,
                       "engine run: keep every point's run directory");
+  sweep_cmd->add_option("--shard", sweep.shard,
+                        "i/n: run only every n-th point, from the i-th (1 <= i <= n), for one job "
+                        "of a cluster array; writes the points, not sweep.csv");
+  sweep_cmd->add_option("--merge", sweep.merge,
+                        "A shard's sweep directory whose points count as done (repeatable); "
+                        "then no point is run here and a missing one is an error");
   sweep_cmd->add_flag("--no-plot", sweep_no_plot, "Do not write plots/sweep.png");
   sweep_cmd->add_flag("--quiet", sweep.quiet, "No progress bar and no summary");
 
@@ -154,6 +162,23 @@ int main(int argc, char** argv) {
                       "Make the link perfect again (then apply the other options)");
   fault_cmd->add_option("--timeout", fault.timeout_s, "Seconds to wait for the run's processes")
       ->check(CLI::PositiveNumber);
+  fault_cmd
+      ->add_option("--security", fault.security_dir,
+                   "A secured run's directory from formation certs (identity formation-fault)")
+      ->check(CLI::ExistingDirectory);
+
+  std::string certs_dir;
+  int certs_robots = 0;
+  auto* certs_cmd = app.add_subcommand(
+      "certs",
+      "Make a DDS Security directory: a CA, one identity per process of runs of up to N robots, "
+      "signed governance and permissions (openssl); scenarios use it with security: {enabled: "
+      "true, dir: DIR}");
+  certs_cmd->add_option("dir", certs_dir, "Directory to create (must not hold a CA yet)")
+      ->required();
+  certs_cmd->add_option("--robots", certs_robots, "Largest robot count of the runs it serves")
+      ->required()
+      ->check(CLI::Range(1, 1000));
 
   cli::CompareOptions compare;
   bool compare_no_plot = false;
@@ -236,6 +261,24 @@ int main(int argc, char** argv) {
       return cli::run_fault(fault);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "formation fault: %s\n", e.what());
+      return cli::kExitFailure;
+    }
+  }
+  if (*certs_cmd) {
+    try {
+      const auto t0 = std::chrono::steady_clock::now();
+      formation::dds::make_security_dir(certs_dir, certs_robots);
+      std::printf("security directory   %s (%zu identities, %.1f s)\n", certs_dir.c_str(),
+                  formation::dds::security_identities(certs_robots).size(),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      std::printf("keep %s/ca.key.pem off the robots: it signs new identities\n",
+                  certs_dir.c_str());
+      return cli::kExitOk;
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      return cli::kExitBadInput;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation certs: %s\n", e.what());
       return cli::kExitFailure;
     }
   }

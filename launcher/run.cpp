@@ -17,6 +17,7 @@
 #include "dds/endpoint.hpp"
 #include "dds/ids.hpp"
 #include "dds/participant.hpp"
+#include "dds/security.hpp"
 #include "dds/topics.hpp"
 #include "formationPubSubTypes.h"
 #include "io/run_dir.hpp"
@@ -222,6 +223,15 @@ std::optional<scenario::Scenario> load_checked(const RunOptions& o) {
                  "multicast on the interface)\n");
     return std::nullopt;
   }
+  if (sc.security_enabled) {  // every identity the run needs, before anything starts
+    try {
+      for (const std::string& name : dds::security_identities(static_cast<int>(sc.robot_count)))
+        if (name != "formation-fault") dds::check_security_files(sc.security_dir, name);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "formation run: %s\n", e.what());
+      return std::nullopt;
+    }
+  }
   return sc;
 }
 
@@ -339,6 +349,7 @@ class Launch {
     po.domain_id = domain_;
     po.transport = dds::parse_transport(o_.transport);
     po.name = "launcher";
+    if (sc_.security_enabled) po.security_dir = sc_.security_dir;
     po.max_participants = 2 * n_ + 4;
     po.lan_interface = o_.interface;
     po.run_id = run_id_;

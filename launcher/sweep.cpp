@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -152,10 +153,44 @@ std::pair<std::string, std::vector<std::string>> parse_vary(const std::string& s
   return {key, values};
 }
 
+std::pair<int, int> parse_shard(const std::string& spec) {
+  const auto slash = spec.find('/');
+  int i = 0, n = 0;
+  const char* end = spec.data() + spec.size();
+  if (slash == std::string::npos ||
+      std::from_chars(spec.data(), spec.data() + slash, i).ptr != spec.data() + slash ||
+      std::from_chars(spec.data() + slash + 1, end, n).ptr != end || slash == 0 ||
+      slash + 1 == spec.size() || n < 1 || n > 100000 || i < 1 || i > n) {
+    throw std::invalid_argument("--shard " + spec + ": want i/n with 1 <= i <= n (e.g. 3/8)");
+  }
+  return {i, n};
+}
+
 int run_sweep(const SweepOptions& o) {
   if (o.engine != "sim" && o.engine != "run") {
     std::fprintf(stderr, "formation sweep: --engine must be sim or run\n");
     return kExitBadInput;
+  }
+  std::pair<int, int> shard{1, 1};
+  if (!o.shard.empty()) {
+    try {
+      shard = parse_shard(o.shard);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "formation sweep: %s\n", e.what());
+      return kExitBadInput;
+    }
+    if (!o.merge.empty()) {
+      std::fprintf(stderr,
+                   "formation sweep: --shard runs points, --merge gathers them: not both\n");
+      return kExitBadInput;
+    }
+  }
+  for (const std::string& m : o.merge) {
+    if (!fs::is_directory(fs::path(m) / "points")) {
+      std::fprintf(stderr, "formation sweep: --merge %s: not a sweep directory (no points/)\n",
+                   m.c_str());
+      return kExitBadInput;
+    }
   }
   std::vector<std::pair<std::string, std::vector<std::string>>> grid;
   try {
@@ -228,30 +263,69 @@ int run_sweep(const SweepOptions& o) {
   std::vector<nlohmann::json> results(points.size());
   std::vector<bool> done(points.size(), false);
   int resumed = 0;
+  // Finished points: this directory's (a resumed sweep), then the merged shards' (copied in,
+  // so the merged directory holds every point it reports).
+  std::vector<fs::path> sources{dir};
+  for (const std::string& m : o.merge) sources.emplace_back(m);
   for (const Point& p : points) {
-    std::ifstream in(dir / "points" / (std::to_string(p.index) + ".json"));
-    if (!in) continue;
-    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    const std::string name = std::to_string(p.index) + ".json";
     std::vector<std::string> all = o.overrides;
     all.insert(all.end(), p.overrides.begin(), p.overrides.end());
-    if (!j.is_discarded() && j.value("overrides", std::vector<std::string>{}) == all &&
-        j.value("engine", "") == o.engine && j.value("scenario", "") == o.scenario) {
-      results[p.index] = j["summary"];
-      done[p.index] = true;
-      ++resumed;
+    for (const fs::path& source : sources) {
+      std::ifstream in(source / "points" / name);
+      if (!in) continue;
+      const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+      if (!j.is_discarded() && j.value("overrides", std::vector<std::string>{}) == all &&
+          j.value("engine", "") == o.engine && j.value("scenario", "") == o.scenario) {
+        results[p.index] = j["summary"];
+        done[p.index] = true;
+        ++resumed;
+        if (source != dir) std::ofstream(dir / "points" / name) << j.dump(1) << "\n";
+        break;
+      }
     }
   }
+  if (!o.merge.empty()) {
+    std::string missing;
+    int count = 0;
+    for (const Point& p : points) {
+      if (done[p.index]) continue;
+      if (++count <= 10) missing += (missing.empty() ? "" : ", ") + std::to_string(p.index);
+    }
+    if (count > 0) {
+      std::fprintf(stderr,
+                   "formation sweep: --merge: %d of %zu points are in none of the directories "
+                   "(points %s%s; same scenario, --vary, --seeds, --set and --engine as the "
+                   "shards?)\n",
+                   count, points.size(), missing.c_str(), count > 10 ? ", ..." : "");
+      return kExitBadInput;
+    }
+  }
+  // A shard runs only its points; the others count as done for it.
+  std::vector<bool> theirs(points.size(), false);
+  for (const Point& p : points) {
+    if (p.index % shard.second != shard.first - 1 && !done[p.index]) {
+      theirs[p.index] = true;
+      done[p.index] = true;
+    }
+  }
+  const long shard_points = std::count(theirs.begin(), theirs.end(), false);
+  int shard_resumed = 0;  // of this shard's points
+  for (std::size_t i = 0; i < points.size(); ++i) shard_resumed += !theirs[i] && done[i];
   if (!o.quiet) {
     std::fprintf(stderr, "formation sweep: %zu points (%zu values x %d seeds), engine %s, %d jobs, %d already done, in %s\n",
                  points.size(), points.size() / std::max(1, o.seeds), o.seeds, o.engine.c_str(), o.jobs, resumed,
                  dir.c_str());
+    if (!o.shard.empty())
+      std::fprintf(stderr, "formation sweep: shard %d/%d: %ld of the points\n", shard.first,
+                   shard.second, shard_points);
   }
 
   const int domain_base = o.domain_base >= 0 ? o.domain_base : dds::random_domain_id() % 200;
   std::atomic<std::size_t> next{0};
   std::mutex mutex;
   std::string failure;
-  int finished = resumed;
+  int finished = shard_resumed;
   const auto t0 = std::chrono::steady_clock::now();
   int ran = 0;
   auto worker = [&](int slot) {
@@ -294,12 +368,13 @@ int run_sweep(const SweepOptions& o) {
       ++ran;
       if (!o.quiet) {
         const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const double eta = elapsed / ran * static_cast<double>(points.size() - finished);
+        const double eta = elapsed / ran * static_cast<double>(shard_points - finished);
         const int width = 30;
-        const int filled = static_cast<int>(width * finished / points.size());
-        std::fprintf(stderr, "%s[%s%s] %d/%zu points  elapsed %s  ETA %s%s", isatty(STDERR_FILENO) ? "\r" : "",
-                     std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), finished,
-                     points.size(), eta_text(elapsed).c_str(), eta_text(eta).c_str(),
+        const int filled = static_cast<int>(width * finished / std::max(1L, shard_points));
+        std::fprintf(stderr, "%s[%s%s] %d/%ld points  elapsed %s  ETA %s%s",
+                     isatty(STDERR_FILENO) ? "\r" : "", std::string(filled, '#').c_str(),
+                     std::string(width - filled, '.').c_str(), finished, shard_points,
+                     eta_text(elapsed).c_str(), eta_text(eta).c_str(),
                      isatty(STDERR_FILENO) ? "" : "\n");
         std::fflush(stderr);
       }
@@ -312,6 +387,18 @@ int run_sweep(const SweepOptions& o) {
   if (!failure.empty()) {
     std::fprintf(stderr, "formation sweep: %s (finished points are kept; rerun to resume)\n", failure.c_str());
     return kExitFailure;
+  }
+  if (std::find(theirs.begin(), theirs.end(), true) != theirs.end()) {
+    // A shard: its points are in dir/points; sweep.csv comes from the merge.
+    if (!o.quiet) {
+      std::printf("sweep directory      %s\n", dir.c_str());
+      std::printf(
+          "shard                %d/%d: %ld of %zu points (%d run now, %d resumed); merge the "
+          "shards with the same command, --merge DIR for each, and no --shard\n",
+          shard.first, shard.second, shard_points, points.size(), ran, shard_resumed);
+      std::fflush(stdout);
+    }
+    return kExitOk;
   }
 
   // sweep.csv

@@ -21,7 +21,16 @@ struct SweepOptions {
   bool quiet = false;
   bool plot = true;
   bool keep_runs = false;
+  /// "i/n" (1 <= i <= n): run only the points p with p % n == i - 1 and write no sweep.csv;
+  /// the shards' point files are merged by a run without --shard (docs/deployment.md).
+  std::string shard;
+  /// Sweep directories (of shards) whose finished points are taken as done; with any, a point
+  /// none of them has is an error, not run here.
+  std::vector<std::string> merge;
 };
+
+/// Parses "i/n" (1 <= i <= n <= 100000). Throws std::invalid_argument.
+std::pair<int, int> parse_shard(const std::string& spec);
 
 int run_sweep(const SweepOptions& options);
 

@@ -163,6 +163,7 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
     po.discovery_peers = dds::parse_id_list(options.discovery_peers);
   }
   po.run_id = options.run_id;
+  if (scenario_.security_enabled) po.security_dir = scenario_.security_dir;
   participant_ = std::make_unique<dds::Participant>(po);
 
   const int processes = static_cast<int>(2 * scenario_.robot_count + 8);

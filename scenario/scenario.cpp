@@ -678,6 +678,20 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   sc.stale_neighbour = rt.choice("stale_neighbour", "hold", {"hold", "drop", "halt"});
   rt.finish();
 
+  MapReader sec = top.map("security", true);
+  sc.security_enabled = sec.boolean("enabled", false);
+  sc.security_dir = sec.text("dir", "");
+  if (sc.security_enabled && sc.security_dir.empty()) {
+    sec.fail("dir", "security.enabled needs the directory `formation certs DIR` made");
+  }
+  if (!sc.security_dir.empty() && std::filesystem::path(sc.security_dir).is_relative()) {
+    sc.security_dir =
+        (std::filesystem::absolute(std::filesystem::path(file).parent_path()) / sc.security_dir)
+            .lexically_normal()
+            .string();
+  }
+  sec.finish();
+
   MapReader out = top.map("output", true);
   sc.output_dir = out.text("dir", "runs");
   sc.output_every = out.integer("every", 1, Range::closed(1, 1e9));
@@ -905,6 +919,13 @@ std::string to_yaml(const Scenario& sc) {
   e << YAML::Key << "stale_timeout_s" << YAML::Value << sc.stale_timeout_s;
   e << YAML::Key << "stale_neighbour" << YAML::Value << sc.stale_neighbour;
   e << YAML::EndMap;
+
+  if (sc.security_enabled || !sc.security_dir.empty()) {
+    e << YAML::Key << "security" << YAML::Value << YAML::BeginMap;
+    e << YAML::Key << "enabled" << YAML::Value << sc.security_enabled;
+    e << YAML::Key << "dir" << YAML::Value << sc.security_dir;
+    e << YAML::EndMap;
+  }
 
   e << YAML::Key << "output" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "dir" << YAML::Value << sc.output_dir;

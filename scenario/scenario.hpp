@@ -160,7 +160,11 @@ struct Scenario {
   /// controller_state.csv: every agent's explicit state (virtual reference, law, tracker) after
   /// steps k with k % every = 0; 0 writes none.
   long controller_state_every = 0;
-  long plant_state_every = 0;  // output.plant_state_every: plant_state.csv (io/plant_state.hpp)
+  long plant_state_every = 0;
+  /// security.enabled: DDS Security on every participant of a `formation run`, with the
+  /// identities of security.dir (absolute; given relative to the scenario file's directory).
+  bool security_enabled = false;
+  std::string security_dir;  // output.plant_state_every: plant_state.csv (io/plant_state.hpp)
 
   long steps() const;  // round(duration / dt)
   /// Pinning gain of every agent: kp if pinned, else 0.

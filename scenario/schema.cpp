@@ -364,6 +364,10 @@ std::string scenario_schema() {
        {"faults", faults()},
        {"realtime", object({{"stale_timeout_s", number(Bounds::left_open(0.0, 3600.0))},
                             {"stale_neighbour", choice({"hold", "drop", "halt"}, "")}})},
+       {"security",
+        object({{"enabled", boolean("DDS Security on every participant of formation run")},
+                {"dir", text("the directory `formation certs DIR` made (relative: to the "
+                             "scenario file's directory)")}})},
        {"output", object({{"dir", text("where run directories go")},
                           {"every", integer(1, 1e9, "write every n-th step")},
                           {"controller_state_every",

@@ -293,6 +293,57 @@ TEST_F(FormationCli, CompareRunsEveryScenarioOfADirectory) {
   expect_contains(twice.err, "two scenarios named a_mrac");
 }
 
+// A sweep spread over a cluster: three shards (as three array jobs would run them, each into
+// its own directory) merged by a run that runs nothing give the single-machine sweep.csv and
+// sweep.json byte for byte; a merge that lacks a shard, a bad shard and both options refuse.
+TEST_F(FormationCli, ShardedSweepMergesToTheSingleMachineSweep) {
+  const std::vector<std::string> sweep = {
+      "sweep", "configs/delay_ring4.yaml", "--vary",   "network.delay_s=0:0.1:0.5", "--seeds", "2",
+      "--set", "time.duration_s=5",        "--no-plot"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = sweep;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return run(a);
+  };
+  const Result all = with({"--out", (tmp_ / "all").string()});
+  ASSERT_EQ(all.exit_code, 0) << all.err;
+  std::vector<std::string> merge = {"--out", (tmp_ / "merged").string()};
+  for (int i = 1; i <= 3; ++i) {
+    const fs::path dir = tmp_ / ("s" + std::to_string(i));
+    const Result s = with({"--shard", std::to_string(i) + "/3", "--out", dir.string()});
+    ASSERT_EQ(s.exit_code, 0) << s.err;
+    expect_contains(s.out, "shard                " + std::to_string(i) + "/3: 4 of 12 points");
+    EXPECT_FALSE(fs::exists(dir / "sweep.csv"));
+    for (int p = 0; p < 12; ++p)  // points i - 1, i + 2, ...: its own only
+      EXPECT_EQ(fs::exists(dir / "points" / (std::to_string(p) + ".json")), p % 3 == i - 1) << p;
+    merge.push_back("--merge");
+    merge.push_back(dir.string());
+  }
+  const Result merged = with(merge);
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  expect_contains(merged.out, "points               12 (0 run now, 12 resumed)");
+  const std::string csv = read_text(tmp_ / "all" / "sweep.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 13);
+  EXPECT_EQ(read_text(tmp_ / "merged" / "sweep.csv"), csv);
+  EXPECT_EQ(read_text(tmp_ / "merged" / "sweep.json"), read_text(tmp_ / "all" / "sweep.json"));
+  EXPECT_TRUE(fs::exists(tmp_ / "merged" / "points" / "11.json"));  // copied in
+
+  const Result partial = with({"--out", (tmp_ / "partial").string(), "--merge",
+                               (tmp_ / "s1").string(), "--merge", (tmp_ / "s3").string()});
+  EXPECT_EQ(partial.exit_code, 2);
+  expect_contains(partial.err,
+                  "4 of 12 points are in none of the directories (points 1, 4, 7, 10;");
+  EXPECT_FALSE(fs::exists(tmp_ / "partial" / "sweep.csv"));
+  for (const std::string bad : {"0/3", "4/3", "3", "a/b", "1/0"}) {
+    const Result r = with({"--shard", bad, "--out", (tmp_ / "bad").string()});
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    expect_contains(r.err, "want i/n with 1 <= i <= n");
+  }
+  const Result both = with({"--shard", "1/2", "--merge", (tmp_ / "s1").string()});
+  EXPECT_EQ(both.exit_code, 2);
+  expect_contains(both.err, "not both");
+}
+
 // A misspelled key must be reported by its own (misspelled) name.
 TEST_F(FormationCli, MisspelledKeyIsRejectedBeforeAnyOutput) {
   const fs::path bad = broken_config("duration_s: 20", "duraton_s: 20");

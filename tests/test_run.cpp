@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +26,7 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/participant.hpp"
+#include "dds/security.hpp"
 #include "dds/topics.hpp"
 #include "formationPubSubTypes.h"
 
@@ -470,6 +472,100 @@ TEST(FormationRun, RestartedAgentRestoresItsLoggedControllerState) {
     EXPECT_NEAR(after.at(v), before.at(v), 0.2 * std::abs(before.at(v))) << v;
   }
   EXPECT_NEAR(after.at("reference.p[0]"), before.at("reference.p[0]"), 0.01);
+  fs::remove_all(dir);
+}
+
+// DDS Security (`formation certs`, security.enabled): a secured lockstep run authenticates and
+// encrypts every participant and still equals `formation sim` byte for byte.
+TEST(FormationRun, SecuredLockstepRunEqualsSim) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation certs " + dir + "/certs --robots 4", out), 0) << out;
+  EXPECT_NE(out.find("(12 identities"), std::string::npos) << out;
+  expect_same_as_sim(
+      "default.yaml", 181, "shm",
+      "--set time.duration_s=4 --set security.enabled=true --set security.dir=" + dir + "/certs");
+  // A run whose robots have no identity in the directory is refused before it starts.
+  EXPECT_EQ(sh(kBin + "/formation run " + kSrc +
+                   "/configs/ring20.yaml --quiet --domain 181 --set time.duration_s=1 "
+                   "--set security.enabled=true --set security.dir=" +
+                   dir + "/certs --out " + dir + "/refused",
+               out),
+            2);
+  EXPECT_NE(out.find("agent4.cert.pem is missing"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir + "/refused"));
+  fs::remove_all(dir);
+}
+
+// A secured realtime run and three guests: one with the run's own agent0 identity, one with an
+// agent0 identity of another CA, one without security. The member reads robot 0's plant
+// states but may not write robot 1's commands (its permissions allow robot 0's only); the two
+// strangers match no endpoint and read nothing while the member reads hundreds of samples.
+TEST(FormationRun, SecuredRunAdmitsOnlyItsIdentitiesWithinTheirPermissions) {
+  namespace fdds = formation::dds;
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation certs " + dir + "/certs --robots 4", out), 0) << out;
+  ASSERT_EQ(sh(kBin + "/formation certs " + dir + "/other --robots 1", out), 0) << out;
+  const int domain = 182;
+  const pid_t launcher = start_shell(
+      kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
+      std::to_string(domain) + " --set time.duration_s=15 --set security.enabled=true " +
+      "--set security.dir=" + dir + "/certs --out " + dir + "/sec > " + dir + "/out.txt 2>&1");
+  ASSERT_GE(launcher, 0);
+  std::atomic<long> member_samples{0}, stranger_samples{0}, plain_samples{0};
+  long stranger_matched = 0, plain_matched = 0;
+  {
+    std::vector<fdds::IdBlock> runs;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (runs.empty() && std::chrono::steady_clock::now() < until) {
+      runs = fdds::live_blocks(domain);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(runs.size(), 1u);
+    fdds::IdClaim own(domain, 3, runs[0].run_id, -1, false);
+    auto guest = [&](int k, const std::string& name, const std::string& certs) {
+      auto po = fdds::guest_options(runs[0], own.block().first + k, fdds::Transport::kShm, name);
+      po.security_dir = certs;
+      return po;
+    };
+    fdds::Participant member(guest(0, "agent0", dir + "/certs"));
+    fdds::Participant stranger(guest(1, "agent0", dir + "/other"));
+    fdds::Participant plain(guest(2, "plain", ""));
+    const auto qos = fdds::realtime_qos(0.03, 0.5);
+    auto counter = [](std::atomic<long>& n) {
+      return [&n](const formation::msg::PlantState&, const auto&) { ++n; };
+    };
+    fdds::Reader<formation::msg::PlantStatePubSubType> rm(member, fdds::plant_state_topic(0), qos,
+                                                          counter(member_samples));
+    fdds::Reader<formation::msg::PlantStatePubSubType> rs(stranger, fdds::plant_state_topic(0), qos,
+                                                          counter(stranger_samples));
+    fdds::Reader<formation::msg::PlantStatePubSubType> rp(plain, fdds::plant_state_topic(0), qos,
+                                                          counter(plain_samples));
+    // agent0's permissions: robot 0's command, not robot 1's (refused when the writer is made).
+    EXPECT_NO_THROW(
+        fdds::Writer<formation::msg::CommandPubSubType>(member, fdds::command_topic(0), qos));
+    EXPECT_THROW(
+        fdds::Writer<formation::msg::CommandPubSubType>(member, fdds::command_topic(1), qos),
+        std::runtime_error);
+    fdds::Writer<formation::msg::CommandPubSubType> ws(stranger, fdds::command_topic(0), qos);
+    fdds::Writer<formation::msg::CommandPubSubType> wp(plain, fdds::command_topic(0), qos);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (member_samples < 300 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    stranger_matched = static_cast<long>(rs.matched() + ws.matched());
+    plain_matched = static_cast<long>(rp.matched() + wp.matched());
+  }
+  EXPECT_GE(member_samples.load(), 300);
+  EXPECT_EQ(stranger_samples.load(), 0);
+  EXPECT_EQ(plain_samples.load(), 0);
+  EXPECT_EQ(stranger_matched, 0);
+  EXPECT_EQ(plain_matched, 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << read_file(dir + "/out.txt");
+  EXPECT_LT(summary(dir + "/sec")["final_formation_error"].get<double>(), 0.05);
   fs::remove_all(dir);
 }
 
