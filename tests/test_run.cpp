@@ -323,12 +323,16 @@ TEST(FormationRun, OptionsTheRunCannotCarryOutAreRefused) {
 
 // A live `formation fault` during a realtime run: the link 1 -> 0 loses about half of its
 // messages from then on (links.csv), every other link none, and the command is logged.
-TEST(FormationRun, LiveFaultChangesLinksCsv) {
-  const std::string dir = temp_dir();
-  const std::string domain = "161";
-  const std::string cmd =
-      kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
-      domain + " --set time.duration_s=8 --out " + dir + "/live > " + dir + "/out.txt 2>&1";
+/// A live fault through `formation fault` during a realtime run (run_sets and fault_args added
+/// to both command lines; before_fault runs once the run is recording).
+void expect_live_fault_in_links_csv(const std::string& domain, const std::string& dir,
+                                    const std::string& duration_s, const std::string& run_sets,
+                                    const std::string& fault_args,
+                                    const std::function<void()>& before_fault = nullptr) {
+  const std::string cmd = kBin + "/formation run " + kSrc +
+                          "/configs/default.yaml --mode realtime --quiet --domain " + domain +
+                          " --set time.duration_s=" + duration_s + " " + run_sets + " --out " +
+                          dir + "/live > " + dir + "/out.txt 2>&1";
   const pid_t launcher = start_shell(cmd);
   ASSERT_GE(launcher, 0);
   // Once the run is recording (bounded wait), inject.
@@ -340,8 +344,12 @@ TEST(FormationRun, LiveFaultChangesLinksCsv) {
       break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
+  if (before_fault) before_fault();
   std::string out;
-  ASSERT_EQ(sh(kBin + "/formation fault --domain " + domain + " --link 1-0 --drop 0.5", out), 0)
+  ASSERT_EQ(
+      sh(kBin + "/formation fault --domain " + domain + " --link 1-0 --drop 0.5 " + fault_args,
+         out),
+      0)
       << out;
   int status = 0;
   ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
@@ -365,7 +373,7 @@ TEST(FormationRun, LiveFaultChangesLinksCsv) {
     }
     ++rows;
   }
-  // About half of what was sent after the fault (it comes a few seconds into the 8 s run). The
+  // About half of what was sent after the fault (it comes a few seconds into the run). The
   // other links lose only what a loaded machine makes a realtime loop skip.
   EXPECT_GT(faulted, 0.15);
   EXPECT_LT(faulted, 0.6);
@@ -373,6 +381,30 @@ TEST(FormationRun, LiveFaultChangesLinksCsv) {
   EXPECT_GT(faulted, 3.0 * worst_other);
   EXPECT_EQ(rows, 8);
   EXPECT_NE(read_file(dir + "/live/faults.csv").find("loss_p"), std::string::npos);
+}
+
+TEST(FormationRun, LiveFaultChangesLinksCsv) {
+  const std::string dir = temp_dir();
+  expect_live_fault_in_links_csv("161", dir, "8", "", "");
+  fs::remove_all(dir);
+}
+
+// The same on a secured run: `formation fault --security DIR` speaks as identity
+// formation-fault; without an identity the tool finds nobody to tell (exit 1 after its 3 s
+// timeout) and the run takes only the authenticated fault. 16 s: the refused attempt's 3 s
+// come before the fault, which must still cover most of the run.
+TEST(FormationRun, SecuredRunTakesALiveFaultOnlyFromAnIdentity) {
+  const std::string dir = temp_dir();
+  std::string out;
+  ASSERT_EQ(sh(kBin + "/formation certs " + dir + "/certs --robots 4", out), 0) << out;
+  expect_live_fault_in_links_csv(
+      "183", dir, "16", "--set security.enabled=true --set security.dir=" + dir + "/certs",
+      "--security " + dir + "/certs", [&] {
+        std::string refused;
+        EXPECT_EQ(sh(kBin + "/formation fault --domain 183 --link all --down --timeout 3", refused),
+                  1)
+            << refused;
+      });
   fs::remove_all(dir);
 }
 
