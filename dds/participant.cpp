@@ -45,6 +45,14 @@ const char* transport_name(Transport t) {
   return "?";
 }
 
+std::string ros2_topic_name(const std::string& name) { return "rt/" + name; }
+
+std::string ros2_type_name(const std::string& idl_type_name) {
+  const auto last = idl_type_name.rfind("::");
+  if (last == std::string::npos) return idl_type_name + "_";
+  return idl_type_name.substr(0, last) + "::dds_::" + idl_type_name.substr(last + 2) + "_";
+}
+
 std::string run_partition(const std::string& run_id) {
   return run_id.empty() ? "formation" : "formation-" + run_id;
 }
@@ -305,9 +313,11 @@ Participant::Participant(const ParticipantOptions& options)
                                              listener_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr) throw std::runtime_error("cannot create the DDS participant");
   fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
-  pub_qos.partition().push_back(run_partition(options.run_id).c_str());
   fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
-  sub_qos.partition().push_back(run_partition(options.run_id).c_str());
+  if (!options.ros2_naming) {  // ROS 2 readers are in the default partition
+    pub_qos.partition().push_back(run_partition(options.run_id).c_str());
+    sub_qos.partition().push_back(run_partition(options.run_id).c_str());
+  }
   publisher_ = participant_->create_publisher(pub_qos);
   subscriber_ = participant_->create_subscriber(sub_qos);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
@@ -327,12 +337,18 @@ std::set<std::string> Participant::foreign_runs() const { return listener_->fore
 int Participant::discovered_of_own_run() const { return listener_->own_run(); }
 
 fdds::Topic* Participant::make_topic(const std::string& name, fdds::TypeSupport type) {
-  const std::string type_name = type.get_type_name();
+  std::string type_name = type.get_type_name();
+  std::string topic_name = name;
+  if (options_.ros2_naming) {
+    type_name = ros2_type_name(type_name);
+    topic_name = ros2_topic_name(name);
+    type->m_isGetKeyDefined = false;  // unkeyed, as ROS 2's messages
+  }
   if (participant_->find_type(type_name).empty() &&
-      type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+      type.register_type(participant_, type_name) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("cannot register DDS type " + type_name);
   }
-  fdds::Topic* t = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  fdds::Topic* t = participant_->create_topic(topic_name, type_name, fdds::TOPIC_QOS_DEFAULT);
   if (t == nullptr) throw std::runtime_error("cannot create DDS topic " + name);
   topics_[name] = t;
   return t;

@@ -64,7 +64,17 @@ struct ParticipantOptions {
   /// DDS Security (dds/security.hpp): the directory `formation certs` made; the participant
   /// authenticates as identity `name`, encrypts and is held to its permissions. Empty: off.
   std::string security_dir;
+  /// ROS 2 conventions (scenario dds.naming: ros2): topic "rt/" + name, types registered as
+  /// ROS 2 names them ("formation::msg::dds_::PlantState_") and unkeyed (ROS 2 messages have
+  /// no key, and Fast DDS matches a keyed writer only with a keyed reader), endpoints in the
+  /// default partition (ROS 2 uses none). Runs are then isolated by domain only.
+  bool ros2_naming = false;
 };
+
+/// "rt/<name>": the DDS topic ROS 2 gives the ROS topic /<name>.
+std::string ros2_topic_name(const std::string& name);
+/// ROS 2's DDS type name of an IDL type "pkg::msg::Name": "pkg::msg::dds_::Name_".
+std::string ros2_type_name(const std::string& idl_type_name);
 
 /// "formation-<run_id>" ("formation" for an empty id): the partition of a run's endpoints.
 std::string run_partition(const std::string& run_id);

@@ -307,6 +307,17 @@ class Launch {
       }
       ids_ = &claim_->block();
       next_restart_id_ = ids_->first + 2 * n_ + 3;
+      // ROS 2 names have no run partition: another run on the domain would hear this one.
+      if (sc_.dds_naming == "ros2") {
+        for (const auto& b : dds::live_blocks(domain_)) {
+          if (b.run_id == run_id_) continue;
+          std::fprintf(stderr,
+                       "formation run: dds.naming ros2 isolates runs by domain only, and domain "
+                       "%d holds run %s: give this run a --domain of its own\n",
+                       domain_, b.run_id.c_str());
+          return kExitBadInput;
+        }
+      }
     }
     try {
       dir_ = io::create_run_dir(sc_.output_dir, sc_.name, o_.out);
@@ -350,6 +361,7 @@ class Launch {
     po.transport = dds::parse_transport(o_.transport);
     po.name = "launcher";
     if (sc_.security_enabled) po.security_dir = sc_.security_dir;
+    po.ros2_naming = sc_.dds_naming == "ros2";
     po.max_participants = 2 * n_ + 4;
     po.lan_interface = o_.interface;
     po.run_id = run_id_;

@@ -164,6 +164,7 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
   }
   po.run_id = options.run_id;
   if (scenario_.security_enabled) po.security_dir = scenario_.security_dir;
+  po.ros2_naming = scenario_.dds_naming == "ros2";
   participant_ = std::make_unique<dds::Participant>(po);
 
   const int processes = static_cast<int>(2 * scenario_.robot_count + 8);

@@ -678,6 +678,10 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   sc.stale_neighbour = rt.choice("stale_neighbour", "hold", {"hold", "drop", "halt"});
   rt.finish();
 
+  MapReader dds = top.map("dds", true);
+  sc.dds_naming = dds.choice("naming", "formation", {"formation", "ros2"});
+  dds.finish();
+
   MapReader sec = top.map("security", true);
   sc.security_enabled = sec.boolean("enabled", false);
   sc.security_dir = sec.text("dir", "");
@@ -920,6 +924,11 @@ std::string to_yaml(const Scenario& sc) {
   e << YAML::Key << "stale_neighbour" << YAML::Value << sc.stale_neighbour;
   e << YAML::EndMap;
 
+  if (sc.dds_naming != "formation") {
+    e << YAML::Key << "dds" << YAML::Value << YAML::BeginMap;
+    e << YAML::Key << "naming" << YAML::Value << sc.dds_naming;
+    e << YAML::EndMap;
+  }
   if (sc.security_enabled || !sc.security_dir.empty()) {
     e << YAML::Key << "security" << YAML::Value << YAML::BeginMap;
     e << YAML::Key << "enabled" << YAML::Value << sc.security_enabled;

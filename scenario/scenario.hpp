@@ -164,6 +164,9 @@ struct Scenario {
   /// security.enabled: DDS Security on every participant of a `formation run`, with the
   /// identities of security.dir (absolute; given relative to the scenario file's directory).
   bool security_enabled = false;
+  /// dds.naming: "formation" (topics formation/..., keyed types, the run's partition) or "ros2"
+  /// (ROS 2's topic and type names, unkeyed, no partition; dds/participant.hpp).
+  std::string dds_naming = "formation";
   std::string security_dir;  // output.plant_state_every: plant_state.csv (io/plant_state.hpp)
 
   long steps() const;  // round(duration / dt)

@@ -364,6 +364,9 @@ std::string scenario_schema() {
        {"faults", faults()},
        {"realtime", object({{"stale_timeout_s", number(Bounds::left_open(0.0, 3600.0))},
                             {"stale_neighbour", choice({"hold", "drop", "halt"}, "")}})},
+       {"dds", object({{"naming", choice({"formation", "ros2"},
+                                         "ros2: ROS 2's topic (rt/...) and type names, unkeyed, "
+                                         "no partition (formation run)")}})},
        {"security",
         object({{"enabled", boolean("DDS Security on every participant of formation run")},
                 {"dir", text("the directory `formation certs DIR` made (relative: to the "

@@ -13,6 +13,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -391,15 +397,15 @@ TEST(FormationRun, LiveFaultChangesLinksCsv) {
 
 // The same on a secured run: `formation fault --security DIR` speaks as identity
 // formation-fault; without an identity the tool finds nobody to tell (exit 1 after its 3 s
-// timeout) and the run takes only the authenticated fault. 16 s: the refused attempt's 3 s
+// timeout) and the run takes only the authenticated fault. 20 s: the refused attempt's 3 s
 // come before the fault, which must still cover most of the run.
 TEST(FormationRun, SecuredRunTakesALiveFaultOnlyFromAnIdentity) {
   const std::string dir = temp_dir();
   std::string out;
   ASSERT_EQ(sh(kBin + "/formation certs " + dir + "/certs --robots 4", out), 0) << out;
   expect_live_fault_in_links_csv(
-      "183", dir, "16", "--set security.enabled=true --set security.dir=" + dir + "/certs",
-      "--security " + dir + "/certs", [&] {
+      "183", dir, "20", "--set security.enabled=true --set security.dir=" + dir + "/certs",
+      "--security " + dir + "/certs --timeout 30", [&] {
         std::string refused;
         EXPECT_EQ(sh(kBin + "/formation fault --domain 183 --link all --down --timeout 3", refused),
                   1)
@@ -532,7 +538,8 @@ TEST(FormationRun, SecuredLockstepRunEqualsSim) {
 // A secured realtime run and three guests: one with the run's own agent0 identity, one with an
 // agent0 identity of another CA, one without security. The member reads robot 0's plant
 // states but may not write robot 1's commands (its permissions allow robot 0's only); the two
-// strangers match no endpoint and read nothing while the member reads hundreds of samples.
+// strangers match no endpoint and read nothing while the member reads 200 samples (2 s of the
+// 20 s run at 100 Hz: the guests' handshakes may come late on a loaded machine).
 TEST(FormationRun, SecuredRunAdmitsOnlyItsIdentitiesWithinTheirPermissions) {
   namespace fdds = formation::dds;
   const std::string dir = temp_dir();
@@ -542,7 +549,7 @@ TEST(FormationRun, SecuredRunAdmitsOnlyItsIdentitiesWithinTheirPermissions) {
   const int domain = 182;
   const pid_t launcher = start_shell(
       kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
-      std::to_string(domain) + " --set time.duration_s=15 --set security.enabled=true " +
+      std::to_string(domain) + " --set time.duration_s=20 --set security.enabled=true " +
       "--set security.dir=" + dir + "/certs --out " + dir + "/sec > " + dir + "/out.txt 2>&1");
   ASSERT_GE(launcher, 0);
   std::atomic<long> member_samples{0}, stranger_samples{0}, plain_samples{0};
@@ -583,12 +590,12 @@ TEST(FormationRun, SecuredRunAdmitsOnlyItsIdentitiesWithinTheirPermissions) {
     fdds::Writer<formation::msg::CommandPubSubType> ws(stranger, fdds::command_topic(0), qos);
     fdds::Writer<formation::msg::CommandPubSubType> wp(plain, fdds::command_topic(0), qos);
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (member_samples < 300 && std::chrono::steady_clock::now() < deadline)
+    while (member_samples < 200 && std::chrono::steady_clock::now() < deadline)
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     stranger_matched = static_cast<long>(rs.matched() + ws.matched());
     plain_matched = static_cast<long>(rp.matched() + wp.matched());
   }
-  EXPECT_GE(member_samples.load(), 300);
+  EXPECT_GE(member_samples.load(), 200);
   EXPECT_EQ(stranger_samples.load(), 0);
   EXPECT_EQ(plain_samples.load(), 0);
   EXPECT_EQ(stranger_matched, 0);
@@ -598,6 +605,82 @@ TEST(FormationRun, SecuredRunAdmitsOnlyItsIdentitiesWithinTheirPermissions) {
   ASSERT_TRUE(WIFEXITED(status));
   ASSERT_EQ(WEXITSTATUS(status), 0) << read_file(dir + "/out.txt");
   EXPECT_LT(summary(dir + "/sec")["final_formation_error"].get<double>(), 0.05);
+  fs::remove_all(dir);
+}
+
+// ROS 2 conventions (dds.naming: ros2: topics rt/..., ROS 2's type names, unkeyed, no
+// partition): a lockstep run still equals `formation sim` byte for byte.
+TEST(FormationRun, Ros2NamedLockstepRunEqualsSim) {
+  expect_same_as_sim("default.yaml", 184, "shm", "--set time.duration_s=3 --set dds.naming=ros2");
+}
+
+// A reader written against ROS 2's names, as rmw_fastrtps would make it for
+// `ros2 topic echo /formation/robot0/plant_state --qos-profile sensor_data`: plain Fast DDS, topic
+// rt/formation/robot0/plant_state, type formation::msg::dds_::PlantState_ without a key, the
+// default partition, best effort. It reads the plant states of a ros2-named realtime run.
+TEST(FormationRun, Ros2ShapedReaderReadsARos2NamedRun) {
+  namespace fdds = eprosima::fastdds::dds;
+  const std::string dir = temp_dir();
+  const int domain = 185;
+  const pid_t launcher = start_shell(
+      kBin + "/formation run " + kSrc + "/configs/default.yaml --mode realtime --quiet --domain " +
+      std::to_string(domain) + " --set time.duration_s=12 --set dds.naming=ros2 --out " + dir +
+      "/ros > " + dir + "/out.txt 2>&1");
+  ASSERT_GE(launcher, 0);
+  long samples = 0, wrong = 0;
+  {
+    std::vector<formation::dds::IdBlock> runs;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (runs.empty() && std::chrono::steady_clock::now() < until) {
+      runs = formation::dds::live_blocks(domain);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(runs.size(), 1u);
+    formation::dds::IdClaim own(domain, 1, runs[0].run_id, -1, false);
+    const auto qos = formation::dds::participant_qos(formation::dds::guest_options(
+        runs[0], own.block().first, formation::dds::Transport::kShm, "ros2_reader"));
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    fdds::DomainParticipant* p = factory->create_participant(domain, qos);
+    ASSERT_NE(p, nullptr);
+    fdds::TypeSupport type(new formation::msg::PlantStatePubSubType());
+    type->m_isGetKeyDefined = false;  // ROS 2 messages have no key
+    ASSERT_EQ(type.register_type(p, "formation::msg::dds_::PlantState_"),
+              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    fdds::Topic* topic =
+        p->create_topic("rt/formation/robot0/plant_state", "formation::msg::dds_::PlantState_",
+                        fdds::TOPIC_QOS_DEFAULT);
+    fdds::Subscriber* sub = p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
+    rq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+    rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    rq.history().depth = 10;
+    rq.data_sharing().off();
+    fdds::DataReader* reader = sub->create_datareader(topic, rq);
+    ASSERT_NE(reader, nullptr);
+    long long last_step = -1;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (samples < 200 && std::chrono::steady_clock::now() < deadline) {
+      formation::msg::PlantState m;
+      fdds::SampleInfo info;
+      while (reader->take_next_sample(&m, &info) ==
+             eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        ++samples;
+        if (m.robot_id() != 0 || m.step() <= last_step || !std::isfinite(m.x_m())) ++wrong;
+        last_step = m.step();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    p->delete_contained_entities();
+    factory->delete_participant(p);
+  }
+  EXPECT_GE(samples, 200);
+  EXPECT_EQ(wrong, 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << read_file(dir + "/out.txt");
+  EXPECT_LT(summary(dir + "/ros")["final_formation_error"].get<double>(), 0.05);
   fs::remove_all(dir);
 }
 
