@@ -110,6 +110,18 @@ std::set<std::string> sockets_of(pid_t pid) {
   return out;
 }
 
+/// The runs holding participant ids on `domain` (their lock files), once one appears (bounded
+/// wait: 60 s; empty if none did).
+std::vector<formation::dds::IdBlock> runs_on(int domain) {
+  std::vector<formation::dds::IdBlock> runs;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (runs.empty() && std::chrono::steady_clock::now() < until) {
+    runs = formation::dds::live_blocks(domain);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return runs;
+}
+
 void expect_same_as_sim(const std::string& config, int domain, const std::string& transport,
                         const std::string& sets = "",
                         const std::function<void(const fs::path&)>& check_run = nullptr) {
@@ -555,12 +567,7 @@ TEST(FormationRun, SecuredRunAdmitsOnlyItsIdentitiesWithinTheirPermissions) {
   std::atomic<long> member_samples{0}, stranger_samples{0}, plain_samples{0};
   long stranger_matched = 0, plain_matched = 0;
   {
-    std::vector<fdds::IdBlock> runs;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (runs.empty() && std::chrono::steady_clock::now() < until) {
-      runs = fdds::live_blocks(domain);
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    const std::vector<formation::dds::IdBlock> runs = runs_on(domain);
     ASSERT_EQ(runs.size(), 1u);
     fdds::IdClaim own(domain, 3, runs[0].run_id, -1, false);
     auto guest = [&](int k, const std::string& name, const std::string& certs) {
@@ -629,12 +636,7 @@ TEST(FormationRun, Ros2ShapedReaderReadsARos2NamedRun) {
   ASSERT_GE(launcher, 0);
   long samples = 0, wrong = 0;
   {
-    std::vector<formation::dds::IdBlock> runs;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (runs.empty() && std::chrono::steady_clock::now() < until) {
-      runs = formation::dds::live_blocks(domain);
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    const std::vector<formation::dds::IdBlock> runs = runs_on(domain);
     ASSERT_EQ(runs.size(), 1u);
     formation::dds::IdClaim own(domain, 1, runs[0].run_id, -1, false);
     const auto qos = formation::dds::participant_qos(formation::dds::guest_options(
@@ -761,12 +763,7 @@ TEST(FormationRun, NonFiniteCommandsAreDroppedAndCounted) {
   {
     // The run holds a block of participant ids on its domain; its lock files name it. The
     // rogue joins as a guest with an id of its own (a writer outside the run matches nobody).
-    std::vector<formation::dds::IdBlock> runs;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (runs.empty() && std::chrono::steady_clock::now() < until) {
-      runs = formation::dds::live_blocks(domain);
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    const std::vector<formation::dds::IdBlock> runs = runs_on(domain);
     ASSERT_EQ(runs.size(), 1u);
     formation::dds::IdClaim own(domain, 1, runs[0].run_id, -1, false);
     const auto po = formation::dds::guest_options(runs[0], own.block().first,
