@@ -13,6 +13,12 @@ namespace {
 
 constexpr double kJacobianStep = 1e-6;  // central difference of J along q_md' (rad)
 
+/// The joint motion that puts the end effector at p (robot frame, in reach) with velocity
+/// p_dot and acceleration p_ddot: q_md = IK(p), q_md' = J^-1 p', q_md'' = J^-1 (p'' - J' q_md')
+/// (derivations section 9), J' q_md' by a central difference of J along q_md'.
+JointReference ik_reference(const MobileManipulatorParams& arm, const Vec3& p, const Vec3& p_dot,
+                            const Vec3& p_ddot);
+
 double mobile_mass_kg(const MobileManipulatorParams& p) {
   // seed 001 eq. (32), derivations section 4: m_v = m_p + 2 m_w + 2 I_w / r^2
   return p.m_p_kg + 2.0 * p.m_w_kg + 2.0 * p.I_w_kgm2 / (p.r_m * p.r_m);
@@ -329,19 +335,27 @@ MobileManipulatorTracker::MobileManipulatorTracker(const char* type_name,
   }
 }
 
-JointReference MobileManipulatorTracker::joint_reference(double t_s) const {
+namespace {
+
+JointReference ik_reference(const MobileManipulatorParams& arm, const Vec3& p, const Vec3& p_dot,
+                            const Vec3& p_ddot) {
   JointReference r;
-  // Reachability of the path was checked at construction; a failed IK keeps the zero vector.
-  arm_inverse_kinematics(model_, end_effector_path(path_, t_s), r.q);
-  const EndEffectorRates rates = end_effector_path_rates(path_, t_s);
-  const Eigen::PartialPivLU<Mat3> j(arm_jacobian(model_, r.q));
-  r.q_dot = j.solve(rates.v);  // derivations section 9: q_md' = J^-1 p_e'
+  arm_inverse_kinematics(arm, p, r.q);  // in reach: the callers checked at construction
+  const Eigen::PartialPivLU<Mat3> j(arm_jacobian(arm, r.q));
+  r.q_dot = j.solve(p_dot);
   const double h = kJacobianStep;
   const Vec3 j_dot_q_dot =
-      (arm_jacobian(model_, r.q + h * r.q_dot) - arm_jacobian(model_, r.q - h * r.q_dot)) *
-      r.q_dot / (2.0 * h);
-  r.q_ddot = j.solve(rates.a - j_dot_q_dot);  // q_md'' = J^-1 (p_e'' - J' q_md')
+      (arm_jacobian(arm, r.q + h * r.q_dot) - arm_jacobian(arm, r.q - h * r.q_dot)) * r.q_dot /
+      (2.0 * h);
+  r.q_ddot = j.solve(p_ddot - j_dot_q_dot);
   return r;
+}
+
+}  // namespace
+
+JointReference MobileManipulatorTracker::joint_reference(double t_s) const {
+  const EndEffectorRates rates = end_effector_path_rates(path_, t_s);
+  return ik_reference(model_, end_effector_path(path_, t_s), rates.v, rates.a);
 }
 
 TrackingReference MobileManipulatorTracker::platform_reference(const TrackingReference& ref,
@@ -372,17 +386,9 @@ JointReference MobileManipulatorTracker::holding_joint_reference(
     target = home + (ee_max_correction_m_ / correction.norm()) * correction;
     rate.setZero();
   }
-  JointReference r;
-  // The disc around home is in reach (checked at construction).
-  arm_inverse_kinematics(model_, Vec3(target.x(), target.y(), model_.initial_ee_m.z()), r.q);
-  const Eigen::PartialPivLU<Mat3> j(arm_jacobian(model_, r.q));
-  r.q_dot = j.solve(Vec3(rate.x(), rate.y(), 0.0));
-  const double h = kJacobianStep;
-  const Vec3 j_dot_q_dot =
-      (arm_jacobian(model_, r.q + h * r.q_dot) - arm_jacobian(model_, r.q - h * r.q_dot)) *
-      r.q_dot / (2.0 * h);
-  r.q_ddot = j.solve(-j_dot_q_dot);  // zero target acceleration
-  return r;
+  // The disc around home is in reach (checked at construction); zero target acceleration.
+  return ik_reference(model_, Vec3(target.x(), target.y(), model_.initial_ee_m.z()),
+                      Vec3(rate.x(), rate.y(), 0.0), Vec3::Zero());
 }
 
 PlantInput MobileManipulatorTracker::step(const TrackerInput& in,
