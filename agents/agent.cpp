@@ -9,7 +9,7 @@
 
 namespace formation::agent {
 
-using process::steady_now_s;
+using process::run_clock_s;
 
 AgentIo::AgentIo(process::Node& n) : node(n), sc(n.scenario()), id(n.options().id) {
   plant_model = scenario::make_plant(sc, id);
@@ -86,7 +86,7 @@ void AgentIo::store(dds::Mailbox<Msg>& box, const Msg& m, bool valid, int k) {
     } else if (!valid) {
       ++invalid;  // never used
     } else {
-      const double now = steady_now_s();
+      const double now = run_clock_s();
       double release = now;
       if (k >= 0) {
         // The same link model as lockstep, on the steady clock: a timed delivery queue.
@@ -170,7 +170,7 @@ msg::Command AgentIo::command_msg(long k, double t, const msg::PlantState& pm,
   cm.xr_m(reference.x());
   cm.yr_m(reference.y());
   cm.halted(halt);
-  cm.send_time_s(steady_now_s());
+  cm.send_time_s(run_clock_s());
   return cm;
 }
 

@@ -20,7 +20,7 @@ namespace formation::agent {
 namespace lockstep = process::lockstep;
 using process::kExitOk;
 using process::kExitTimeout;
-using process::steady_now_s;
+using process::run_clock_s;
 
 namespace {
 
@@ -83,7 +83,7 @@ class LockstepAgent {
     const double t = step_time(k, sc_.dt_s);
     msg::AgentState sm = dds::to_msg(shared, io_.id, k, t);
     sm.sample_time_s(pm.sample_time_s());
-    sm.send_time_s(steady_now_s());
+    sm.send_time_s(run_clock_s());
     io_.state_writer->write(sm);
     states_.add(sm);
     waiting_for_neighbours_ = true;

@@ -15,7 +15,7 @@
 namespace formation::agent {
 
 using process::kExitOk;
-using process::steady_now_s;
+using process::run_clock_s;
 
 namespace {
 
@@ -65,7 +65,7 @@ class RealtimeAgent {
       spdlog::warn("step {}: no plant state within {:.3f} s: robot halts", k,
                    sc_.dt_s + sc_.stale_timeout_s);
     }
-    const double now = steady_now_s();
+    const double now = run_clock_s();
     io_.leader.release_due(now);
     RealtimeInputAges ages;
     ages.plant_in_time = in_time;
@@ -101,7 +101,7 @@ class RealtimeAgent {
 
   /// Releases the plant's states that are due; the newest step (under the node mutex).
   long long release_plant() {
-    io_.plant.release_due(steady_now_s(), [&](double at, const msg::PlantState& m) {
+    io_.plant.release_due(run_clock_s(), [&](double at, const msg::PlantState& m) {
       io_.plant_age_s.add(at - m.sample_time_s());
     });
     return io_.plant.latest_step();
@@ -122,7 +122,7 @@ class RealtimeAgent {
     if (have_inputs) shared_ = agent_->share(dds::from_msg(lm), output);
     msg::AgentState sm = dds::to_msg(shared_, io_.id, k, t);
     sm.sample_time_s(pm.sample_time_s());
-    sm.send_time_s(steady_now_s());
+    sm.send_time_s(run_clock_s());
     io_.state_writer->write(sm);
     Vec2 command = Vec2::Zero();
     PlantInput input = PlantInput::Zero(io_.plant_model->input_dim());

@@ -92,8 +92,9 @@ class Writer {
  public:
   using Msg = typename PubSubType::type;
 
-  Writer(Participant& p, const std::string& topic, const EndpointQos& q)
-      : publisher_(p.publisher()) {
+  /// join: in the run-less partition (Participant::join_publisher).
+  Writer(Participant& p, const std::string& topic, const EndpointQos& q, bool join = false)
+      : publisher_(join ? p.join_publisher() : p.publisher()) {
     writer_ = publisher_->create_datawriter(p.topic<PubSubType>(topic), writer_qos(q), &listener_);
     if (writer_ == nullptr) throw std::runtime_error("cannot create DDS writer on " + topic);
     topic_ = topic;
@@ -154,8 +155,10 @@ class Reader {
   using Msg = typename PubSubType::type;
   using Callback = std::function<void(const Msg&, const eprosima::fastdds::dds::SampleInfo&)>;
 
-  Reader(Participant& p, const std::string& topic, const EndpointQos& q, Callback on_sample)
-      : subscriber_(p.subscriber()), listener_(std::move(on_sample), status_) {
+  Reader(Participant& p, const std::string& topic, const EndpointQos& q, Callback on_sample,
+         bool join = false)
+      : subscriber_(join ? p.join_subscriber() : p.subscriber()),
+        listener_(std::move(on_sample), status_) {
     reader_ = subscriber_->create_datareader(p.topic<PubSubType>(topic), reader_qos(q), &listener_);
     if (reader_ == nullptr) throw std::runtime_error("cannot create DDS reader on " + topic);
     topic_ = topic;

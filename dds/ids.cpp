@@ -145,7 +145,8 @@ bool shm_port_locked(long port) {
 
 bool port_in_use(long port, bool udp) { return udp ? udp_port_bound(port) : shm_port_locked(port); }
 
-IdClaim::IdClaim(int domain, int count, const std::string& run_id, int server_offset, bool udp) {
+IdClaim::IdClaim(int domain, int count, const std::string& run_id, int server_offset, bool udp,
+                 bool from_zero) {
   if (count <= 0) throw std::invalid_argument("a run needs at least one participant id");
   block_.domain = domain;
   block_.count = count;
@@ -180,6 +181,13 @@ IdClaim::IdClaim(int domain, int count, const std::string& run_id, int server_of
     for (std::size_t i = 0; i < fds_.size(); ++i) release(fds_[i], paths_[i]);
     fds_.clear();
     paths_.clear();
+    if (from_zero) {
+      throw std::runtime_error("participant id " + std::to_string(taken) + " of domain " +
+                               std::to_string(domain) +
+                               " is in use on this host (another run?); a run on several hosts "
+                               "needs ids 0-" +
+                               std::to_string(last) + ": give another --domain");
+    }
     first = taken + 1;
   }
   block_.first = first;

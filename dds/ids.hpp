@@ -40,7 +40,10 @@ class IdClaim {
   /// holds and whose ports no live process uses (`udp`: bound sockets on 127.0.0.1; otherwise:
   /// locked Fast DDS shared-memory ports). Throws std::runtime_error with the reason when none
   /// fits below port 65535.
-  IdClaim(int domain, int count, const std::string& run_id, int server_offset, bool udp);
+  /// from_zero: the block must start at id 0 (a run on several hosts, whose guests find the
+  /// launcher at id 0); throws if any of its ids is taken.
+  IdClaim(int domain, int count, const std::string& run_id, int server_offset, bool udp,
+          bool from_zero = false);
   ~IdClaim();
   IdClaim(const IdClaim&) = delete;
   IdClaim& operator=(const IdClaim&) = delete;

@@ -129,9 +129,18 @@ std::uint16_t host_id() {
   return id;
 }
 
-/// A unicast locator of this host for the profile's transport (shm or udp on 127.0.0.1).
-rtps::Locator_t local_locator(Transport t, long port) {
-  if (t == Transport::kUdp) return udp_locator("127.0.0.1", static_cast<uint32_t>(port));
+/// The address of participant `id` (udp): its host's, or this participant's own.
+std::string address_of(const ParticipantOptions& o, int id) {
+  auto it = o.id_addresses.find(id);
+  if (it != o.id_addresses.end()) return it->second;
+  return o.address.empty() ? "127.0.0.1" : o.address;
+}
+
+/// A unicast locator of participant `id` for the profile's transport: shm on this host, or udp
+/// on its address (127.0.0.1 on one host).
+rtps::Locator_t peer_locator(const ParticipantOptions& o, int id, long port) {
+  if (o.transport == Transport::kUdp)
+    return udp_locator(address_of(o, id), static_cast<uint32_t>(port));
   rtps::Locator_t l;
   l.kind = LOCATOR_KIND_SHM;
   l.port = static_cast<uint32_t>(port);
@@ -150,12 +159,19 @@ void configure_local(fdds::DomainParticipantQos& qos, const ParticipantOptions& 
   builtin.initialPeersList.clear();
   wire.default_unicast_locator_list.clear();
   wire.default_multicast_locator_list.clear();
+  const int self = o.participant_id;  // peer_locator(o, self, ...): this participant's address
   if (o.participant_id < 0) {
     // Port 0: filled in from the domain and the participant id Fast DDS picks; the initial
-    // peers then cover ids 0 ... max_participants - 1 (maxInitialPeersRange).
-    builtin.metatrafficUnicastLocatorList.push_back(local_locator(o.transport, 0));
-    wire.default_unicast_locator_list.push_back(local_locator(o.transport, 0));
-    builtin.initialPeersList.push_back(local_locator(o.transport, 0));
+    // peers then cover ids 0 ... max_participants - 1 (maxInitialPeersRange), or exactly the
+    // ids of id_addresses.
+    builtin.metatrafficUnicastLocatorList.push_back(peer_locator(o, self, 0));
+    wire.default_unicast_locator_list.push_back(peer_locator(o, self, 0));
+    if (o.id_addresses.empty()) {
+      builtin.initialPeersList.push_back(peer_locator(o, self, 0));
+    } else {
+      for (const auto& [id, address] : o.id_addresses)
+        builtin.initialPeersList.push_back(peer_locator(o, id, metatraffic_port(o.domain_id, id)));
+    }
     return;
   }
   // (A guest's own id lies outside the block; the server is always inside it.)
@@ -167,9 +183,9 @@ void configure_local(fdds::DomainParticipantQos& qos, const ParticipantOptions& 
   }
   wire.participant_id = o.participant_id;
   builtin.metatrafficUnicastLocatorList.push_back(
-      local_locator(o.transport, metatraffic_port(o.domain_id, o.participant_id)));
+      peer_locator(o, self, metatraffic_port(o.domain_id, o.participant_id)));
   wire.default_unicast_locator_list.push_back(
-      local_locator(o.transport, user_port(o.domain_id, o.participant_id)));
+      peer_locator(o, self, user_port(o.domain_id, o.participant_id)));
   if (o.server_id == o.participant_id) {
     builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::SERVER;
     std::istringstream(discovery_server_prefix(o.run_id)) >> wire.prefix;
@@ -177,7 +193,7 @@ void configure_local(fdds::DomainParticipantQos& qos, const ParticipantOptions& 
     rtps::RemoteServerAttributes remote;
     remote.ReadguidPrefix(discovery_server_prefix(o.run_id).c_str());
     remote.metatrafficUnicastLocatorList.push_back(
-        local_locator(o.transport, metatraffic_port(o.domain_id, o.server_id)));
+        peer_locator(o, o.server_id, metatraffic_port(o.domain_id, o.server_id)));
     builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
     builtin.discovery_config.m_DiscoveryServers.push_back(remote);
   } else {
@@ -192,8 +208,7 @@ void configure_local(fdds::DomainParticipantQos& qos, const ParticipantOptions& 
                                     " is outside the run's ids " + std::to_string(o.peer_first) +
                                     "+" + std::to_string(o.peer_count));
       }
-      builtin.initialPeersList.push_back(
-          local_locator(o.transport, metatraffic_port(o.domain_id, id)));
+      builtin.initialPeersList.push_back(peer_locator(o, id, metatraffic_port(o.domain_id, id)));
     }
   }
 }
@@ -245,7 +260,7 @@ fdds::DomainParticipantQos participant_qos(const ParticipantOptions& o) {
     }
     case Transport::kUdp: {
       auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-      udp->interfaceWhiteList = {"127.0.0.1"};
+      udp->interfaceWhiteList = {o.address.empty() ? "127.0.0.1" : o.address};
       udp->maxInitialPeersRange = static_cast<uint32_t>(o.max_participants);
       qos.transport().user_transports.push_back(udp);
       configure_local(qos, o);
@@ -281,7 +296,7 @@ class Participant::DiscoveryListener : public fdds::DomainParticipantListener {
     std::lock_guard<std::mutex> lock(mutex_);
     if (text == own_) {
       own_run_.insert(info.info.m_guid);
-    } else {
+    } else if (text.size() > prefix.size()) {  // (`formation join` announces no run)
       foreign_.insert(text.substr(prefix.size()));
     }
   }
@@ -330,6 +345,26 @@ Participant::~Participant() {
   if (participant_ == nullptr) return;
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Publisher* Participant::join_publisher() {
+  if (join_publisher_ == nullptr) {
+    fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+    qos.partition().push_back(run_partition("").c_str());
+    join_publisher_ = participant_->create_publisher(qos);
+    if (join_publisher_ == nullptr) throw std::runtime_error("cannot create the join publisher");
+  }
+  return join_publisher_;
+}
+
+fdds::Subscriber* Participant::join_subscriber() {
+  if (join_subscriber_ == nullptr) {
+    fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    qos.partition().push_back(run_partition("").c_str());
+    join_subscriber_ = participant_->create_subscriber(qos);
+    if (join_subscriber_ == nullptr) throw std::runtime_error("cannot create the join subscriber");
+  }
+  return join_subscriber_;
 }
 
 std::set<std::string> Participant::foreign_runs() const { return listener_->foreign(); }

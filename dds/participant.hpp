@@ -5,6 +5,8 @@
 /// Profiles:
 ///  - shm (default): shared memory only; no socket is opened for user or discovery traffic.
 ///  - udp: UDPv4 whitelisted to 127.0.0.1, unicast discovery to 127.0.0.1 only (no multicast).
+///    A run on several hosts (scenario hosts) gives each participant its host's address
+///    instead, and the address of every peer id: still unicast to exactly those, no multicast.
 ///  Both: with a participant id, discovery is unicast to the run's block of ids (or through the
 ///  run's discovery server); without one, to participant ids 0 ... max_participants.
 ///  - lan: UDPv4 on one named interface with multicast discovery, for real multi-host runs.
@@ -37,6 +39,12 @@ struct ParticipantOptions {
   std::string name = "formation";
   /// Every participant of the run (udp: the initial-peer range; default 4 is too small).
   int max_participants = 64;
+  /// udp only: this participant's address (the only interface it uses); empty: 127.0.0.1.
+  std::string address;
+  /// udp only: the address of each participant id it discovers (absent ids: `address`). With
+  /// participant_id -1 and this set, discovery goes to exactly these ids (a guest that knows
+  /// only the launcher of a run on several hosts).
+  std::map<int, std::string> id_addresses;
   /// lan only: the interface address to use (e.g. 192.168.1.10).
   std::string lan_interface;
   /// lan only: discovery through a Fast DDS discovery server at "ip:port" instead of simple
@@ -112,6 +120,10 @@ class Participant {
   eprosima::fastdds::dds::DomainParticipant* get() { return participant_; }
   eprosima::fastdds::dds::Publisher* publisher() { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() { return subscriber_; }
+  /// A publisher and subscriber in the run-less partition run_partition(""), created on first
+  /// use: where `formation join` meets a launcher whose run id it does not know yet.
+  eprosima::fastdds::dds::Publisher* join_publisher();
+  eprosima::fastdds::dds::Subscriber* join_subscriber();
   const ParticipantOptions& options() const { return options_; }
 
   /// Run ids announced by the other participants seen on the domain that are not ours (another
@@ -138,6 +150,8 @@ class Participant {
   std::unique_ptr<DiscoveryListener> listener_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Publisher* join_publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* join_subscriber_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };

@@ -7,6 +7,8 @@ add_executable(formation
   postprocess.cpp
   sweep.cpp
   fault.cpp
+  hosts.cpp
+  join.cpp
   compare.cpp
 )
 target_link_libraries(formation PRIVATE formation_core formation_scenario formation_io formation_dds formation_process CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -334,11 +334,13 @@ int run_graph(const std::string& file, const std::vector<std::string>& overrides
   return kExitOk;
 }
 
-fs::path tools_dir() {
+fs::path executable_dir() {
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return self.parent_path().parent_path() / "share" / "formation" / "tools";
+  return ec ? fs::path(".") : self.parent_path();
 }
+
+fs::path tools_dir() { return executable_dir().parent_path() / "share" / "formation" / "tools"; }
 
 int run_python_tool(const std::string& script, std::vector<std::string> args, const char* command,
                     bool quiet) {

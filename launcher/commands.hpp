@@ -32,6 +32,9 @@ int run_graph(const std::string& scenario, const std::vector<std::string>& overr
 
 int run_plot(const std::string& run_dir, int snapshots);
 
+/// The directory of this executable (where formation-agent and the others are).
+std::filesystem::path executable_dir();
+
 /// Where the plot scripts are: <prefix>/share/formation/tools, found from this executable's
 /// own path (<prefix>/bin/formation). The build tree has the same layout (build/bin,
 /// build/share/formation), so no source path is compiled in and an installed `formation` works

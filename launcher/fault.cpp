@@ -146,7 +146,7 @@ int run_fault(const FaultOptions& o) {
   msg::Control c;
   c.robot_id(dds::kLeaderId);
   c.kind(static_cast<std::uint32_t>(process::ControlKind::kFault));
-  c.send_time_s(process::steady_now_s());
+  c.send_time_s(process::run_clock_s());
   c.text(f.to_text());
   if (!writer.write(c)) {
     std::fprintf(stderr, "formation fault: the middleware refused the command\n");

@@ -10,6 +10,7 @@
 #include "launcher/commands.hpp"
 #include "launcher/compare.hpp"
 #include "launcher/fault.hpp"
+#include "launcher/join.hpp"
 #include "launcher/run.hpp"
 #include "launcher/sweep.hpp"
 
@@ -49,7 +50,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"lockstep", "realtime"}));
   run_cmd
       ->add_option("--transport", run.transport,
-                   "shm (default) | udp (loopback only) | lan (needs --interface)")
+                   "shm (default) | udp (loopback only; a scenario with hosts: each host's "
+                   "address, the default then) | lan (needs --interface)")
       ->check(CLI::IsMember({"shm", "udp", "lan"}));
   run_cmd
       ->add_option("--delivery", run.delivery,
@@ -85,6 +87,24 @@ int main(int argc, char** argv) {
       "Test only (lockstep): TOPIC:STEP, the sample of that step on that data topic (a batch "
       "topic: the batch starting there) is lost on the wire once, e.g. "
       "formation/robot2/agent_state:50; the protocol must recover it (repeatable)");
+
+  cli::JoinOptions join;
+  auto* join_cmd = app.add_subcommand(
+      "join",
+      "This host's part of a run on several hosts (scenario hosts): meet the launcher, measure "
+      "this host's clock offset to it, run the processes placed here, send their files back");
+  join_cmd->add_option("--launcher", join.launcher, "The launcher host's address (as in hosts)")
+      ->required();
+  join_cmd->add_option("--address", join.address, "This host's address (as in hosts)")->required();
+  join_cmd->add_option("--domain", join.domain, "The run's DDS domain id (formation run prints it)")
+      ->required()
+      ->check(CLI::Range(0, 232));
+  join_cmd->add_option("--out", join.out,
+                       "Where this host's part of the run directory goes (default: runs)");
+  join_cmd
+      ->add_option("--timeout", join.timeout_s, "Seconds to wait for the launcher (default 300)")
+      ->check(CLI::PositiveNumber);
+  join_cmd->add_flag("--quiet", join.quiet, "No progress lines");
 
   cli::SweepOptions sweep;
   bool sweep_no_plot = false;
@@ -309,6 +329,14 @@ int main(int argc, char** argv) {
       return cli::run_distributed(run);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "formation run: %s\n", e.what());
+      return cli::kExitFailure;
+    }
+  }
+  if (*join_cmd) {
+    try {
+      return cli::run_join(join);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation join: %s\n", e.what());
       return cli::kExitFailure;
     }
   }

@@ -187,6 +187,7 @@ bool finish_run_dir(const fs::path& dir, const RunOptions& o, const RunFacts& fa
   summary["process_counters"] = per_process;
   summary["teardown_aborts"] = facts.teardown_aborts;
   if (!facts.foreign_runs.empty()) summary["foreign_runs_seen"] = facts.foreign_runs;
+  summary["clock"] = facts.clock;
   if (!facts.pss_kib.empty()) {
     long sum = 0;
     long max = 0;

@@ -23,6 +23,9 @@ struct RunFacts {
   nlohmann::json process_events = nlohmann::json::array();   // kills, deaths, restarts
   nlohmann::json teardown_aborts = nlohmann::json::array();  // finished, then died in teardown
   std::vector<std::string> foreign_runs;                     // other runs seen on the domain
+  /// The run clock (process/node.hpp run_clock_s) every stamp and age is on, and (several
+  /// hosts) each host's measured offset to the launcher's clock.
+  nlohmann::json clock = nlohmann::json::object();
 };
 
 /// A realtime run that missed more than this share of its deadlines is reported as overloaded

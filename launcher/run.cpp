@@ -12,6 +12,7 @@
 #include <optional>
 #include <random>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "dds/endpoint.hpp"
@@ -22,6 +23,7 @@
 #include "formationPubSubTypes.h"
 #include "io/run_dir.hpp"
 #include "launcher/commands.hpp"
+#include "launcher/hosts.hpp"
 #include "launcher/postprocess.hpp"
 #include "launcher/supervisor.hpp"
 #include "process/lockstep.hpp"
@@ -37,12 +39,6 @@ using process::StatusState;
 
 namespace {
 
-fs::path executable_dir() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::path(".") : self.parent_path();
-}
-
 /// A fresh run id: 12 hex digits.
 std::string make_run_id() {
   std::random_device rd;
@@ -53,15 +49,6 @@ std::string make_run_id() {
   std::snprintf(text, sizeof text, "%012llx",
                 static_cast<unsigned long long>(v & 0xffffffffffffULL));
   return text;
-}
-
-/// Participant ids within the run's block: the launcher (and discovery server) first, then
-/// the monitor, the leader, and plant i / agent i at 3 + 2 i / 4 + 2 i.
-int id_offset(const std::string& name) {
-  if (name == "monitor") return 1;
-  if (name == "leader") return 2;
-  if (name.rfind("plant", 0) == 0) return 3 + 2 * std::stoi(name.substr(5));
-  return 4 + 2 * std::stoi(name.substr(5));  // agent<i>
 }
 
 /// Sets the value of `--name` in a child's arguments (which must hold it).
@@ -80,7 +67,7 @@ void set_arg(std::vector<std::string>& args, const std::string& name, int value)
 std::vector<int> discovery_offsets(const std::string& name, const scenario::Scenario& sc) {
   const int n = static_cast<int>(sc.robot_count);
   std::vector<int> out{0, 1, 2};
-  const int offset = id_offset(name);
+  const int offset = process::layout_offset(name);
   if (offset < 3) {
     for (int k = 3; k < 3 + 2 * n; ++k) out.push_back(k);
   } else if (offset % 2 == 1) {
@@ -123,6 +110,9 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
                                "--step-timeout",
                                std::to_string(o.step_timeout_s)};
     if (!o.interface.empty()) a.insert(a.end(), {"--interface", o.interface});
+    // Several hosts: the run clock is the launcher host's CLOCK_REALTIME (`formation join`
+    // puts its host's measured offset here).
+    if (!sc.hosts.empty()) a.insert(a.end(), {"--clock-offset", "0"});
     if (ids == nullptr) {
       a.insert(a.end(), {"--max-participants", std::to_string(2 * n + 4)});
     } else {
@@ -149,8 +139,8 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
   }
   if (ids != nullptr) {
     for (auto& c : children) {
-      c.args.insert(c.args.end(),
-                    {"--participant-id", std::to_string(ids->first + id_offset(c.name))});
+      c.args.insert(c.args.end(), {"--participant-id",
+                                   std::to_string(ids->first + process::layout_offset(c.name))});
       if (ids->server < 0) {
         std::vector<int> peers = discovery_offsets(c.name, sc);
         for (int& p : peers) p += ids->first;
@@ -217,6 +207,19 @@ std::optional<scenario::Scenario> load_checked(const RunOptions& o) {
     std::fprintf(stderr, "formation run: --test-drop: %s\n", bad.c_str());
     return std::nullopt;
   }
+  if (!sc.hosts.empty()) {
+    std::string bad;
+    if (o.transport != "udp")
+      bad = "--transport " + o.transport + ": a run on several hosts is udp";
+    if (o.discovery == "server")
+      bad = "--discovery server: a run on several hosts discovers by unicast (simple) only";
+    if (sc.security_enabled) bad = "security: formation join has no identity of its own yet";
+    if (!o.interface.empty()) bad = "--interface: each host's address is in the scenario's hosts";
+    if (!bad.empty()) {
+      std::fprintf(stderr, "formation run: %s: hosts: %s\n", o.scenario.c_str(), bad.c_str());
+      return std::nullopt;
+    }
+  }
   if (o.discovery != "auto" && o.transport == "lan") {
     std::fprintf(stderr,
                  "formation run: --discovery is for shm and udp (lan: discovery is "
@@ -245,17 +248,26 @@ class Launch {
 
   int run() {
     if (const int code = prepare(); code >= 0) return code;
-    if (!supervisor_->spawn_all(make_children(o_, sc_, resolved_, dir_, domain_, run_id_, ids_), 16,
-                                0.05)) {
+    std::vector<Child> local;
+    for (Child& c : make_children(o_, sc_, resolved_, dir_, domain_, run_id_, ids_)) {
+      (hosts_ && sc_.host_of(c.name) != launcher_host_ ? remote_ : local).push_back(std::move(c));
+    }
+    if (!supervisor_->spawn_all(std::move(local), 16, 0.05)) {
       std::fprintf(stderr, "formation run: cannot fork: %s\n", std::strerror(errno));
       return kExitFailure;
+    }
+    if (hosts_) {
+      for (const Child& c : remote_)
+        remote_hosts_[sc_.hosts[sc_.host_of(c.name)].name].processes.push_back(c.name);
+      publish_run_info();
     }
     announce();
     schedule_faults();
     while (true) {
       for (Child* c : supervisor_->reap()) on_exit(*c);
-      if (supervisor_->all_exited()) break;
-      const double now = process::steady_now_s();
+      if (hosts_) remote_events();
+      if (supervisor_->all_exited() && remote_finished(process::run_clock_s())) break;
+      const double now = process::run_clock_s();
       if (process::signal_received() && phase_ != Phase::kStopping) {
         failure_ = "interrupted";
         exit_code_ = 130;
@@ -293,6 +305,7 @@ class Launch {
     const int restarts = static_cast<int>(std::count_if(
         sc_.faults.begin(), sc_.faults.end(), [](const auto& f) { return f.action == "restart"; }));
     const int participants = 2 * n_ + 3 + restarts;  // the processes, the launcher, the restarts
+    if (hosts_) process::use_realtime_run_clock(0.0);  // the launcher's clock is the run's
     domain_ = o_.domain >= 0 ? o_.domain : dds::random_domain_id(participants);
     run_id_ = make_run_id();
     server_ = o_.transport != "lan" &&
@@ -300,7 +313,7 @@ class Launch {
     if (o_.transport != "lan") {  // shm and udp: a block of ids of its own (dds/ids.hpp)
       try {
         claim_ = std::make_unique<dds::IdClaim>(domain_, participants, run_id_, server_ ? 0 : -1,
-                                                o_.transport == "udp");
+                                                o_.transport == "udp", hosts_);
       } catch (const std::exception& e) {
         std::fprintf(stderr, "formation run: %s\n", e.what());
         return kExitBadInput;
@@ -342,7 +355,7 @@ class Launch {
     // which nobody discovers anybody: clear what no live process uses and nobody touched for a
     // minute (another run starting on the same domain right now is creating its files).
     supervisor_->clean_shared_memory(false, 60.0);
-    launch_t0_ = process::steady_now_s();
+    launch_t0_ = process::run_clock_s();
     next_match_line_ = launch_t0_ + 2.0;
     try {
       make_participant();
@@ -371,7 +384,12 @@ class Launch {
       po.peer_count = ids_->count;
       po.server_id = ids_->server;
     }
+    if (hosts_) {
+      po.address = sc_.hosts[launcher_host_].address;
+      po.id_addresses = process::layout_addresses(sc_, ids_->first, ids_->count);
+    }
     participant_ = std::make_unique<dds::Participant>(po);
+    if (hosts_) make_join_endpoints();
     control_ = std::make_unique<dds::Writer<msg::ControlPubSubType>>(
         *participant_, dds::control_topic(), dds::control_qos(processes() + 8));
     status_ = std::make_unique<dds::Reader<msg::StatusPubSubType>>(
@@ -390,6 +408,205 @@ class Launch {
 
   int processes() const { return 2 * n_ + 2; }
 
+  // --- a run on several hosts (launcher/hosts.hpp) ---
+
+  struct RemoteHost {
+    std::string address;
+    std::vector<std::string> processes;
+    bool joined = false;
+    nlohmann::json joined_info;  // offset_s, rtt_s, probes
+    std::set<std::string> exited;
+    bool files_sent = false, files_done = false;
+    int files = 0;
+    std::string failed;
+  };
+
+  void make_join_endpoints() {
+    const int h = static_cast<int>(sc_.hosts.size());
+    for (const auto& host : sc_.hosts) {
+      if (host.name == sc_.hosts[launcher_host_].name) continue;
+      remote_hosts_[host.name].address = host.address;
+    }
+    sink_ = std::make_unique<hosts::FileSink>(dir_);
+    join_ = std::make_unique<dds::Writer<msg::ControlPubSubType>>(
+        *participant_, hosts::join_topic(), hosts::join_qos(h), true);
+    join_status_ = std::make_unique<dds::Reader<msg::StatusPubSubType>>(
+        *participant_, hosts::join_status_topic(), hosts::join_qos(h),
+        [this](const msg::Status& s, const auto&) {
+          if (s.state() == static_cast<std::uint32_t>(hosts::JoinState::kClockProbe)) {
+            const double t2 = hosts::realtime_now_s();  // answered at once, on the DDS thread
+            char text[128];
+            std::snprintf(text, sizeof text, " %.9f %.9f", s.send_time_s(), t2);
+            msg::Control c;
+            c.robot_id(dds::kLeaderId);
+            c.kind(static_cast<std::uint32_t>(hosts::JoinCommand::kClockReply));
+            c.step(s.step());
+            c.text(s.name() + text);
+            c.send_time_s(hosts::realtime_now_s());
+            join_->write(c);
+            return;
+          }
+          std::lock_guard<std::mutex> lock(mutex_);
+          remote_events_.push_back(s);
+        },
+        true);
+    join_files_ = std::make_unique<dds::Reader<msg::StatusPubSubType>>(
+        *participant_, hosts::join_file_topic(), hosts::join_qos(h),
+        [this](const msg::Status& s, const auto&) { sink_->add(s); }, true);
+  }
+
+  void send_join(hosts::JoinCommand kind, const std::string& text) {
+    msg::Control c;
+    c.robot_id(dds::kLeaderId);
+    c.kind(static_cast<std::uint32_t>(kind));
+    c.send_time_s(process::run_clock_s());
+    c.text(text);
+    join_->write(c);
+  }
+
+  /// The run, for the joiners: its id, the resolved scenario and every remote process's
+  /// command line ("{scenario}", "{run_dir}" and the executable's directory left to them).
+  void publish_run_info() {
+    nlohmann::json children = nlohmann::json::array();
+    for (const Child& c : remote_) {
+      std::vector<std::string> args = c.args;
+      args[0] = fs::path(args[0]).filename().string();
+      for (std::size_t k = 1; k + 1 < args.size(); ++k) {
+        if (args[k] == "--scenario") args[k + 1] = "{scenario}";
+        if (args[k] == "--run-dir") args[k + 1] = "{run_dir}";
+      }
+      children.push_back(
+          {{"name", c.name}, {"host", sc_.hosts[sc_.host_of(c.name)].name}, {"args", args}});
+    }
+    std::ifstream in(resolved_);
+    std::stringstream text;
+    text << in.rdbuf();
+    const nlohmann::json info = {{"run_id", run_id_},
+                                 {"domain", domain_},
+                                 {"mode", o_.mode},
+                                 {"quiet", o_.quiet},
+                                 {"scenario", text.str()},
+                                 {"run_dir", dir_.filename().string()},
+                                 {"block", {{"first", ids_->first}, {"count", ids_->count}}},
+                                 {"children", children}};
+    send_join(hosts::JoinCommand::kRunInfo, info.dump());
+  }
+
+  /// What the joiners reported since the last call (their processes' exits go to on_exit).
+  void remote_events() {
+    std::vector<msg::Status> events;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      events.swap(remote_events_);
+    }
+    for (const msg::Status& s : events) {
+      auto it = remote_hosts_.find(s.name());
+      if (it == remote_hosts_.end()) continue;  // a host of another run, or none of ours
+      RemoteHost& h = it->second;
+      const nlohmann::json j = nlohmann::json::parse(s.text(), nullptr, false);
+      switch (static_cast<hosts::JoinState>(s.state())) {
+        case hosts::JoinState::kJoined:
+          h.joined = true;
+          h.joined_info = j;
+          if (!o_.quiet) {
+            std::printf(
+                "formation run: host %s (%s) joined: clock offset %+.3f ms (round trip "
+                "%.3f ms)\n",
+                s.name().c_str(), h.address.c_str(), 1e3 * j.value("offset_s", 0.0),
+                1e3 * j.value("rtt_s", 0.0));
+            std::fflush(stdout);
+          }
+          break;
+        case hosts::JoinState::kChildExit: {
+          if (j.is_discarded()) break;
+          Child c{j.value("name", std::string()), {}};
+          c.pid = j.value("pid", -1);
+          c.exited = true;
+          c.status = j.value("status", 0);
+          h.exited.insert(c.name);
+          on_exit(c);
+          break;
+        }
+        case hosts::JoinState::kFilesSent:
+          h.files_sent = true;
+          h.files = j.value("files", 0);
+          break;
+        case hosts::JoinState::kFailed:
+          h.failed = s.text();
+          fail("host " + s.name() + ": " + s.text());
+          break;
+        default:
+          break;
+      }
+    }
+    for (auto& [name, h] : remote_hosts_) {
+      if (h.files_sent && !h.files_done && sink_->files_of(name) >= h.files) h.files_done = true;
+    }
+  }
+
+  /// Every joined host's processes have exited and its files are in (or it is too late).
+  bool remote_finished(double now) {
+    if (!hosts_) return true;
+    if (phase_ != Phase::kStopping) return false;
+    bool done = true;
+    for (const auto& [name, h] : remote_hosts_) {
+      if (h.joined && !h.failed.empty()) continue;
+      if (h.joined && (!h.files_done || h.exited.size() < h.processes.size())) done = false;
+    }
+    if (done) return true;
+    if (now - stop_sent_s_ < (failure_.empty() ? 60.0 : 20.0)) return false;
+    for (const auto& [name, h] : remote_hosts_) {
+      if (h.joined && !h.files_done) {
+        fail("host " + name + " sent " + std::to_string(sink_->files_of(name)) + " of " +
+             (h.files_sent ? std::to_string(h.files) : std::string("its")) +
+             " files within 60 s of the stop");
+      }
+    }
+    return true;
+  }
+
+  /// ", not joined: host field (run `formation join ...` there)" for hosts that never joined.
+  std::string missing_hosts() const {
+    std::string out;
+    for (const auto& [name, h] : remote_hosts_) {
+      if (!h.joined) out += (out.empty() ? "" : ", ") + name;
+    }
+    if (out.empty()) return "";
+    return "; hosts not joined: " + out + " (run " + join_command("ADDRESS") + " on each)";
+  }
+
+  std::string join_command(const std::string& address) const {
+    return "formation join --launcher " + sc_.hosts[launcher_host_].address + " --address " +
+           address + " --domain " + std::to_string(domain_);
+  }
+
+  nlohmann::json clock_facts() const {
+    nlohmann::json j = {{"run_clock", process::run_clock_name()}};
+    if (!hosts_) {
+      j["note"] = "one host: every stamp and age on its CLOCK_MONOTONIC";
+      return j;
+    }
+    j["note"] =
+        "every stamp and age on the launcher host's CLOCK_REALTIME; each host's offset (its "
+        "clock minus the launcher's) measured by NTP-style probes, the shortest round trip's";
+    nlohmann::json list = nlohmann::json::array();
+    list.push_back({{"name", sc_.hosts[launcher_host_].name},
+                    {"address", sc_.hosts[launcher_host_].address},
+                    {"offset_s", 0.0},
+                    {"launcher", true}});
+    for (const auto& [name, h] : remote_hosts_) {
+      nlohmann::json e = {{"name", name}, {"address", h.address}, {"joined", h.joined}};
+      if (h.joined) {
+        e["offset_s"] = h.joined_info.value("offset_s", 0.0);
+        e["rtt_s"] = h.joined_info.value("rtt_s", 0.0);
+        e["probes"] = h.joined_info.value("probes", 0);
+      }
+      list.push_back(e);
+    }
+    j["hosts"] = list;
+    return j;
+  }
+
   int state_of(const std::string& name) {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = states_.find(name);
@@ -398,6 +615,10 @@ class Launch {
 
   void announce() const {
     if (o_.quiet) return;
+    for (const auto& [name, h] : remote_hosts_) {
+      std::printf("formation run: host %s runs %zu processes: on it, run  %s\n", name.c_str(),
+                  h.processes.size(), join_command(h.address).c_str());
+    }
     std::printf(
         "formation run: %d processes (%d plants, %d agents, leader, monitor), %s over %s, domain "
         "%d, run %s%s\n",
@@ -433,8 +654,9 @@ class Launch {
   void begin_stop() {
     if (phase_ == Phase::kStopping) return;
     phase_ = Phase::kStopping;
-    send(ControlKind::kStop, process::steady_now_s());
-    stop_sent_s_ = process::steady_now_s();
+    send(ControlKind::kStop, process::run_clock_s());
+    stop_sent_s_ = process::run_clock_s();
+    if (hosts_) send_join(hosts::JoinCommand::kStop, "");
   }
 
   void fail(const std::string& why) {
@@ -451,7 +673,7 @@ class Launch {
   void on_exit(const Child& c) {
     const int st = c.status;
     const bool clean = WIFEXITED(st) && WEXITSTATUS(st) == 0;
-    const double now = process::steady_now_s();
+    const double now = process::run_clock_s();
     if (phase_ == Phase::kRunning && o_.mode == "realtime" && c.robot()) {
       // Realtime: the formation keeps running without it (stale-input policies).
       if (!c.killed_on_purpose) {
@@ -510,15 +732,20 @@ class Launch {
     for (const auto& c : supervisor_->children()) {
       if (state_of(c.name) < 0) not_ready.push_back(c.name);
     }
+    for (const auto& c : remote_) {
+      if (state_of(c.name) < 0) not_ready.push_back(c.name);
+    }
     if (not_ready.empty()) {
       facts_.matched_s = now - launch_t0_;
-      // Realtime processes start their clocks half a second from now (steady clock).
-      start_steady_s_ = now + (o_.mode == "realtime" ? 0.5 : 0.0);
+      // Realtime processes start their clocks half a second from now on the run clock (two
+      // seconds with other hosts: the command must reach them ahead of the instant).
+      start_steady_s_ = now + (o_.mode == "realtime" ? (hosts_ ? 2.0 : 0.5) : 0.0);
       send(ControlKind::kStart, start_steady_s_);
       phase_ = Phase::kRunning;
     } else if (now - launch_t0_ > o_.match_timeout_s) {
       std::string names;
       for (const auto& s : not_ready) names += (names.empty() ? "" : ", ") + s;
+      names += missing_hosts();
       fail("timed out after " + std::to_string(static_cast<int>(o_.match_timeout_s)) +
            " s waiting for peers to match; not ready: " + names + " (see their logs in " +
            (dir_ / "logs").string() + ")");
@@ -585,6 +812,16 @@ class Launch {
 
   /// Every child has exited: clean up, then report the failure or write summary.json.
   int finish() {
+    if (hosts_) {
+      for (const auto& [name, h] : remote_hosts_) {
+        if (h.files_done) send_join(hosts::JoinCommand::kFilesReceived, name);
+      }
+      join_->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+    }
+    facts_.clock = clock_facts();
+    join_files_.reset();
+    join_status_.reset();
+    join_.reset();
     status_.reset();  // endpoints before their participant
     control_.reset();
     participant_.reset();
@@ -615,6 +852,15 @@ class Launch {
   const RunOptions& o_;
   const scenario::Scenario sc_;
   const int n_;
+  const bool hosts_ = !sc_.hosts.empty();
+  const int launcher_host_ = sc_.host_of("launcher");
+  std::vector<Child> remote_;  // the processes of the other hosts (their command lines)
+  std::map<std::string, RemoteHost> remote_hosts_;
+  std::vector<msg::Status> remote_events_;  // from the joiners, under mutex_
+  std::unique_ptr<hosts::FileSink> sink_;
+  std::unique_ptr<dds::Writer<msg::ControlPubSubType>> join_;
+  std::unique_ptr<dds::Reader<msg::StatusPubSubType>> join_status_;
+  std::unique_ptr<dds::Reader<msg::StatusPubSubType>> join_files_;
   int domain_ = 0;
   std::string run_id_;
   bool server_ = false;
@@ -646,7 +892,16 @@ class Launch {
 
 }  // namespace
 
-int run_distributed(const RunOptions& o) {
+int run_distributed(const RunOptions& options) {
+  RunOptions o = options;
+  if (o.transport.empty()) {  // shm, or udp for a run on several hosts
+    scenario::Scenario sc;
+    try {
+      sc = scenario::load_scenario(o.scenario, o.overrides);
+    } catch (const std::exception&) {
+    }
+    o.transport = sc.hosts.empty() ? "shm" : "udp";
+  }
   std::optional<scenario::Scenario> sc = load_checked(o);
   if (!sc) return kExitBadInput;
   return Launch(o, std::move(*sc)).run();

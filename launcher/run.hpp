@@ -12,7 +12,7 @@ struct RunOptions {
   std::string scenario;
   std::string out;
   std::string mode = "lockstep";
-  std::string transport = "shm";
+  std::string transport;  // shm | udp | lan; empty: shm, or udp for a scenario with hosts
   std::string delivery = "best-effort";  // lockstep data: best-effort | reliable
   std::string interface;
   int domain = -1;  // -1: random

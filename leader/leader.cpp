@@ -99,7 +99,7 @@ class Leader {
     const LeaderState state = make_leader_state(t, trajectory_->sample(t), heading_);
     heading_ = state.heading_rad;
     msg::LeaderState m = dds::to_msg(state, k);
-    m.sample_time_s(process::steady_now_s());
+    m.sample_time_s(process::run_clock_s());
     m.send_time_s(m.sample_time_s());
     if (!node_.lockstep()) {
       if (!writer_->write(m)) ++write_failures_;
@@ -112,7 +112,7 @@ class Leader {
     }
     batch_.states().push_back(m);
     if (lockstep::batch_ends(k, sc_.steps())) {
-      for (auto& s : batch_.states()) s.send_time_s(process::steady_now_s());
+      for (auto& s : batch_.states()) s.send_time_s(process::run_clock_s());
       if (!batch_writer_->write(batch_)) ++write_failures_;
       history_.add(batch_);
     }

@@ -31,7 +31,7 @@ namespace formation::monitor {
 namespace lockstep = process::lockstep;
 using process::kExitOk;
 using process::kExitTimeout;
-using process::steady_now_s;
+using process::run_clock_s;
 
 namespace {
 
@@ -85,7 +85,7 @@ class Monitor {
           [this, i, input_dim, state_dim](const msg::RecordBatch& b, const auto&) {
             {
               std::lock_guard<std::mutex> lock(node_.mutex());
-              first_record_s_.emplace(b.step(), steady_now_s());  // kept if there already
+              first_record_s_.emplace(b.step(), run_clock_s());  // kept if there already
             }
             for (const msg::Command& m : b.commands())
               store(commands_[i], m, dds::is_valid(m, input_dim));
@@ -221,7 +221,7 @@ class Monitor {
       std::lock_guard<std::mutex> lock(node_.mutex());
       auto seen = first_record_s_.find(b);
       if (seen != first_record_s_.end() &&
-          steady_now_s() - seen->second >= node_.request_delay_s(lockstep::kRequestAfterS)) {
+          run_clock_s() - seen->second >= node_.request_delay_s(lockstep::kRequestAfterS)) {
         if (!leader_.has(k)) missing.push_back({"leader", dds::leader_batch_topic(), b});
         for (int i = 0; i < n_; ++i) {
           if (!commands_[i].has(k) || (!from_commands_ && !plants_[i].has(k)))
@@ -308,7 +308,7 @@ class Monitor {
     node_.wait_until(
         [&] {
           std::size_t settled = 0;
-          const double now = steady_now_s();
+          const double now = run_clock_s();
           for (const auto& [name, r] : node_.reports()) {
             if (name != "monitor" && (r.done || now - r.received_s > 2.0)) ++settled;
           }
@@ -368,7 +368,7 @@ int Monitor::run() {
   const auto edges = graph_edges(sc_.adjacency);
   std::vector<Vec2> positions(n_), desired(n_), references(n_);
   process::RateLoop loop(node_.start_time_s(), sc_.dt_s, 0.6 * sc_.dt_s);
-  const double wall0 = steady_now_s();
+  const double wall0 = run_clock_s();
   double next_line = wall0 + 1.0;
   double last_step_s = wall0;
   for (long k = 0; k <= steps; ++k) {
@@ -419,12 +419,12 @@ int Monitor::run() {
       counters_.ticks = loop.ticks();
       counters_.deadline_misses = loop.deadline_misses();
     }
-    if (steady_now_s() >= next_line) {
+    if (run_clock_s() >= next_line) {
       next_line += 1.0;
       progress_line(rec_.t_s);
     }
   }
-  const double wall = steady_now_s() - wall0;
+  const double wall = run_clock_s() - wall0;
   recorder.finish(wall);
   finish(wall);
   return kExitOk;
@@ -479,7 +479,7 @@ void Monitor::log_fault_commands(double t_s) {
     if (faults_log_ == nullptr) continue;
     std::string quoted;  // CSV: a quote inside a quoted field is doubled
     for (char ch : text) quoted += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-    std::fprintf(faults_log_, "%.6g,%.6f,\"%s\"\n", t_s, steady_now_s(), quoted.c_str());
+    std::fprintf(faults_log_, "%.6g,%.6f,\"%s\"\n", t_s, run_clock_s(), quoted.c_str());
     std::fflush(faults_log_);
   }
 }
@@ -504,7 +504,7 @@ void Monitor::watch_liveliness(double t_s) {
       spdlog::warn("t = {:.3f} s: {} on {}", t_s, alive ? "liveliness regained" : "liveliness lost",
                    topic);
       events_.push_back({{"t_s", t_s},
-                         {"steady_s", steady_now_s()},
+                         {"steady_s", run_clock_s()},
                          {"robot", i},
                          {"process", (which == 0 ? "agent" : "plant") + std::to_string(i)},
                          {"event", alive ? "alive" : "lost"}});

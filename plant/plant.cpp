@@ -30,7 +30,7 @@ namespace formation::plant {
 namespace lockstep = process::lockstep;
 using process::kExitOk;
 using process::kExitTimeout;
-using process::steady_now_s;
+using process::run_clock_s;
 
 namespace {
 
@@ -80,7 +80,7 @@ class PlantIo {
 
   msg::PlantState publish(long long k, double t) {
     msg::PlantState m = dds::to_msg(plant->output(t, x), x, id, k, t);
-    m.sample_time_s(steady_now_s());
+    m.sample_time_s(run_clock_s());
     m.send_time_s(m.sample_time_s());
     writer->write(m);
     return m;
@@ -126,8 +126,8 @@ class PlantIo {
       } else if (!valid) {
         commands.count_invalid();
       } else if (c.step() > commands.latest_step()) {
-        commands.arrive(c, steady_now_s());
-        commands.release_due(steady_now_s());
+        commands.arrive(c, run_clock_s());
+        commands.release_due(run_clock_s());
       }
     }
     if (node.lockstep()) node.notify_step(c.step());
@@ -264,8 +264,8 @@ class RealtimePlant {
       if (node.stop_requested()) break;
       if (k > 0) integrate(k);
       // A command older than the stale timeout is not trusted for the next interval.
-      if (k < steps && command_is_stale(applied_ > 0, steady_now_s() - last_command_s_,
-                                        io_.sc.stale_timeout_s)) {
+      if (k < steps &&
+          command_is_stale(applied_ > 0, run_clock_s() - last_command_s_, io_.sc.stale_timeout_s)) {
         if (!halted_) spdlog::warn("step {}: command stale: robot halts", k);
         u_.setZero();
         ++halts_;

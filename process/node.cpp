@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <ctime>
 #include <filesystem>
@@ -39,10 +40,61 @@ void install_signal_handlers() {
 
 bool signal_received() { return g_signal != 0; }
 
-double steady_now_s() {
+namespace {
+std::atomic<bool> g_realtime_clock{false};
+std::atomic<double> g_clock_offset_s{0.0};
+}  // namespace
+
+double run_clock_s() {
+  const bool realtime = g_realtime_clock.load(std::memory_order_relaxed);
   timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  clock_gettime(realtime ? CLOCK_REALTIME : CLOCK_MONOTONIC, &ts);
+  const double t = static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  return realtime ? t - g_clock_offset_s.load(std::memory_order_relaxed) : t;
+}
+
+void use_realtime_run_clock(double offset_s) {
+  g_clock_offset_s.store(offset_s);
+  g_realtime_clock.store(true);
+}
+
+void sleep_until_run_clock(double due_s) {
+  const bool realtime = g_realtime_clock.load(std::memory_order_relaxed);
+  const double due = realtime ? due_s + g_clock_offset_s.load(std::memory_order_relaxed) : due_s;
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(std::floor(due));
+  ts.tv_nsec = static_cast<long>((due - std::floor(due)) * 1e9);
+  while (clock_nanosleep(realtime ? CLOCK_REALTIME : CLOCK_MONOTONIC, TIMER_ABSTIME, &ts,
+                         nullptr) == EINTR) {
+    if (signal_received()) break;
+  }
+}
+
+const char* run_clock_name() {
+  return g_realtime_clock.load() ? "CLOCK_REALTIME" : "CLOCK_MONOTONIC";
+}
+
+int layout_offset(const std::string& name) {
+  if (name == "launcher") return 0;
+  if (name == "monitor") return 1;
+  if (name == "leader") return 2;
+  if (name.rfind("plant", 0) == 0) return 3 + 2 * std::stoi(name.substr(5));
+  if (name.rfind("agent", 0) == 0) return 4 + 2 * std::stoi(name.substr(5));
+  throw std::invalid_argument("no participant id for process '" + name + "'");
+}
+
+std::map<int, std::string> layout_addresses(const scenario::Scenario& sc, int first, int count) {
+  std::map<int, std::string> out;
+  if (sc.hosts.empty()) return out;
+  const std::string& launcher = sc.hosts[sc.host_of("launcher")].address;
+  for (int id = first; id < first + count; ++id) out[id] = launcher;
+  for (const auto& h : sc.hosts) {
+    for (const std::string& p : h.runs) {
+      const int id = first + layout_offset(p);
+      if (id < first + count) out[id] = h.address;
+    }
+  }
+  return out;
 }
 
 void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
@@ -81,6 +133,9 @@ void add_node_options(CLI::App& app, NodeOptions& o, bool with_id) {
   app.add_option("--server-id", o.server_id,
                  "shm/udp: participant id of the run's discovery server (default: none)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--clock-offset", o.clock_offset_s,
+                 "A run on several hosts: this host's CLOCK_REALTIME minus the launcher host's "
+                 "(s); the run clock is then CLOCK_REALTIME less it");
   app.add_option("--set", o.overrides, "Override a scenario key: key.path=value (repeatable)");
   app.add_option("--run-dir", o.run_dir, "Run directory (monitor output; stats of the others)");
   app.add_option("--max-participants", o.max_participants,
@@ -140,6 +195,7 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
                                 " is out of range: the scenario has " +
                                 std::to_string(scenario_.robot_count) + " robots");
   }
+  if (!std::isnan(options.clock_offset_s)) use_realtime_run_clock(options.clock_offset_s);
   dds::ParticipantOptions po;
   po.domain_id = options.domain;
   po.transport = dds::parse_transport(options.transport);
@@ -161,6 +217,15 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
   }
   if (!options.discovery_peers.empty()) {
     po.discovery_peers = dds::parse_id_list(options.discovery_peers);
+  }
+  if (!scenario_.hosts.empty()) {  // a run on several hosts: udp on this host's address
+    if (po.transport != dds::Transport::kUdp || po.peer_count <= 0) {
+      throw std::invalid_argument("a scenario with hosts runs over --transport udp with --peers");
+    }
+    const int host = scenario_.host_of(name_);
+    if (host < 0) throw std::invalid_argument(name_ + " is on no host of the scenario's hosts");
+    po.address = scenario_.hosts[host].address;
+    po.id_addresses = layout_addresses(scenario_, po.peer_first, po.peer_count);
   }
   po.run_id = options.run_id;
   if (scenario_.security_enabled) po.security_dir = scenario_.security_dir;
@@ -209,7 +274,7 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
               if (!j.is_discarded()) {
                 Report& r = reports_[s.name()];
                 if (!r.done)
-                  r = Report{Counters::from_json(j), state == StatusState::kDone, steady_now_s()};
+                  r = Report{Counters::from_json(j), state == StatusState::kDone, run_clock_s()};
               }
             }
           }
@@ -226,13 +291,13 @@ void Node::report(StatusState state, long long step, const std::string& text) {
   s.robot_id(robot_id_);
   s.state(static_cast<std::uint32_t>(state));
   s.step(step);
-  s.send_time_s(steady_now_s());
+  s.send_time_s(run_clock_s());
   s.text(text);
   status_writer_->write(s);
 }
 
 void Node::report_counters_every_second(long long step, const Counters& counters) {
-  const double now = steady_now_s();
+  const double now = run_clock_s();
   if (now - last_counters_s_ < 1.0) return;
   last_counters_s_ = now;
   report(StatusState::kProgress, step, counters.to_json().dump());
@@ -302,18 +367,18 @@ constexpr std::chrono::milliseconds kMatchWaitSlice{250};
 
 bool Node::await_start(const std::function<bool()>& matched,
                        const std::function<std::string()>& describe_missing) {
-  const double t0 = steady_now_s();
+  const double t0 = run_clock_s();
   // Matches are counted by the listeners outside the node mutex; each one bumps MatchEvents.
   // Sleep until one does (or a quarter second passes: a stop signal cannot notify).
   auto& events = dds::MatchEvents::instance();
   double next_note = t0 + 5.0;
   for (std::uint64_t seen = events.count(); !matched();) {
     if (stop_requested()) return false;
-    if (steady_now_s() >= next_note) {
+    if (run_clock_s() >= next_note) {
       next_note += 5.0;
-      spdlog::info("still waiting after {:.0f} s for: {}", steady_now_s() - t0, describe_missing());
+      spdlog::info("still waiting after {:.0f} s for: {}", run_clock_s() - t0, describe_missing());
     }
-    if (steady_now_s() - t0 > options_.match_timeout_s) {
+    if (run_clock_s() - t0 > options_.match_timeout_s) {
       spdlog::error("timed out after {:.1f} s waiting for peers: {}", options_.match_timeout_s,
                     describe_missing());
       return false;
@@ -322,17 +387,17 @@ bool Node::await_start(const std::function<bool()>& matched,
   }
   if (options_.participant_id >= 0) {
     spdlog::info("all expected peers matched after {:.3f} s (participant id {})",
-                 steady_now_s() - t0, options_.participant_id);
+                 run_clock_s() - t0, options_.participant_id);
   } else {
-    spdlog::info("all expected peers matched after {:.3f} s", steady_now_s() - t0);
+    spdlog::info("all expected peers matched after {:.3f} s", run_clock_s() - t0);
   }
   report(StatusState::kReady, 0);
-  const double remaining = options_.match_timeout_s - (steady_now_s() - t0);
+  const double remaining = options_.match_timeout_s - (run_clock_s() - t0);
   if (!wait_until([this] { return started_; }, std::max(remaining, 1.0))) {
     if (!stop_requested()) spdlog::error("timed out waiting for the start command");
     return false;
   }
-  last_counters_s_ = steady_now_s();
+  last_counters_s_ = run_clock_s();
   return true;
 }
 

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -62,6 +63,9 @@ struct NodeOptions {
   std::string peers;             // FIRST:COUNT, the run's participant ids
   std::string discovery_peers;   // "0-2,7": the ids to announce to; empty: the whole block
   int server_id = -1;            // the run's discovery server (a participant id); -1: none
+  /// A run on several hosts: this host's CLOCK_REALTIME minus the launcher host's (measured by
+  /// `formation join`); NaN: one host, the run clock is CLOCK_MONOTONIC.
+  double clock_offset_s = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> overrides;
   std::string run_dir;       // monitor: where to write; others: where to write their stats
   int max_participants = 0;  // 0: 2 N + 4
@@ -90,8 +94,26 @@ void add_node_options(CLI::App& app, NodeOptions& options, bool with_id);
 void install_signal_handlers();
 bool signal_received();
 
-/// Steady-clock seconds (CLOCK_MONOTONIC: comparable between processes of one host).
-double steady_now_s();
+/// The run's clock (s), which every time stamp, start instant and deadline of a run is on.
+/// One host: CLOCK_MONOTONIC (comparable between its processes, immune to clock steps). A run
+/// on several hosts (scenario hosts): CLOCK_REALTIME less this host's offset to the launcher
+/// host's CLOCK_REALTIME, as `formation join` measured it, so stamps compare across hosts.
+double run_clock_s();
+/// Puts this process's run clock on CLOCK_REALTIME - offset_s (a run on several hosts).
+void use_realtime_run_clock(double offset_s);
+/// "CLOCK_MONOTONIC" or "CLOCK_REALTIME".
+const char* run_clock_name();
+/// Sleeps until the run clock reads due_s (absolute; a signal ends the sleep).
+void sleep_until_run_clock(double due_s);
+
+/// A run's participant ids, as offsets in its block (dds/ids.hpp): the launcher (and discovery
+/// server) 0, the monitor 1, the leader 2, plant i 3 + 2 i, agent i 4 + 2 i; restarted
+/// processes and guests past them.
+int layout_offset(const std::string& process);
+/// A run on several hosts (scenario hosts): the address of every id of the block [first,
+/// first + count), each that of the host running it (ids past the processes, restarts: the
+/// launcher's host). Empty without hosts.
+std::map<int, std::string> layout_addresses(const scenario::Scenario& sc, int first, int count);
 
 /// Which status reports a process listens to (only the leader and the monitor need any: the
 /// status topic would otherwise cost every process a sample per report of every other).

@@ -77,7 +77,7 @@ class ResendChannel {
     c.robot_id(0);
     c.kind(static_cast<std::uint32_t>(ControlKind::kResendRequest));
     c.step(step);
-    c.send_time_s(steady_now_s());
+    c.send_time_s(run_clock_s());
     c.text(topic);
     it->second->write(c);
     ++asked_;

@@ -1,11 +1,13 @@
 #include "scenario/scenario.hpp"
 
+#include <arpa/inet.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <sstream>
 
@@ -459,6 +461,119 @@ void read_network(MapReader& root, Scenario& sc) {
   }
 }
 
+/// hosts: a list of {name, address, runs}; every process placed on exactly one host.
+void read_hosts(MapReader& root, Scenario& sc) {
+  if (!root.has("hosts")) {
+    root.node("hosts");
+    return;
+  }
+  const YAML::Node list = root.node("hosts");
+  const std::string path = root.path_of("hosts");
+  if (!list.IsSequence() || list.size() == 0) {
+    fail_at(list, path, *root.source(), "expected a list of hosts {name, address, runs}");
+  }
+  const long n = sc.robot_count;
+  std::map<std::string, std::string> placed;  // process -> host
+  auto place = [&](MapReader& m, const std::string& host, const std::string& process) {
+    auto [it, fresh] = placed.emplace(process, host);
+    if (!fresh)
+      m.fail("runs", process + " is placed twice (hosts " + it->second + " and " + host + ")");
+  };
+  for (std::size_t h = 0; h < list.size(); ++h) {
+    MapReader m(list[h], path + "." + std::to_string(h), root.source());
+    Host host;
+    host.name = m.text("name");
+    if (host.name.empty() || host.name.find_first_of(" \t/:,") != std::string::npos) {
+      m.fail("name",
+             "expected a host name without spaces, '/', ':' or ',', got '" + host.name + "'");
+    }
+    host.address = m.text("address");
+    in_addr a{};
+    if (inet_pton(AF_INET, host.address.c_str(), &a) != 1) {
+      m.fail("address", "expected an IPv4 address (e.g. 10.0.0.2), got '" + host.address + "'");
+    }
+    const std::uint32_t first_octet = ntohl(a.s_addr) >> 24;
+    if (a.s_addr == 0 || (first_octet >= 224 && first_octet < 240)) {
+      m.fail("address", "expected a unicast address of the host, got '" + host.address + "'");
+    }
+    for (const Host& other : sc.hosts) {
+      if (other.name == host.name) m.fail("name", "two hosts are named '" + host.name + "'");
+      if (other.address == host.address) {
+        m.fail("address",
+               "hosts " + other.name + " and " + host.name + " share address " + host.address);
+      }
+    }
+    const YAML::Node runs = m.node("runs");
+    if (!runs.IsSequence())
+      fail_at(runs, m.path_of("runs"), *m.source(), "expected a list of processes");
+    for (const YAML::Node& r : runs) {
+      const std::string p = r.Scalar();
+      std::vector<std::string> procs;
+      auto robot_index = [&](const std::string& prefix) -> long {
+        const std::string digits = p.substr(prefix.size());
+        if (digits.empty() || digits.size() > 8 ||
+            digits.find_first_not_of("0123456789") != std::string::npos)
+          return -1;
+        const long i = std::stol(digits);
+        return i < n ? i : -1;
+      };
+      if (p == "launcher" || p == "monitor" || p == "leader") {
+        procs.push_back(p);
+      } else if (p == "plants" || p == "agents" || p == "robots") {
+        for (long i = 0; i < n; ++i) {
+          if (p != "agents") procs.push_back("plant" + std::to_string(i));
+          if (p != "plants") procs.push_back("agent" + std::to_string(i));
+        }
+      } else if (p.rfind("plant", 0) == 0 && robot_index("plant") >= 0) {
+        procs.push_back(p);
+      } else if (p.rfind("agent", 0) == 0 && robot_index("agent") >= 0) {
+        procs.push_back(p);
+      } else if (p.rfind("robot", 0) == 0 && robot_index("robot") >= 0) {
+        procs.push_back("plant" + p.substr(5));
+        procs.push_back("agent" + p.substr(5));
+      } else {
+        fail_at(
+            r, m.path_of("runs"), *m.source(),
+            "expected launcher, monitor, leader, plants, agents, robots, or plant<i>, agent<i>, "
+            "robot<i> with i < robots.count, got '" +
+                p + "'");
+      }
+      for (const std::string& q : procs) {
+        place(m, host.name, q);
+        host.runs.push_back(q);
+      }
+    }
+    m.finish();
+    sc.hosts.push_back(host);
+  }
+  std::vector<std::string> missing;
+  for (const std::string& p :
+       {std::string("launcher"), std::string("monitor"), std::string("leader")}) {
+    if (!placed.count(p)) missing.push_back(p);
+  }
+  for (long i = 0; i < n; ++i) {
+    for (const char* kind : {"plant", "agent"}) {
+      if (!placed.count(kind + std::to_string(i))) missing.push_back(kind + std::to_string(i));
+    }
+  }
+  if (!missing.empty()) {
+    std::string names;
+    for (const std::string& p : missing) names += (names.empty() ? "" : ", ") + p;
+    fail_at(list, path, *root.source(), "every process needs a host; not placed: " + names);
+  }
+  const int launcher = sc.host_of("launcher");
+  for (std::size_t i = 0; i < sc.faults.size(); ++i) {
+    const FaultEvent& f = sc.faults[i];
+    if (!f.action.empty() && sc.host_of(f.process) != launcher) {
+      fail_at(list, path, *root.source(),
+              "faults." + std::to_string(i) + ": " + f.action + " " + f.process +
+                  ": it runs on host " + sc.hosts[sc.host_of(f.process)].name +
+                  ", and the launcher kills and restarts processes of its own host only (" +
+                  sc.hosts[launcher].name + ")");
+    }
+  }
+}
+
 void read_faults(MapReader& root, Scenario& sc) {
   if (!root.has("faults")) {
     root.node("faults");
@@ -562,6 +677,14 @@ LinkConfig LinkFaultConfig::to_link_config() const {
   c.reorder = reorder;
   c.outages = outages;
   return c;
+}
+
+int Scenario::host_of(const std::string& process) const {
+  for (std::size_t h = 0; h < hosts.size(); ++h) {
+    if (std::find(hosts[h].runs.begin(), hosts[h].runs.end(), process) != hosts[h].runs.end())
+      return static_cast<int>(h);
+  }
+  return -1;
 }
 
 bool Scenario::has_process_faults() const {
@@ -672,6 +795,7 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file,
   read_network(top, sc);
   read_faults(top, sc);
   check_information_flow(sc);
+  read_hosts(top, sc);
 
   MapReader rt = top.map("realtime", true);
   sc.stale_timeout_s = rt.number("stale_timeout_s", 5.0 * sc.dt_s, Range::left_open(0.0, 3600.0));
@@ -924,6 +1048,15 @@ std::string to_yaml(const Scenario& sc) {
   e << YAML::Key << "stale_neighbour" << YAML::Value << sc.stale_neighbour;
   e << YAML::EndMap;
 
+  if (!sc.hosts.empty()) {
+    e << YAML::Key << "hosts" << YAML::Value << YAML::BeginSeq;
+    for (const Host& h : sc.hosts) {
+      e << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << h.name << YAML::Key
+        << "address" << YAML::Value << h.address << YAML::Key << "runs" << YAML::Value << YAML::Flow
+        << h.runs << YAML::EndMap;
+    }
+    e << YAML::EndSeq;
+  }
   if (sc.dds_naming != "formation") {
     e << YAML::Key << "dds" << YAML::Value << YAML::BeginMap;
     e << YAML::Key << "naming" << YAML::Value << sc.dds_naming;

@@ -103,6 +103,14 @@ struct FaultEvent {
   bool restore_state = false;
 };
 
+/// One host of a run spread over several machines (scenario key hosts).
+struct Host {
+  std::string name;
+  std::string address;  // its IPv4 address on the network the run uses
+  std::vector<std::string>
+      runs;  // the processes it runs: launcher, monitor, leader, plant<i>, agent<i>
+};
+
 struct Scenario {
   std::string file;  // where it was read from
   std::string name;
@@ -164,10 +172,16 @@ struct Scenario {
   /// security.enabled: DDS Security on every participant of a `formation run`, with the
   /// identities of security.dir (absolute; given relative to the scenario file's directory).
   bool security_enabled = false;
+  std::string security_dir;
   /// dds.naming: "formation" (topics formation/..., keyed types, the run's partition) or "ros2"
   /// (ROS 2's topic and type names, unkeyed, no partition; dds/participant.hpp).
   std::string dds_naming = "formation";
-  std::string security_dir;  // output.plant_state_every: plant_state.csv (io/plant_state.hpp)
+  /// hosts: where `formation run` places its processes (docs/deployment.md, "Several hosts").
+  /// Empty: every process on the launcher's host.
+  std::vector<Host> hosts;
+  /// The index in `hosts` of the host that runs `process` (launcher, monitor, leader, plant<i>,
+  /// agent<i>); -1 without hosts.
+  int host_of(const std::string& process) const;
 
   long steps() const;  // round(duration / dt)
   /// Pinning gain of every agent: kp if pinned, else 0.

@@ -367,6 +367,16 @@ std::string scenario_schema() {
        {"dds", object({{"naming", choice({"formation", "ros2"},
                                          "ros2: ROS 2's topic (rt/...) and type names, unkeyed, "
                                          "no partition (formation run)")}})},
+       {"hosts",
+        list_of(object({{"name", text("the host's name")},
+                        {"address", text("its IPv4 address on the run's network")},
+                        {"runs", list_of(text("launcher, monitor, leader, plants, agents, robots, "
+                                              "plant<i>, agent<i> or robot<i>"),
+                                         "the processes it runs", 1)}},
+                       {"name", "address", "runs"}),
+                "formation run on several hosts (UDP, unicast discovery): every process on one "
+                "host",
+                1)},
        {"security",
         object({{"enabled", boolean("DDS Security on every participant of formation run")},
                 {"dir", text("the directory `formation certs DIR` made (relative: to the "
