@@ -127,3 +127,16 @@ add_test(NAME python_compare_example
 set_tests_properties(python_compare_example PROPERTIES TIMEOUT 300
                      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
                      PASS_REGULAR_EXPRESSION "\\| python \\| py_filtered_pd \\| double_integrator \\| 0\\.04")
+
+# A run on two hosts with separate network stacks (tests/hosts/netns_run.sh): two network
+# namespaces joined by a veth pair, docker/entrypoint.sh in each, UDP only. Root only (skipped
+# otherwise); serial: one of its runs is realtime. The second fails on purpose mid-run and
+# checks that nothing is left behind.
+add_test(NAME hosts_netns
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/hosts/netns_run.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/hosts_netns 186)
+add_test(NAME hosts_netns_cleanup_on_failure
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/hosts/netns_cleanup.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/hosts_netns_cleanup 187)
+set_tests_properties(hosts_netns hosts_netns_cleanup_on_failure PROPERTIES
+                     TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)

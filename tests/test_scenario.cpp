@@ -692,5 +692,78 @@ TEST(ScenarioFaults, BadFaultEventsNameTheKey) {
   expect_contains(error_of(minimal_plus("network:\n  loss: bursty\n")), "network.loss");
 }
 
+// --- hosts (a run on several hosts) -----------------------------------------------------------
+
+TEST(ScenarioHosts, GroupsExpandToEveryProcessAndRoundTrip) {
+  const Scenario sc = parse_scenario(
+      minimal_plus(
+          "hosts:\n"
+          "  - {name: base, address: 10.0.0.1, runs: [launcher, monitor, leader, plants]}\n"
+          "  - {name: r1, address: 10.0.0.2, runs: [agent0]}\n"
+          "  - {name: r2, address: 10.0.0.3, runs: [agent1]}\n"),
+      kFile);
+  ASSERT_EQ(sc.hosts.size(), 3u);
+  EXPECT_EQ(sc.hosts[0].runs,
+            (std::vector<std::string>{"launcher", "monitor", "leader", "plant0", "plant1"}));
+  EXPECT_EQ(sc.host_of("agent1"), 2);
+  EXPECT_EQ(sc.host_of("plant1"), 0);
+  EXPECT_EQ(sc.host_of("agent7"), -1);
+  const Scenario again = parse_scenario(to_yaml(sc), kFile);
+  ASSERT_EQ(again.hosts.size(), 3u);
+  EXPECT_EQ(again.hosts[2].address, "10.0.0.3");
+  EXPECT_EQ(again.hosts[0].runs, sc.hosts[0].runs);
+}
+
+TEST(ScenarioHosts, RobotIsItsPlantAndAgent) {
+  const Scenario sc = parse_scenario(
+      minimal_plus(
+          "hosts:\n"
+          "  - {name: base, address: 10.0.0.1, runs: [launcher, monitor, leader, robot0]}\n"
+          "  - {name: r1, address: 10.0.0.2, runs: [robot1]}\n"),
+      kFile);
+  EXPECT_EQ(sc.host_of("plant1"), 1);
+  EXPECT_EQ(sc.host_of("agent1"), 1);
+  EXPECT_EQ(sc.host_of("agent0"), 0);
+}
+
+TEST(ScenarioHosts, EveryProcessPlacedExactlyOnce) {
+  expect_contains(
+      error_of(minimal_plus(
+          "hosts:\n  - {name: a, address: 10.0.0.1, runs: [launcher, monitor, plants]}\n")),
+      "not placed: leader, agent0, agent1");
+  expect_contains(
+      error_of(minimal_plus("hosts:\n"
+                            "  - {name: a, address: 10.0.0.1, runs: [launcher, monitor, "
+                            "leader, robots]}\n"
+                            "  - {name: b, address: 10.0.0.2, runs: [agent1]}\n")),
+      "agent1 is placed twice (hosts a and b)");
+  expect_contains(error_of(minimal_plus("hosts:\n  - {name: a, address: 10.0.0.1, runs: [launcher, "
+                                        "monitor, leader, robots, agent2]}\n")),
+                  "got 'agent2'");
+}
+
+TEST(ScenarioHosts, AddressesAreUnicastIpv4AndDistinct) {
+  const std::string rest = ", runs: [launcher, monitor, leader, robots]}\n";
+  expect_contains(error_of(minimal_plus("hosts:\n  - {name: a, address: my-laptop" + rest)),
+                  "expected an IPv4 address");
+  expect_contains(error_of(minimal_plus("hosts:\n  - {name: a, address: 239.255.0.1" + rest)),
+                  "expected a unicast address");
+  expect_contains(error_of(minimal_plus("hosts:\n  - {name: a, address: 10.0.0.1" + rest +
+                                        "  - {name: b, address: 10.0.0.1, runs: []}\n")),
+                  "hosts a and b share address 10.0.0.1");
+}
+
+TEST(ScenarioHosts, KillsAndRestartsOnlyOnTheLaunchersHost) {
+  const std::string hosts =
+      "hosts:\n"
+      "  - {name: base, address: 10.0.0.1, runs: [launcher, monitor, leader, plants, agent0]}\n"
+      "  - {name: r1, address: 10.0.0.2, runs: [agent1]}\n";
+  expect_contains(error_of(minimal_plus("faults:\n  - {at_s: 1, kill: agent1}\n" + hosts)),
+                  "faults.0: kill agent1: it runs on host r1");
+  const Scenario sc =
+      parse_scenario(minimal_plus("faults:\n  - {at_s: 1, kill: agent0}\n" + hosts), kFile);
+  EXPECT_EQ(sc.faults.size(), 1u);
+}
+
 }  // namespace
 }  // namespace formation::scenario

@@ -1,6 +1,7 @@
 # The default scenario (configs/default.yaml, 10 s) on two hosts: the namespace test
 # (tests/hosts/netns_run.sh) gives each its own network namespace, joined by a veth pair.
-# Every agent talks to its plant across the veth: UDP, unicast, no shared memory.
+# Robots 2 and 3 have their agent on one side of the veth and their plant on the other, and the
+# ring's links 0-3 and 1-2 cross it: UDP, unicast, no shared memory between the two.
 name: two_hosts
 description: "Seed 000 scenario 2: square, circle trajectory, dynamic WMR + dynamic FL"
 seed: 1
@@ -19,5 +20,5 @@ formation: {shape: square, radius_m: 1.0}
 leader: {trajectory: circle, centre_m: [0.0, 0.0], radius_m: 3.0, rate_radps: -0.5235987755982988, phase_rad: 1.5707963267948966}
 consensus: {order: double, kp: 1.0, kv: 2.0}
 hosts:
-  - {name: base, address: 10.231.0.1, runs: [launcher, monitor, leader, plants]}
-  - {name: field, address: 10.231.0.2, runs: [agents]}
+  - {name: base, address: 10.231.0.1, runs: [launcher, monitor, leader, plants, agent0, agent1]}
+  - {name: field, address: 10.231.0.2, runs: [agent2, agent3]}
