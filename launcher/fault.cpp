@@ -10,8 +10,10 @@
 #include "dds/topics.hpp"
 #include "formationPubSubTypes.h"
 #include "launcher/commands.hpp"
+#include "launcher/hosts.hpp"
 #include "process/node.hpp"
 #include "scenario/fault.hpp"
+#include "scenario/scenario.hpp"
 
 namespace formation::cli {
 
@@ -57,8 +59,53 @@ int run_fault(const FaultOptions& o) {
   po.name = "formation-fault";
   po.run_id = o.run_id;
   po.security_dir = o.security_dir;
+  po.ros2_naming = o.naming == "ros2";
+  po.lan_interface = o.interface;
+  if (o.launcher.empty() != o.address.empty()) {
+    std::fprintf(stderr, "formation fault: --launcher and --address go together\n");
+    return kExitBadInput;
+  }
   std::unique_ptr<dds::IdClaim> own_id;  // shm/udp: this tool's participant id, a guest's
-  if (po.transport != dds::Transport::kLan) {
+  std::unique_ptr<dds::Participant> join;  // a run on several hosts: where the run is learnt
+  int expected = 0;                        // the run's processes, when known
+  if (!o.launcher.empty()) {
+    // The launcher is participant 0 at its address; it says which run, and where each
+    // process is (the scenario's hosts).
+    dds::ParticipantOptions jo;
+    jo.domain_id = o.domain;
+    jo.transport = dds::Transport::kUdp;
+    jo.name = "formation-fault";
+    jo.address = o.address;
+    jo.id_addresses = {{0, o.launcher}};
+    join = std::make_unique<dds::Participant>(jo);
+    const std::string text = hosts::await_run_info(*join, o.timeout_s);
+    const nlohmann::json info = nlohmann::json::parse(text, nullptr, false);
+    if (text.empty() || info.is_discarded()) {
+      std::fprintf(stderr, "formation fault: no launcher at %s on domain %d within %.0f s\n",
+                   o.launcher.c_str(), o.domain, o.timeout_s);
+      return kExitFailure;
+    }
+    scenario::Scenario sc;
+    try {
+      sc = scenario::parse_scenario(info.value("scenario", std::string()), "run.yaml");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation fault: the run's scenario: %s\n", e.what());
+      return kExitFailure;
+    }
+    if (!o.run_id.empty() && o.run_id != info.value("run_id", std::string())) {
+      std::fprintf(stderr, "formation fault: the launcher at %s runs %s, not %s\n",
+                   o.launcher.c_str(), info.value("run_id", std::string()).c_str(),
+                   o.run_id.c_str());
+      return kExitBadInput;
+    }
+    po.transport = dds::Transport::kUdp;
+    po.run_id = info.value("run_id", std::string());
+    po.address = o.address;
+    po.id_addresses = process::layout_addresses(sc, info["block"].value("first", 0),
+                                                info["block"].value("count", 0));
+    po.ros2_naming = sc.dds_naming == "ros2";
+    expected = static_cast<int>(2 * sc.robot_count + 2);
+  } else if (po.transport != dds::Transport::kLan) {
     // A run on shm/udp holds a block of participant ids on its domain; its lock files name it.
     std::vector<dds::IdBlock> runs;
     while (std::chrono::steady_clock::now() < deadline) {
@@ -80,8 +127,11 @@ int run_fault(const FaultOptions& o) {
     }
     own_id = std::make_unique<dds::IdClaim>(o.domain, 1, runs[0].run_id, -1,
                                             po.transport == dds::Transport::kUdp);
+    const bool ros2 = po.ros2_naming;
     po = dds::guest_options(runs[0], own_id->block().first, po.transport, po.name);
     po.security_dir = o.security_dir;
+    po.ros2_naming = ros2;
+    expected = po.peer_count - 1;
   } else if (po.run_id.empty()) {
     // lan: find the run by discovery (the participants of a run announce its id).
     po.run_id = "formation-fault-probe";
@@ -117,7 +167,6 @@ int run_fault(const FaultOptions& o) {
   // command must not go out before the last of them matched, since this writer is gone soon
   // after and a late reader would never get it. (A process that died keeps that count from
   // being reached: the command then goes to the others at the timeout.)
-  const int expected = own_id ? po.peer_count - 1 : 0;
   int matched = 0;
   auto settle = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() < deadline) {

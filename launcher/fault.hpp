@@ -20,6 +20,13 @@ struct FaultOptions {
   double timeout_s = 10.0;
   std::string
       security_dir;  // a secured run's `formation certs` directory (identity formation-fault)
+  /// A run on several hosts: the launcher host's address and this host's (its hosts entries);
+  /// the tool learns the run from the launcher (launcher/hosts.hpp) and reaches every process.
+  std::string launcher;
+  std::string address;
+  std::string interface;  // lan: the interface address
+  /// The run's dds.naming: formation | ros2 (ROS 2 topic names, no partition).
+  std::string naming = "formation";
 };
 
 int run_fault(const FaultOptions& options);

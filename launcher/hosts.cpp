@@ -1,6 +1,8 @@
 #include "launcher/hosts.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <condition_variable>
 #include <ctime>
 #include <fstream>
 #include <sstream>
@@ -20,6 +22,24 @@ ClockSample clock_sample(double t1, double t2, double t3, double t4) {
   // RFC 5905 section 8: theta = ((t2 - t1) + (t3 - t4)) / 2 is the server's clock minus the
   // client's; delta = (t4 - t1) - (t3 - t2).
   return {-0.5 * ((t2 - t1) + (t3 - t4)), (t4 - t1) - (t3 - t2)};
+}
+
+std::string await_run_info(dds::Participant& p, double timeout_s) {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::string text;
+  dds::Reader<msg::ControlPubSubType> reader(
+      p, join_topic(), join_qos(8),
+      [&](const msg::Control& c, const auto&) {
+        if (c.kind() != static_cast<std::uint32_t>(JoinCommand::kRunInfo)) return;
+        std::lock_guard<std::mutex> lock(mutex);
+        text = c.text();
+        cv.notify_all();
+      },
+      true);
+  std::unique_lock<std::mutex> lock(mutex);
+  cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return !text.empty(); });
+  return text;
 }
 
 dds::EndpointQos join_qos(int hosts) {

@@ -70,6 +70,10 @@ ClockSample clock_sample(double t1, double t2, double t3, double t4);
 /// QoS of the join topics: reliable, keep all, transient local.
 dds::EndpointQos join_qos(int hosts);
 
+/// The launcher's kRunInfo text (a JSON object), read with participant p (in the run-less
+/// partition); "" if none came within timeout_s.
+std::string await_run_info(dds::Participant& p, double timeout_s);
+
 /// Sends every file under `dir` (but scenario.yaml, which the launcher wrote itself) on
 /// formation/join_file as host `host`; returns {"files", "chunks"}. Throws std::runtime_error
 /// if a file cannot be read or the middleware refuses a chunk.

@@ -161,8 +161,21 @@ int main(int argc, char** argv) {
       "--run-id", fault.run_id,
       "The run's id (printed by `formation run`, in its summary.json); default: the one run "
       "found on the domain");
-  fault_cmd->add_option("--transport", fault.transport, "Transport of the run: shm | udp")
-      ->check(CLI::IsMember({"shm", "udp"}));
+  fault_cmd
+      ->add_option("--transport", fault.transport,
+                   "Transport of the run: shm | udp | lan (needs --interface); a run on several "
+                   "hosts: give --launcher and --address instead")
+      ->check(CLI::IsMember({"shm", "udp", "lan"}));
+  fault_cmd->add_option("--interface", fault.interface, "lan: address of the interface to use");
+  fault_cmd->add_option("--launcher", fault.launcher,
+                        "A run on several hosts: the launcher host's address (its hosts entry)");
+  fault_cmd->add_option("--address", fault.address,
+                        "A run on several hosts: this host's address (its hosts entry)");
+  fault_cmd
+      ->add_option("--naming", fault.naming,
+                   "The run's dds.naming: formation (default) | ros2 (a run on several hosts: "
+                   "read from its scenario)")
+      ->check(CLI::IsMember({"formation", "ros2"}));
   fault_cmd->add_option("--link", fault.link,
                         "FROM-TO: the neighbour link FROM -> TO (robot indices), or all");
   fault_cmd

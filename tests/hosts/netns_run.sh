@@ -98,7 +98,24 @@ run_pair() {
   fi
   timeout 240 ip netns exec "$A" env FORMATION_DOMAIN="$domain" FORMATION_ADDRESS=10.231.0.1 \
     FORMATION_SCENARIO="$scenario" FORMATION_BIN="$bin" \
-    "$entry" launcher --out "$work/$name" "$@" >"$work/$name.out" 2>&1
+    "$entry" launcher --out "$work/$name" "$@" >"$work/$name.out" 2>&1 &
+  local launcher=$!
+  pids+=("$launcher")
+  if [ -n "${FAULT:-}" ]; then
+    # A live fault from the field host, once its processes run (bounded: 60 s); the tool itself
+    # waits until every process of the run has matched it.
+    for _ in $(seq 600); do
+      grep -q "starting" "$work/$name-join.out" && break
+      sleep 0.1
+    done
+    # shellcheck disable=SC2086  # FAULT is a list of options
+    ip netns exec "$B" "$bin/formation" fault --launcher 10.231.0.1 --address 10.231.0.2 \
+      --domain "$domain" --timeout 30 $FAULT >"$work/$name-fault.out" 2>&1
+    local frc=$?
+    cat "$work/$name-fault.out"
+    [ $frc = 0 ] || fail "$name: formation fault exited $frc"
+  fi
+  wait "$launcher"
   local rc=$?
   wait "$join"
   local jrc=$?
@@ -133,10 +150,19 @@ print(f"{kind}: clock offset {1e3*field['offset_s']:+.3f} ms, round trip {1e3*fi
       f"{len(links)} links, final formation error {s['final_formation_error']:.3g} m")
 if len(links) != 8: problems.append(f"{len(links)} links in links.csv, expected 8")
 crossing = {("0", "3"), ("3", "0"), ("1", "2"), ("2", "1")}
-if kind == "realtime":
+if kind == "realtime":  # link 1 -> 2 taken down by `formation fault` from the field host
     if s["final_formation_error"] > 0.05: problems.append(f"final formation error {s['final_formation_error']}")
-    for l in links:
-        if float(l["delivery_ratio"]) < 0.9: problems.append(f"link {l['from']}-{l['to']} delivered {l['delivery_ratio']}")
+    rows = list(csv.reader(open(f"{run}/faults.csv")))[1:]
+    if len(rows) != 1 or "down" not in rows[0][-1]: problems.append(f"faults.csv: {rows}")
+    else:
+        fault_step = float(rows[0][0]) / 0.01
+        for l in links:
+            got = int(l["delivered"])
+            if (l["from"], l["to"]) == ("1", "2"):
+                print(f"  link 1->2 down from t = {rows[0][0]} s: {got} of {l['sent']} delivered")
+                if abs(got - fault_step) > 25: problems.append(f"link 1-2 delivered {got}, down from step {fault_step:.0f}")
+            elif float(l["delivery_ratio"]) < 0.9:
+                problems.append(f"link {l['from']}-{l['to']} delivered {l['delivery_ratio']}")
 if kind == "netem":  # 20 ms on vB's egress: one direction of each crossing pair
     age = {(l["from"], l["to"]): float(l["age_p50_s"]) for l in links}
     for (a, b), v in sorted(age.items()):
@@ -158,7 +184,7 @@ done
 echo "lockstep on two hosts: states.csv and metrics.csv equal formation sim's"
 check lockstep "$work/lockstep" || fail "lockstep run"
 
-run_pair realtime --mode realtime
+FAULT="--link 1-2 --down" run_pair realtime --mode realtime
 check realtime "$work/realtime" || fail "realtime run"
 
 # tc netem on the veth (the field side), where the kernel has it.
