@@ -11,7 +11,7 @@ PACKAGES=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   python3 python3-dev python3-matplotlib python3-numpy python3-yaml python3-jsonschema
   pybind11-dev python3-pandas
-  openssl
+  openssl iproute2
 )
 
 missing=()

@@ -140,3 +140,8 @@ add_test(NAME hosts_netns_cleanup_on_failure
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/hosts_netns_cleanup 187)
 set_tests_properties(hosts_netns hosts_netns_cleanup_on_failure PROPERTIES
                      TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+
+# docker/ without docker: the compose file and its scenario agree (tests/test_docker.py).
+add_test(NAME docker_files
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_docker.py $<TARGET_FILE:formation>
+                 ${PROJECT_SOURCE_DIR})
