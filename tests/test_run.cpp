@@ -678,11 +678,21 @@ TEST(FormationRun, Ros2ShapedReaderReadsARos2NamedRun) {
   }
   EXPECT_GE(samples, 200);
   EXPECT_EQ(wrong, 0);
+  // A live fault reaches the run under ROS 2's names too (rt/formation/control, no partition).
+  std::string fault_out;
+  EXPECT_EQ(sh(kBin + "/formation fault --domain " + std::to_string(domain) +
+                   " --naming ros2 --link 0-1 --down --timeout 30",
+               fault_out),
+            0)
+      << fault_out;
+  EXPECT_NE(fault_out.find("sent to 10 processes"), std::string::npos) << fault_out;
   int status = 0;
   ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
   ASSERT_TRUE(WIFEXITED(status));
   ASSERT_EQ(WEXITSTATUS(status), 0) << read_file(dir + "/out.txt");
   EXPECT_LT(summary(dir + "/ros")["final_formation_error"].get<double>(), 0.05);
+  const std::string faults = read_file(dir + "/ros/faults.csv");
+  EXPECT_NE(faults.find("down"), std::string::npos) << faults;
   fs::remove_all(dir);
 }
 
