@@ -145,3 +145,8 @@ set_tests_properties(hosts_netns hosts_netns_cleanup_on_failure PROPERTIES
 add_test(NAME docker_files
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_docker.py $<TARGET_FILE:formation>
                  ${PROJECT_SOURCE_DIR})
+
+# The ROS 2 interface package ros2/formation (msg/*.msg, package.xml) is current with the IDL.
+add_test(NAME ros2_message_package
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/idl_to_msg.py
+                 ${PROJECT_SOURCE_DIR}/idl/formation.idl ${PROJECT_SOURCE_DIR}/ros2/formation --check)
