@@ -1,11 +1,16 @@
 # Message types generated from formation.idl by fastddsgen at build time (never committed).
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 set(IDL_OUT ${CMAKE_CURRENT_BINARY_DIR}/generated)
-set(IDL_SOURCES ${IDL_OUT}/formation.cxx ${IDL_OUT}/formationPubSubTypes.cxx)
+# -typeobject: every type's TypeObject is registered (formationTypeObject.cxx), and Fast DDS
+# publishes it with each endpoint's discovery data, so recorders and dynamic-type tools can
+# decode the samples without the IDL (tests/test_run.cpp, DiscoveredTypeObjectDecodesSamples).
+set(IDL_SOURCES ${IDL_OUT}/formation.cxx ${IDL_OUT}/formationPubSubTypes.cxx
+                ${IDL_OUT}/formationTypeObject.cxx)
 add_custom_command(
   OUTPUT ${IDL_SOURCES} ${IDL_OUT}/formation.h ${IDL_OUT}/formationPubSubTypes.h
+         ${IDL_OUT}/formationTypeObject.h
   COMMAND ${CMAKE_COMMAND} -E make_directory ${IDL_OUT}
-  COMMAND ${FASTDDSGEN} -replace -d ${IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/formation.idl
+  COMMAND ${FASTDDSGEN} -replace -typeobject -d ${IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/formation.idl
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/formation.idl
   COMMENT "fastddsgen formation.idl"
   VERBATIM)

@@ -2,6 +2,9 @@
 // used wherever timing is not under test; waits are bounded and generous.
 
 #include <dirent.h>
+#include <fastrtps/types/DynamicDataFactory.h>
+#include <fastrtps/types/DynamicPubSubType.h>
+#include <fastrtps/types/TypeObjectFactory.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -14,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -693,6 +697,116 @@ TEST(FormationRun, Ros2ShapedReaderReadsARos2NamedRun) {
   EXPECT_LT(summary(dir + "/ros")["final_formation_error"].get<double>(), 0.05);
   const std::string faults = read_file(dir + "/ros/faults.csv");
   EXPECT_NE(faults.find("down"), std::string::npos) << faults;
+  fs::remove_all(dir);
+}
+
+// The types' TypeObjects travel with the discovery data (fastddsgen -typeobject): a reader that
+// has no generated code for them (this process constructs no formation message, so its
+// TypeObjectFactory holds none) builds a dynamic type from what discovery brought and decodes
+// a realtime run's plant states with it, as a recorder or a dynamic-type tool would.
+TEST(FormationRun, DiscoveredTypeObjectDecodesSamples) {
+  namespace fdds = eprosima::fastdds::dds;
+  namespace types = eprosima::fastrtps::types;
+  ASSERT_EQ(types::TypeObjectFactory::get_instance()->get_type_object("formation::msg::PlantState"),
+            nullptr);
+  const std::string dir = temp_dir();
+  const int domain = 188;
+  const pid_t launcher = start_shell(kBin + "/formation run " + kSrc +
+                                     "/configs/default.yaml --mode realtime --quiet --domain " +
+                                     std::to_string(domain) + " --set time.duration_s=10 --out " +
+                                     dir + "/run > " + dir + "/out.txt 2>&1");
+  ASSERT_GE(launcher, 0);
+  struct Discovered : fdds::DomainParticipantListener {
+    std::mutex mutex;
+    types::TypeIdentifier id;
+    types::TypeObject object;
+    bool found = false;
+    void on_publisher_discovery(fdds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+      if (info.info.topicName().to_string() != "formation/robot0/plant_state") return;
+      std::lock_guard<std::mutex> lock(mutex);
+      if (found || !info.info.has_type() || !info.info.has_type_id()) return;
+      id = info.info.type_id().m_type_identifier;
+      object = info.info.type().m_type_object;
+      found = true;
+    }
+  } discovered;
+  long samples = 0, wrong = 0;
+  {
+    const std::vector<formation::dds::IdBlock> runs = runs_on(domain);
+    ASSERT_EQ(runs.size(), 1u);
+    formation::dds::IdClaim own(domain, 1, runs[0].run_id, -1, false);
+    const auto qos = formation::dds::participant_qos(formation::dds::guest_options(
+        runs[0], own.block().first, formation::dds::Transport::kShm, "dynamic_reader"));
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    fdds::DomainParticipant* p = factory->create_participant(domain, qos, &discovered);
+    ASSERT_NE(p, nullptr);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < until) {
+      {
+        std::lock_guard<std::mutex> lock(discovered.mutex);
+        if (discovered.found) break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    types::DynamicType_ptr type;
+    {
+      std::lock_guard<std::mutex> lock(discovered.mutex);
+      ASSERT_TRUE(discovered.found) << "no TypeObject in robot 0's plant_state discovery data";
+      type = types::TypeObjectFactory::get_instance()->build_dynamic_type(
+          "formation::msg::PlantState", &discovered.id, &discovered.object);
+    }
+    ASSERT_TRUE(type != nullptr);
+    fdds::TypeSupport support(new types::DynamicPubSubType(type));
+    // Matched by type name: a TypeObject rebuilt from the dynamic type need not hash the same
+    // as fastddsgen's, and two assigned type identifiers that differ do not match.
+    support->auto_fill_type_information(false);
+    support->auto_fill_type_object(false);
+    ASSERT_EQ(support.register_type(p), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
+    fdds::Topic* topic = p->create_topic("formation/robot0/plant_state", support.get_type_name(),
+                                         fdds::TOPIC_QOS_DEFAULT);
+    ASSERT_NE(topic, nullptr);
+    fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
+    sq.partition().push_back(formation::dds::run_partition(runs[0].run_id).c_str());
+    fdds::Subscriber* sub = p->create_subscriber(sq);
+    fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
+    rq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+    rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    rq.history().depth = 10;
+    rq.data_sharing().off();
+    fdds::DataReader* reader = sub->create_datareader(topic, rq);
+    ASSERT_NE(reader, nullptr);
+    types::DynamicData_ptr data(types::DynamicDataFactory::get_instance()->create_data(type));
+    const types::MemberId robot_id = data->get_member_id_by_name("robot_id");
+    const types::MemberId step_id = data->get_member_id_by_name("step");
+    const types::MemberId x_id = data->get_member_id_by_name("x_m");
+    const types::MemberId y_id = data->get_member_id_by_name("y_m");
+    long long last_step = -1;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (samples < 200 && std::chrono::steady_clock::now() < deadline) {
+      fdds::SampleInfo info;
+      while (reader->take_next_sample(data.get(), &info) ==
+             eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        ++samples;
+        const long long step = data->get_int64_value(step_id);
+        // Robot 0 starts at (0, 1.5) and then keeps near the leader's circle of radius 3.
+        const double r = std::hypot(data->get_float64_value(x_id), data->get_float64_value(y_id));
+        if (data->get_uint32_value(robot_id) != 0 || step <= last_step || !(r > 0.5 && r < 6.0))
+          ++wrong;
+        last_step = step;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    p->delete_contained_entities();
+    factory->delete_participant(p);
+  }
+  EXPECT_GE(samples, 200);
+  EXPECT_EQ(wrong, 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(launcher, &status, 0), launcher);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << read_file(dir + "/out.txt");
   fs::remove_all(dir);
 }
 
