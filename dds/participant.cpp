@@ -14,12 +14,14 @@
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <functional>
+#include <mutex>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 
 #include "dds/ids.hpp"
 #include "dds/security.hpp"
+#include "formationTypeObject.h"
 
 namespace formation::dds {
 
@@ -323,6 +325,9 @@ Participant::Participant(const ParticipantOptions& options)
     throw std::invalid_argument("domain id must be in 0-232, got " +
                                 std::to_string(options.domain_id));
   }
+  // The types' TypeObjects, for the discovery data (fastddsgen -typeobject; idl/CMakeLists.txt).
+  static std::once_flag types_once;
+  std::call_once(types_once, [] { registerformationTypes(); });
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   participant_ = factory->create_participant(options.domain_id, participant_qos(options),
                                              listener_.get(), fdds::StatusMask::none());

@@ -11,6 +11,10 @@ add_custom_command(
          ${IDL_OUT}/formationTypeObject.h
   COMMAND ${CMAKE_COMMAND} -E make_directory ${IDL_OUT}
   COMMAND ${FASTDDSGEN} -replace -typeobject -d ${IDL_OUT} ${CMAKE_CURRENT_SOURCE_DIR}/formation.idl
+  # fastddsgen makes every message constructor call registerformationTypes(): a TypeObject
+  # factory lookup per sample, and concurrent constructors (a listener thread, the main loop)
+  # race in it (plants segfaulted). dds::Participant registers them once instead.
+  COMMAND sed -i "/^ *registerformationTypes();$/d" ${IDL_OUT}/formation.cxx
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/formation.idl
   COMMENT "fastddsgen formation.idl"
   VERBATIM)
