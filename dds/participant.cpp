@@ -152,6 +152,21 @@ rtps::Locator_t peer_locator(const ParticipantOptions& o, int id, long port) {
   return l;
 }
 
+std::string server_key(const ParticipantOptions& o) {
+  return o.server_key.empty() ? o.run_id : o.server_key;
+}
+
+/// A client of the run's discovery server, participant server_id (at its address).
+void add_run_server(fdds::DomainParticipantQos& qos, const ParticipantOptions& o) {
+  rtps::RemoteServerAttributes remote;
+  remote.ReadguidPrefix(discovery_server_prefix(server_key(o)).c_str());
+  remote.metatrafficUnicastLocatorList.push_back(
+      peer_locator(o, o.server_id, metatraffic_port(o.domain_id, o.server_id)));
+  auto& builtin = qos.wire_protocol().builtin;
+  builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+  builtin.discovery_config.m_DiscoveryServers.push_back(remote);
+}
+
 /// shm and udp: unicast locators only; discovery to the run's block, or through its server.
 void configure_local(fdds::DomainParticipantQos& qos, const ParticipantOptions& o) {
   auto& wire = qos.wire_protocol();
@@ -168,7 +183,9 @@ void configure_local(fdds::DomainParticipantQos& qos, const ParticipantOptions& 
     // ids of id_addresses.
     builtin.metatrafficUnicastLocatorList.push_back(peer_locator(o, self, 0));
     wire.default_unicast_locator_list.push_back(peer_locator(o, self, 0));
-    if (o.id_addresses.empty()) {
+    if (o.server_id >= 0) {
+      add_run_server(qos, o);  // a guest of a run with a server
+    } else if (o.id_addresses.empty()) {
       builtin.initialPeersList.push_back(peer_locator(o, self, 0));
     } else {
       for (const auto& [id, address] : o.id_addresses)
@@ -190,14 +207,9 @@ void configure_local(fdds::DomainParticipantQos& qos, const ParticipantOptions& 
       peer_locator(o, self, user_port(o.domain_id, o.participant_id)));
   if (o.server_id == o.participant_id) {
     builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::SERVER;
-    std::istringstream(discovery_server_prefix(o.run_id)) >> wire.prefix;
+    std::istringstream(discovery_server_prefix(server_key(o))) >> wire.prefix;
   } else if (o.server_id >= 0) {
-    rtps::RemoteServerAttributes remote;
-    remote.ReadguidPrefix(discovery_server_prefix(o.run_id).c_str());
-    remote.metatrafficUnicastLocatorList.push_back(
-        peer_locator(o, o.server_id, metatraffic_port(o.domain_id, o.server_id)));
-    builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
-    builtin.discovery_config.m_DiscoveryServers.push_back(remote);
+    add_run_server(qos, o);
   } else {
     std::vector<int> peers = o.discovery_peers;
     if (peers.empty()) {

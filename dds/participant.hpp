@@ -65,6 +65,9 @@ struct ParticipantOptions {
   /// The participant id of the run's discovery server (in the block); -1: simple discovery
   /// (to discovery_peers, or to every other id of the block).
   int server_id = -1;
+  /// What the server's GUID prefix is made from (discovery_server_prefix); empty: run_id. A run
+  /// on several hosts uses its domain ("domain-42"), which a joiner knows before the run id.
+  std::string server_key;
   /// The run's identity. Every publisher and subscriber is in the partition run_partition(run_id)
   /// and the participant announces run_user_data(run_id), so two runs on one domain never match
   /// each other's endpoints (their participants still see each other: foreign_runs()).

@@ -12,6 +12,9 @@
 #   FORMATION_ADDRESS   this host's address (default: the first address `hostname -I` prints)
 #   FORMATION_OUT       where run directories go (default /runs)
 #   FORMATION_BIN       the directory holding formation (default: found on PATH)
+#   FORMATION_DISCOVERY  server: discovery through the launcher's Fast DDS discovery server (the
+#                       launcher's container is the server; for large N), on every container;
+#                       default: unicast simple discovery to exactly each process's peers
 #   FORMATION_NETEM     e.g. "delay 20ms 5ms loss 1%": tc netem on FORMATION_NETEM_DEV (default
 #                       eth0) before starting; needs NET_ADMIN and a kernel with sch_netem. It
 #                       fails rather than run without the asked-for impairment.
@@ -39,15 +42,18 @@ if [ -n "${FORMATION_NETEM:-}" ]; then
   echo "entrypoint: $dev: netem ${FORMATION_NETEM}"
 fi
 
+discovery=()
 case "$role" in
   launcher)
     scenario=${FORMATION_SCENARIO:-/formation/docker/scenario.yaml}
-    exec "$formation" run "$scenario" --domain "$FORMATION_DOMAIN" "$@"
+    [ "${FORMATION_DISCOVERY:-}" = server ] && discovery=(--discovery server)
+    exec "$formation" run "$scenario" --domain "$FORMATION_DOMAIN" "${discovery[@]}" "$@"
     ;;
   join)
     : "${FORMATION_LAUNCHER:?set FORMATION_LAUNCHER to the address of the launcher host}"
+    [ "${FORMATION_DISCOVERY:-}" = server ] && discovery=(--discovery-server)
     exec "$formation" join --launcher "$FORMATION_LAUNCHER" --address "$address" \
-      --domain "$FORMATION_DOMAIN" --out "$out" "$@"
+      --domain "$FORMATION_DOMAIN" --out "$out" "${discovery[@]}" "$@"
     ;;
   *)
     echo "usage: entrypoint.sh launcher|join [options...]" >&2

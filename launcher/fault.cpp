@@ -77,6 +77,10 @@ int run_fault(const FaultOptions& o) {
     jo.name = "formation-fault";
     jo.address = o.address;
     jo.id_addresses = {{0, o.launcher}};
+    if (o.server) {
+      jo.server_id = 0;
+      jo.server_key = "domain-" + std::to_string(o.domain);
+    }
     join = std::make_unique<dds::Participant>(jo);
     const std::string text = hosts::await_run_info(*join, o.timeout_s);
     const nlohmann::json info = nlohmann::json::parse(text, nullptr, false);
@@ -104,6 +108,10 @@ int run_fault(const FaultOptions& o) {
     po.id_addresses = process::layout_addresses(sc, info["block"].value("first", 0),
                                                 info["block"].value("count", 0));
     po.ros2_naming = sc.dds_naming == "ros2";
+    if (o.server) {
+      po.server_id = 0;
+      po.server_key = jo.server_key;
+    }
     expected = static_cast<int>(2 * sc.robot_count + 2);
   } else if (po.transport != dds::Transport::kLan) {
     // A run on shm/udp holds a block of participant ids on its domain; its lock files name it.

@@ -25,6 +25,7 @@ struct FaultOptions {
   std::string launcher;
   std::string address;
   std::string interface;  // lan: the interface address
+  bool server = false;    // a run on several hosts through the launcher's discovery server
   /// The run's dds.naming: formation | ros2 (ROS 2 topic names, no partition).
   std::string naming = "formation";
 };

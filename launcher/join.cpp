@@ -63,6 +63,10 @@ class Joiner {
     po.name = "join@" + o_.address;
     po.address = o_.address;
     po.id_addresses = {{0, o_.launcher}};  // the launcher is participant 0 of a hosts run
+    if (o_.server) {                       // ... and then the run's discovery server
+      po.server_id = 0;
+      po.server_key = "domain-" + std::to_string(o_.domain);
+    }
     try {
       participant_ = std::make_unique<dds::Participant>(po);
     } catch (const std::exception& e) {

@@ -14,6 +14,7 @@ struct JoinOptions {
   int domain = -1;
   std::string out = "runs";  // where this host's part of the run directory goes
   double timeout_s = 300.0;  // how long to wait for the launcher
+  bool server = false;       // the run discovers through the launcher's discovery server
   bool quiet = false;
 };
 

@@ -104,6 +104,9 @@ int main(int argc, char** argv) {
   join_cmd
       ->add_option("--timeout", join.timeout_s, "Seconds to wait for the launcher (default 300)")
       ->check(CLI::PositiveNumber);
+  join_cmd->add_flag("--discovery-server", join.server,
+                     "The run discovers through the launcher's discovery server (formation run "
+                     "--discovery server; the printed join command says so)");
   join_cmd->add_flag("--quiet", join.quiet, "No progress lines");
 
   cli::SweepOptions sweep;
@@ -167,6 +170,8 @@ int main(int argc, char** argv) {
                    "hosts: give --launcher and --address instead")
       ->check(CLI::IsMember({"shm", "udp", "lan"}));
   fault_cmd->add_option("--interface", fault.interface, "lan: address of the interface to use");
+  fault_cmd->add_flag("--discovery-server", fault.server,
+                      "With --launcher: the run discovers through the launcher's discovery server");
   fault_cmd->add_option("--launcher", fault.launcher,
                         "A run on several hosts: the launcher host's address (its hosts entry)");
   fault_cmd->add_option("--address", fault.address,

@@ -211,8 +211,6 @@ std::optional<scenario::Scenario> load_checked(const RunOptions& o) {
     std::string bad;
     if (o.transport != "udp")
       bad = "--transport " + o.transport + ": a run on several hosts is udp";
-    if (o.discovery == "server")
-      bad = "--discovery server: a run on several hosts discovers by unicast (simple) only";
     if (sc.security_enabled) bad = "security: formation join has no identity of its own yet";
     if (!o.interface.empty()) bad = "--interface: each host's address is in the scenario's hosts";
     if (!bad.empty()) {
@@ -387,6 +385,7 @@ class Launch {
     if (hosts_) {
       po.address = sc_.hosts[launcher_host_].address;
       po.id_addresses = process::layout_addresses(sc_, ids_->first, ids_->count);
+      po.server_key = "domain-" + std::to_string(domain_);
     }
     participant_ = std::make_unique<dds::Participant>(po);
     if (hosts_) make_join_endpoints();
@@ -577,7 +576,8 @@ class Launch {
 
   std::string join_command(const std::string& address) const {
     return "formation join --launcher " + sc_.hosts[launcher_host_].address + " --address " +
-           address + " --domain " + std::to_string(domain_);
+           address + " --domain " + std::to_string(domain_) +
+           (server_ ? " --discovery-server" : "");
   }
 
   nlohmann::json clock_facts() const {

@@ -226,6 +226,7 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
     if (host < 0) throw std::invalid_argument(name_ + " is on no host of the scenario's hosts");
     po.address = scenario_.hosts[host].address;
     po.id_addresses = layout_addresses(scenario_, po.peer_first, po.peer_count);
+    po.server_key = "domain-" + std::to_string(options.domain);
   }
   po.run_id = options.run_id;
   if (scenario_.security_enabled) po.security_dir = scenario_.security_dir;

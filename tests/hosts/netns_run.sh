@@ -5,7 +5,8 @@
 #
 #   netns_run.sh BIN_DIR SOURCE_DIR WORK_DIR DOMAIN [--abort-midway]
 #
-# Checks: a lockstep run equals `formation sim` byte for byte; a realtime run converges, its
+# Checks: a lockstep run equals `formation sim` byte for byte (with unicast simple discovery,
+# and again through the launcher's discovery server); a realtime run converges, its
 # summary reports the field host's clock offset and links.csv every link; the run directory on
 # the launcher's side holds the other host's logs. With tc netem (not in every kernel), a
 # realtime run with delay and loss on the veth shows them in links.csv on the crossing links.
@@ -77,7 +78,7 @@ run_pair() {
   shift
   ip netns exec "$B" env FORMATION_DOMAIN="$domain" FORMATION_LAUNCHER=10.231.0.1 \
     FORMATION_ADDRESS=10.231.0.2 FORMATION_OUT="$work/$name-join" FORMATION_BIN="$bin" \
-    FORMATION_NETEM="${NETEM:-}" FORMATION_NETEM_DEV=vB \
+    FORMATION_NETEM="${NETEM:-}" FORMATION_NETEM_DEV=vB FORMATION_DISCOVERY="${DISCOVERY:-}" \
     "$entry" join --timeout 120 >"$work/$name-join.out" 2>&1 &
   local join=$!
   pids+=("$join")
@@ -97,7 +98,7 @@ run_pair() {
     fail "aborting on purpose while both hosts run (--abort-midway)"
   fi
   timeout 240 ip netns exec "$A" env FORMATION_DOMAIN="$domain" FORMATION_ADDRESS=10.231.0.1 \
-    FORMATION_SCENARIO="$scenario" FORMATION_BIN="$bin" \
+    FORMATION_SCENARIO="$scenario" FORMATION_BIN="$bin" FORMATION_DISCOVERY="${DISCOVERY:-}" \
     "$entry" launcher --out "$work/$name" "$@" >"$work/$name.out" 2>&1 &
   local launcher=$!
   pids+=("$launcher")
@@ -183,6 +184,14 @@ for f in states.csv metrics.csv; do
 done
 echo "lockstep on two hosts: states.csv and metrics.csv equal formation sim's"
 check lockstep "$work/lockstep" || fail "lockstep run"
+
+# Discovery through the launcher's discovery server (the compose file's FORMATION_DISCOVERY=server).
+DISCOVERY=server run_pair dserver --mode lockstep
+for f in states.csv metrics.csv; do
+  cmp "$work/sim/$f" "$work/dserver/$f" || fail "lockstep through a discovery server: $f differs from formation sim's"
+done
+echo "lockstep on two hosts through the launcher's discovery server: states.csv and metrics.csv equal formation sim's"
+check lockstep "$work/dserver" || fail "discovery-server run"
 
 FAULT="--link 1-2 --down" run_pair realtime --mode realtime
 check realtime "$work/realtime" || fail "realtime run"
