@@ -4,6 +4,8 @@
 #
 #   docker compose -f docker/compose.yaml up --build --abort-on-container-exit
 #   FORMATION_NETEM="delay 20ms 5ms loss 1%" docker compose -f docker/compose.yaml up
+#   FORMATION_DISCOVERY=server docker compose -f docker/compose.yaml up   (large N: discovery
+#       through a Fast DDS discovery server, which is the base container's launcher)
 #
 # The run directory appears in docker/runs/ (the launcher's), each robot's part of it in
 # docker/runs/<run>@robot<i>/. FORMATION_NETEM applies tc netem to each robot's eth0 (NET_ADMIN;
@@ -21,6 +23,7 @@ x-env: &env
   FORMATION_LAUNCHER: 172.28.0.10
   FORMATION_SCENARIO: /formation/docker/scenario.yaml
   FORMATION_OUT: /runs
+  FORMATION_DISCOVERY: "${FORMATION_DISCOVERY:-}"
 
 services:
   base:

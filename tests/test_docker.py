@@ -53,6 +53,8 @@ class DockerFiles(unittest.TestCase):
             env = s["environment"]
             self.assertEqual(env["FORMATION_LAUNCHER"], self.hosts["base"]["address"], name)
             self.assertEqual(env["FORMATION_DOMAIN"], services["base"]["environment"]["FORMATION_DOMAIN"])
+            # One discovery mode for all: a simple joiner cannot reach a server launcher.
+            self.assertEqual(env["FORMATION_DISCOVERY"], "${FORMATION_DISCOVERY:-}", name)
             if name != "base":
                 self.assertEqual(s["command"], ["join"], name)
                 self.assertIn("NET_ADMIN", s["cap_add"], name)
