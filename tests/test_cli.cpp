@@ -572,3 +572,33 @@ TEST_F(FormationCli, PlotWritesPngs) {
 }
 
 }  // namespace
+
+// --- a run on several hosts: what is refused before anything starts ----------------------------
+
+namespace {
+const fs::path kTwoHosts = kSourceDir / "tests" / "hosts" / "two_hosts.yaml";
+}  // namespace
+
+TEST_F(FormationCli, RunOnSeveralHostsRefusesWhatItCannotDo) {
+  Result r = run({"run", kTwoHosts.string(), "--transport", "shm", "--domain", "96"});
+  EXPECT_EQ(r.exit_code, 2);
+  expect_contains(r.err, "hosts: --transport shm: a run on several hosts is udp");
+  r = run({"run", kTwoHosts.string(), "--transport", "udp", "--interface", "10.0.0.1", "--domain",
+           "96"});
+  EXPECT_EQ(r.exit_code, 2);
+  expect_contains(r.err, "--interface: each host's address is in the scenario's hosts");
+  r = run({"run", kTwoHosts.string(), "--set", "security.enabled=true", "--set",
+           "security.dir=" + (tmp_ / "certs").string(), "--domain", "96"});
+  EXPECT_EQ(r.exit_code, 2);
+  expect_contains(r.err, "security: formation join has no identity of its own yet");
+}
+
+TEST_F(FormationCli, JoinAndFaultCheckTheirAddresses) {
+  Result r =
+      run({"join", "--launcher", "launcher-host", "--address", "10.0.0.2", "--domain", "96"});
+  EXPECT_EQ(r.exit_code, 2);
+  expect_contains(r.err, "--launcher and --address must be IPv4 addresses");
+  r = run({"fault", "--domain", "96", "--launcher", "10.0.0.1", "--link", "all", "--clear"});
+  EXPECT_EQ(r.exit_code, 2);
+  expect_contains(r.err, "--launcher and --address go together");
+}
