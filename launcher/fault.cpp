@@ -65,6 +65,12 @@ int run_fault(const FaultOptions& o) {
     std::fprintf(stderr, "formation fault: --launcher and --address go together\n");
     return kExitBadInput;
   }
+  if (o.server && o.launcher.empty()) {
+    std::fprintf(stderr,
+                 "formation fault: --discovery-server is for a run on several hosts (with "
+                 "--launcher and --address)\n");
+    return kExitBadInput;
+  }
   std::unique_ptr<dds::IdClaim> own_id;  // shm/udp: this tool's participant id, a guest's
   std::unique_ptr<dds::Participant> join;  // a run on several hosts: where the run is learnt
   int expected = 0;                        // the run's processes, when known

@@ -601,4 +601,7 @@ TEST_F(FormationCli, JoinAndFaultCheckTheirAddresses) {
   r = run({"fault", "--domain", "96", "--launcher", "10.0.0.1", "--link", "all", "--clear"});
   EXPECT_EQ(r.exit_code, 2);
   expect_contains(r.err, "--launcher and --address go together");
+  r = run({"fault", "--domain", "96", "--discovery-server", "--link", "all", "--clear"});
+  EXPECT_EQ(r.exit_code, 2);
+  expect_contains(r.err, "--discovery-server is for a run on several hosts");
 }
