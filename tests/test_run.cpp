@@ -126,6 +126,26 @@ std::vector<formation::dds::IdBlock> runs_on(int domain) {
   return runs;
 }
 
+/// A guest of a live shm run with its own id (`own`), as a plain Fast DDS participant's QoS.
+eprosima::fastdds::dds::DomainParticipantQos guest_qos(const formation::dds::IdBlock& run,
+                                                       const formation::dds::IdClaim& own,
+                                                       const std::string& name) {
+  return formation::dds::participant_qos(
+      formation::dds::guest_options(run, own.block().first, formation::dds::Transport::kShm, name));
+}
+
+/// What `ros2 topic echo --qos-profile sensor_data` would read with: best effort, keep last 10
+/// (and no data sharing, which a tool on another host would not have).
+eprosima::fastdds::dds::DataReaderQos sensor_data_qos() {
+  namespace fdds = eprosima::fastdds::dds;
+  fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
+  rq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+  rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  rq.history().depth = 10;
+  rq.data_sharing().off();
+  return rq;
+}
+
 void expect_same_as_sim(const std::string& config, int domain, const std::string& transport,
                         const std::string& sets = "",
                         const std::function<void(const fs::path&)>& check_run = nullptr) {
@@ -643,8 +663,7 @@ TEST(FormationRun, Ros2ShapedReaderReadsARos2NamedRun) {
     const std::vector<formation::dds::IdBlock> runs = runs_on(domain);
     ASSERT_EQ(runs.size(), 1u);
     formation::dds::IdClaim own(domain, 1, runs[0].run_id, -1, false);
-    const auto qos = formation::dds::participant_qos(formation::dds::guest_options(
-        runs[0], own.block().first, formation::dds::Transport::kShm, "ros2_reader"));
+    const auto qos = guest_qos(runs[0], own, "ros2_reader");
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     fdds::DomainParticipant* p = factory->create_participant(domain, qos);
     ASSERT_NE(p, nullptr);
@@ -656,12 +675,7 @@ TEST(FormationRun, Ros2ShapedReaderReadsARos2NamedRun) {
         p->create_topic("rt/formation/robot0/plant_state", "formation::msg::dds_::PlantState_",
                         fdds::TOPIC_QOS_DEFAULT);
     fdds::Subscriber* sub = p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
-    rq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
-    rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    rq.history().depth = 10;
-    rq.data_sharing().off();
-    fdds::DataReader* reader = sub->create_datareader(topic, rq);
+    fdds::DataReader* reader = sub->create_datareader(topic, sensor_data_qos());
     ASSERT_NE(reader, nullptr);
     long long last_step = -1;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
@@ -736,8 +750,7 @@ TEST(FormationRun, DiscoveredTypeObjectDecodesSamples) {
     const std::vector<formation::dds::IdBlock> runs = runs_on(domain);
     ASSERT_EQ(runs.size(), 1u);
     formation::dds::IdClaim own(domain, 1, runs[0].run_id, -1, false);
-    const auto qos = formation::dds::participant_qos(formation::dds::guest_options(
-        runs[0], own.block().first, formation::dds::Transport::kShm, "dynamic_reader"));
+    const auto qos = guest_qos(runs[0], own, "dynamic_reader");
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     fdds::DomainParticipant* p = factory->create_participant(domain, qos, &discovered);
     ASSERT_NE(p, nullptr);
@@ -769,12 +782,7 @@ TEST(FormationRun, DiscoveredTypeObjectDecodesSamples) {
     fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
     sq.partition().push_back(formation::dds::run_partition(runs[0].run_id).c_str());
     fdds::Subscriber* sub = p->create_subscriber(sq);
-    fdds::DataReaderQos rq = fdds::DATAREADER_QOS_DEFAULT;
-    rq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
-    rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    rq.history().depth = 10;
-    rq.data_sharing().off();
-    fdds::DataReader* reader = sub->create_datareader(topic, rq);
+    fdds::DataReader* reader = sub->create_datareader(topic, sensor_data_qos());
     ASSERT_NE(reader, nullptr);
     types::DynamicData_ptr data(types::DynamicDataFactory::get_instance()->create_data(type));
     const types::MemberId robot_id = data->get_member_id_by_name("robot_id");
