@@ -49,7 +49,7 @@ class LockstepAgent {
       apply_faults(k);
       const int code = step(k);
       if (code >= 0) return code;
-      node_.report_counters_every_second(k, counters_);
+      node_.report_counters_every_second(k, counters_, [this] { return live_links(); });
     }
     write_stats();  // sets the final counters
     waiting_step_ = steps + 1;
@@ -223,7 +223,8 @@ class LockstepAgent {
     for (const LinkEvent& e : events_) {
       if (e.step == k) runtime_.reconfigure(e.change);
     }
-    for (const std::string& text : node_.take_fault_commands()) {
+    for (const process::FaultMessage& m : node_.take_fault_commands()) {
+      const std::string& text = m.text;
       try {
         const scenario::FaultCommand f = scenario::FaultCommand::parse(text);
         const int changed = runtime_.reconfigure(scenario::make_link_change(f));
@@ -233,6 +234,18 @@ class LockstepAgent {
         spdlog::warn("step {}: ignored fault command: {}", k, e.what());
       }
     }
+  }
+
+  /// The live rows of the progress reports (process::Node::report_counters_every_second): the
+  /// link model's counts, and the age of the newest state used at the last step (sim time).
+  nlohmann::json live_links() const {
+    nlohmann::json rows = nlohmann::json::array();
+    for (std::size_t j = 0; j < io_.neighbours.size(); ++j) {
+      const auto& l = runtime_.neighbour_link(j);
+      rows.push_back({io_.neighbours[j], l.counters().sent, l.counters().delivered,
+                      static_cast<double>(l.last_age_steps()) * sc_.dt_s});
+    }
+    return rows;
   }
 
   void write_stats() {

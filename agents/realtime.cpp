@@ -42,7 +42,7 @@ class RealtimeAgent {
     for (long k = 0; k <= steps; ++k) {
       node_.set_working_step(k);
       if (!step(k)) break;
-      node_.report_counters_every_second(k, counters());
+      node_.report_counters_every_second(k, counters(), [this] { return live_links(); });
     }
     const process::Counters c = counters();  // the stats file and the final report say the same
     write_stats(c);
@@ -188,7 +188,8 @@ class RealtimeAgent {
       if (e.step >= next_event_ && e.step <= k) apply(e.change);  // k may jump
     }
     next_event_ = k + 1;
-    for (const std::string& text : node_.take_fault_commands()) {
+    for (const process::FaultMessage& m : node_.take_fault_commands()) {
+      const std::string& text = m.text;
       try {
         const scenario::FaultCommand f = scenario::FaultCommand::parse(text);
         changed = 0;
@@ -212,16 +213,36 @@ class RealtimeAgent {
     return c;
   }
 
+  /// What neighbour j's link has carried so far (under the node mutex): DDS delivered every
+  /// sample that arrived (neighbours publish every step, so a missing step is a lost sample),
+  /// minus those the link model still holds.
+  std::pair<long, long> sent_delivered(std::size_t j) const {
+    const auto& b = io_.neighbour[j];
+    const long arrived = b.received();
+    const long sent =
+        std::max<long>(static_cast<long>(b.latest_step()) + 1, arrived + io_.link_dropped[j]);
+    return {sent, arrived - static_cast<long>(b.pending())};
+  }
+
+  /// The live rows of the progress reports (process::Node::report_counters_every_second).
+  nlohmann::json live_links() {
+    nlohmann::json rows = nlohmann::json::array();
+    std::lock_guard<std::mutex> lock(node_.mutex());
+    const double now = run_clock_s();
+    for (std::size_t j = 0; j < io_.neighbours.size(); ++j) {
+      const auto [sent, delivered] = sent_delivered(j);
+      const auto& b = io_.neighbour[j];
+      const double age = b.has_latest() ? now - b.latest().sample_time_s() : -1.0;
+      rows.push_back({io_.neighbours[j], sent, delivered, age});
+    }
+    return rows;
+  }
+
   void write_stats(const process::Counters& c) {
-    // links.csv rows from what DDS delivered (neighbours publish every step, so a missing step
-    // is a lost sample).
+    // links.csv rows from what DDS delivered.
     nlohmann::json rows = nlohmann::json::array();
     for (std::size_t j = 0; j < io_.neighbours.size(); ++j) {
-      const auto& b = io_.neighbour[j];
-      const long arrived = b.received();
-      const long sent =
-          std::max<long>(static_cast<long>(b.latest_step()) + 1, arrived + io_.link_dropped[j]);
-      const long delivered = arrived - static_cast<long>(b.pending());
+      const auto [sent, delivered] = sent_delivered(j);
       const auto& age = io_.neighbour_age_s[j];
       rows.push_back({{"from", io_.neighbours[j]},
                       {"to", io_.id},

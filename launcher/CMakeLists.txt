@@ -10,8 +10,9 @@ add_executable(formation
   hosts.cpp
   join.cpp
   compare.cpp
+  view.cpp
 )
-target_link_libraries(formation PRIVATE formation_core formation_scenario formation_io formation_dds formation_process CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(formation PRIVATE formation_view formation_core formation_scenario formation_io formation_dds formation_process CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(formation PRIVATE FORMATION_VERSION="${PROJECT_VERSION}")
 
 # The plot scripts, where an installed formation looks for them (<prefix>/share/formation/tools,

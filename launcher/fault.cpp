@@ -211,6 +211,7 @@ int run_fault(const FaultOptions& o) {
   c.kind(static_cast<std::uint32_t>(process::ControlKind::kFault));
   c.send_time_s(process::run_clock_s());
   c.text(f.to_text());
+  c.source("formation fault");
   if (!writer.write(c)) {
     std::fprintf(stderr, "formation fault: the middleware refused the command\n");
     return kExitFailure;

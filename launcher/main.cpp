@@ -13,6 +13,7 @@
 #include "launcher/join.hpp"
 #include "launcher/run.hpp"
 #include "launcher/sweep.hpp"
+#include "launcher/view.hpp"
 
 int main(int argc, char** argv) {
   namespace cli = formation::cli;
@@ -82,6 +83,17 @@ int main(int argc, char** argv) {
       ->add_option("--step-timeout", run.step_timeout_s,
                    "Lockstep: seconds a process waits for one step's inputs")
       ->check(CLI::PositiveNumber);
+  run_cmd->add_flag("--view", run.view,
+                    "Serve the live view (docs/view.md) while the run goes: robots, links, errors "
+                    "and fault controls in the browser, at http://127.0.0.1:8080/");
+  run_cmd->add_option("--view-port", run.view_port, "The live view's port (default 8080; 0: any free one, the monitor prints it)")
+      ->check(CLI::Range(0, 65535));
+  run_cmd->add_option("--view-address", run.view_address,
+                      "The live view's address (default 127.0.0.1; another one needs "
+                      "--view-allow-remote)");
+  run_cmd->add_flag("--view-allow-remote", run.view_allow_remote,
+                    "Let the live view listen on a non-loopback address: anyone who reaches it "
+                    "can break the run's network (the page has no login)");
   run_cmd->add_option(
       "--test-drop", run.test_drops,
       "Test only (lockstep): TOPIC:STEP, the sample of that step on that data topic (a batch "
@@ -284,6 +296,27 @@ int main(int argc, char** argv) {
   plot_cmd->add_option("--snapshots", snapshots, "Formation snapshots drawn on the XY plot")
       ->check(CLI::Range(0, 100));
 
+  cli::ViewOptions view;
+  auto* view_cmd = app.add_subcommand(
+      "view",
+      "Replay a finished run directory in the browser (the live view's page, docs/view.md): "
+      "robots, links, errors, with a time slider and speed control. For a live run: formation "
+      "run --view");
+  view_cmd->add_option("run_dir", view.run_dir, "Run directory (formation run or formation sim)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  view_cmd->add_option("--port", view.port, "Port (default 8080; 0: any free one, printed)")
+      ->check(CLI::Range(0, 65535));
+  view_cmd->add_option("--address", view.address,
+                       "Address to listen on (default 127.0.0.1; another one needs "
+                       "--allow-remote)");
+  view_cmd->add_flag("--allow-remote", view.allow_remote,
+                     "Listen on a non-loopback address (anyone who reaches it sees the run)");
+  view_cmd->add_option("--max-frames", view.max_frames,
+                       "Frames at most: the rows of states.csv are thinned to these (default "
+                       "2000)")
+      ->check(CLI::Range(2, 1000000));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -294,6 +327,14 @@ int main(int argc, char** argv) {
   sim.command_line = command_line;
   run.command_line = command_line;
   if (*sim_cmd) return cli::run_sim(sim);
+  if (*view_cmd) {
+    try {
+      return cli::run_view(view);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "formation view: %s\n", e.what());
+      return cli::kExitFailure;
+    }
+  }
   if (*fault_cmd) {
     try {
       return cli::run_fault(fault);

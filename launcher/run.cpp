@@ -24,6 +24,7 @@
 #include "io/run_dir.hpp"
 #include "launcher/commands.hpp"
 #include "launcher/hosts.hpp"
+#include "view/server.hpp"
 #include "launcher/postprocess.hpp"
 #include "launcher/supervisor.hpp"
 #include "process/lockstep.hpp"
@@ -124,6 +125,11 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
   std::vector<Child> children;
   Child m{"monitor", common("formation-monitor")};
   if (o.quiet) m.args.push_back("--quiet");
+  if (o.view) {
+    m.args.insert(m.args.end(), {"--view-port", std::to_string(o.view_port), "--view-address",
+                                 o.view_address});
+    if (o.view_allow_remote) m.args.push_back("--view-allow-remote");
+  }
   children.push_back(m);
   children.push_back({"leader", common("formation-leader")});
   for (int i = 0; i < n; ++i) {
@@ -218,6 +224,25 @@ std::optional<scenario::Scenario> load_checked(const RunOptions& o) {
       return std::nullopt;
     }
   }
+  if (o.view) {
+    std::string bad;
+    if (sc.security_enabled)
+      bad = "security: the monitor's permissions do not let it publish the page's controls on "
+            "formation/control";
+    if (!sc.hosts.empty() && sc.host_of("monitor") != sc.host_of("launcher"))
+      bad = "hosts: the monitor serves the view; place it on the launcher's host";
+    if (!bad.empty()) {
+      std::fprintf(stderr, "formation run: --view: %s\n", bad.c_str());
+      return std::nullopt;
+    }
+    try {
+      view::check_address({o.view_address, o.view_port, o.view_allow_remote},
+                          "--view-allow-remote");
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "formation run: --view-address: %s\n", e.what());
+      return std::nullopt;
+    }
+  }
   if (o.discovery != "auto" && o.transport == "lan") {
     std::fprintf(stderr,
                  "formation run: --discovery is for shm and udp (lan: discovery is "
@@ -302,7 +327,9 @@ class Launch {
     // suite run).
     const int restarts = static_cast<int>(std::count_if(
         sc_.faults.begin(), sc_.faults.end(), [](const auto& f) { return f.action == "restart"; }));
-    const int participants = 2 * n_ + 3 + restarts;  // the processes, the launcher, the restarts
+    // The processes, the launcher, the restarts (those a live view may ask for too).
+    const int participants =
+        2 * n_ + 3 + restarts + (o_.view && o_.mode == "realtime" ? kViewRestarts : 0);
     if (hosts_) process::use_realtime_run_clock(0.0);  // the launcher's clock is the run's
     domain_ = o_.domain >= 0 ? o_.domain : dds::random_domain_id(participants);
     run_id_ = make_run_id();
@@ -391,6 +418,16 @@ class Launch {
     if (hosts_) make_join_endpoints();
     control_ = std::make_unique<dds::Writer<msg::ControlPubSubType>>(
         *participant_, dds::control_topic(), dds::control_qos(processes() + 8));
+    if (o_.view && o_.mode == "realtime") {
+      // The live view's kill and restart requests (the monitor publishes them).
+      actions_ = std::make_unique<dds::Reader<msg::ControlPubSubType>>(
+          *participant_, dds::control_topic(), dds::control_qos(processes() + 8),
+          [this](const msg::Control& c, const auto&) {
+            if (c.kind() != static_cast<std::uint32_t>(ControlKind::kProcess)) return;
+            std::lock_guard<std::mutex> lock(mutex_);
+            live_actions_.push_back(c.text());
+          });
+    }
     status_ = std::make_unique<dds::Reader<msg::StatusPubSubType>>(
         *participant_, dds::status_topic(), dds::control_qos(processes() + 8),
         [this](const msg::Status& s, const auto&) {
@@ -766,29 +803,29 @@ class Launch {
     for (auto& ev : schedule_) {
       if (ev.done || now < start_steady_s_ + ev.at_s) continue;
       ev.done = true;
-      Child* c = supervisor_->find(ev.process);
-      if (c == nullptr) continue;
-      const bool restart = ev.action == "restart";
-      if (restart && next_restart_id_ >= 0)
-        set_arg(c->args, "--participant-id", next_restart_id_++);
-      if (restart && ev.restore_state &&
-          std::find(c->args.begin(), c->args.end(), "--restore-state") == c->args.end())
-        c->args.push_back("--restore-state");
-      supervisor_->kill_child(*c, restart);
-      if (restart) {
-        // The start command is transient-local, but a late joiner has been seen to miss it:
-        // repeat it (same start time; a running process ignores a repeated start).
-        for (double d = 0.5; d <= 4.0; d += 0.5) restart_starts_.push_back(now + d);
-        facts_.process_events.push_back({{"process", c->name},
-                                         {"action", "restarted"},
-                                         {"t_s", now - start_steady_s_},
-                                         {"steady_s", now}});
+      act(now, ev.action, ev.process, ev.restore_state);
+    }
+    std::vector<std::string> live;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      live.swap(live_actions_);
+    }
+    for (const std::string& text : live) {  // "kill agent3" | "restart plant1", from the view
+      const auto space = text.find(' ');
+      const std::string action = text.substr(0, space);
+      const std::string name = space == std::string::npos ? "" : text.substr(space + 1);
+      if ((action != "kill" && action != "restart") || supervisor_->find(name) == nullptr) {
+        std::fprintf(stderr, "formation run: ignored the view's request '%s'\n", text.c_str());
+        continue;
       }
-      if (!o_.quiet) {
-        std::printf("formation run: t = %.2f s: %s %s\n", ev.at_s, restart ? "restarted" : "killed",
-                    c->name.c_str());
-        std::fflush(stdout);
+      if (action == "restart" && next_restart_id_ >= ids_->first + ids_->count) {
+        std::fprintf(stderr,
+                     "formation run: cannot restart %s: the %d participant ids kept for the "
+                     "view's restarts are used up\n",
+                     name.c_str(), kViewRestarts);
+        continue;
       }
+      act(now, action, name, false);
     }
     while (!restart_starts_.empty() && now >= restart_starts_.front()) {
       send(ControlKind::kStart, start_steady_s_);
@@ -797,6 +834,33 @@ class Launch {
     if (state_of("monitor") == static_cast<int>(StatusState::kDone)) {
       facts_.pss_kib = supervisor_->pss_kib();  // memory of every process before teardown
       begin_stop();
+    }
+  }
+
+  /// Kills process `name`, or kills and restarts it (with a participant id of its own).
+  void act(double now, const std::string& action, const std::string& name, bool restore_state) {
+    Child* c = supervisor_->find(name);
+    if (c == nullptr) return;
+    const bool restart = action == "restart";
+    if (restart && next_restart_id_ >= 0) set_arg(c->args, "--participant-id", next_restart_id_++);
+    if (restart && restore_state &&
+        std::find(c->args.begin(), c->args.end(), "--restore-state") == c->args.end())
+      c->args.push_back("--restore-state");
+    supervisor_->kill_child(*c, restart);
+    if (restart) {
+      // The start command is transient-local, but a late joiner has been seen to miss it:
+      // repeat it (same start time; a running process ignores a repeated start).
+      for (double d = 0.5; d <= 4.0; d += 0.5) restart_starts_.push_back(now + d);
+      std::sort(restart_starts_.begin(), restart_starts_.end());
+      facts_.process_events.push_back({{"process", c->name},
+                                       {"action", "restarted"},
+                                       {"t_s", now - start_steady_s_},
+                                       {"steady_s", now}});
+    }
+    if (!o_.quiet) {
+      std::printf("formation run: t = %.2f s: %s %s\n", now - start_steady_s_,
+                  restart ? "restarted" : "killed", c->name.c_str());
+      std::fflush(stdout);
     }
   }
 
@@ -823,6 +887,7 @@ class Launch {
     join_status_.reset();
     join_.reset();
     status_.reset();  // endpoints before their participant
+    actions_.reset();
     control_.reset();
     participant_.reset();
     {
@@ -873,6 +938,8 @@ class Launch {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<msg::ControlPubSubType>> control_;
   std::unique_ptr<dds::Reader<msg::StatusPubSubType>> status_;
+  std::unique_ptr<dds::Reader<msg::ControlPubSubType>> actions_;  // the view's (realtime)
+  std::vector<std::string> live_actions_;                         // under mutex_
   std::mutex mutex_;
   std::map<std::string, std::uint32_t> states_;  // the furthest status of each process
   RunFacts facts_;

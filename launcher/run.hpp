@@ -27,7 +27,15 @@ struct RunOptions {
   double step_timeout_s = 30.0;
   std::string command_line;
   std::vector<std::string> test_drops;  // "TOPIC:STEP": that sample is lost on the wire once
+  /// The live view (docs/view.md), served by the monitor: off unless view; port 0 any free one.
+  bool view = false;
+  int view_port = 8080;
+  std::string view_address = "127.0.0.1";
+  bool view_allow_remote = false;
 };
+
+/// Restarts a live view's page can ask for beyond the scenario's (each needs a participant id).
+inline constexpr int kViewRestarts = 8;
 
 /// From this many robots `--discovery auto` uses a discovery server (docs/performance.md,
 /// "Discovery at scale"): below it, simple discovery limited to the graph matches as fast or

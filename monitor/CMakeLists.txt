@@ -1,2 +1,2 @@
 add_executable(formation-monitor monitor.cpp)
-target_link_libraries(formation-monitor PRIVATE formation_process formation_dds formation_scenario formation_core formation_io)
+target_link_libraries(formation-monitor PRIVATE formation_view formation_process formation_dds formation_scenario formation_core formation_io)

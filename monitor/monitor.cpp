@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <set>
 #include <vector>
 
 #include "core/control/agent.hpp"
@@ -25,6 +26,8 @@
 #include "process/rate_loop.hpp"
 #include "process/resend.hpp"
 #include "scenario/build.hpp"
+#include "scenario/fault.hpp"
+#include "view/server.hpp"
 
 namespace formation::monitor {
 
@@ -35,9 +38,16 @@ using process::run_clock_s;
 
 namespace {
 
+/// The live view's options (formation run --view): no port, no view.
+struct ViewOptions {
+  int port = -1;
+  std::string address = "127.0.0.1";
+  bool allow_remote = false;
+};
+
 class Monitor {
  public:
-  Monitor(process::Node& node, bool quiet)
+  Monitor(process::Node& node, bool quiet, const ViewOptions& view)
       : node_(node),
         sc_(node.scenario()),
         n_(static_cast<int>(sc_.robot_count)),
@@ -62,6 +72,8 @@ class Monitor {
     } else {
       make_realtime_readers();
     }
+    halted_.assign(n_, false);
+    if (view.port >= 0) start_view(view);
   }
 
   int run();
@@ -199,6 +211,7 @@ class Monitor {
         r.output = dds::output_of(plants_[i].take(k));
       }
       set_command(r, c, static_cast<int>(c.input().size()));
+      halted_[i] = c.halted();
     }
     return true;
   }
@@ -249,6 +262,7 @@ class Monitor {
       RobotRecord& r = rec_.robots[i];
       if (plants_[i].has_latest()) r.output = dds::output_of(plants_[i].latest());
       set_command(r, commands_[i].latest(), plant_models_[i]->input_dim());
+      halted_[i] = commands_[i].has_latest() && commands_[i].latest().halted();
       // Before its first command a robot follows nothing yet: measure it against its slot.
       if (!commands_[i].has_latest()) r.reference = agents_[i]->desired(rec_.leader).p;
     }
@@ -321,6 +335,14 @@ class Monitor {
   void log_fault_commands(double t_s);
   void finish(double wall_s);
 
+  // --- the live view (view/server.hpp) ---
+  void start_view(const ViewOptions& o);
+  nlohmann::json view_run_info() const;
+  nlohmann::json view_frame(const std::vector<Vec2>& positions, const std::vector<Vec2>& desired);
+  nlohmann::json on_view_fault(const nlohmann::json& request);
+  nlohmann::json on_view_process(const nlohmann::json& request);
+  void publish_control(process::ControlKind kind, const std::string& text);
+
   process::Node& node_;
   const scenario::Scenario& sc_;
   const int n_;
@@ -353,6 +375,19 @@ class Monitor {
   std::FILE* faults_log_ = nullptr;
   nlohmann::json events_ = nlohmann::json::array();
   std::vector<int> alive_[2], seen_[2];  // per robot: command writer (0), plant writer (1)
+  std::vector<bool> halted_;             // per robot: its newest command was a halt
+  std::vector<bool> has_heading_;        // per robot: its plant has a body heading
+  // The live view: its server, the writer of its controls, the links it colours.
+  std::unique_ptr<view::Server> view_;
+  std::unique_ptr<dds::Writer<msg::ControlPubSubType>> view_control_;
+  std::vector<std::pair<int, int>> view_edges_;  // (from, to): agent `to` reads robot `from`
+  struct LinkWindow {  // the receiving agent's last two reports of one link
+    double report_s = -1.0;
+    long sent = 0, delivered = 0;
+    nlohmann::json ratio;  // delivered / sent between them (null: nothing sent)
+  };
+  std::vector<LinkWindow> link_windows_;
+  double next_frame_s_ = 0.0;
 };
 
 int Monitor::run() {
@@ -360,7 +395,7 @@ int Monitor::run() {
   io::RunRecorder recorder(node_.options().run_dir, sc_, info_);
   if (!await_start()) return node_.stop_requested() ? kExitOk : kExitTimeout;
   faults_log_ = std::fopen((node_.options().run_dir + "/faults.csv").c_str(), "w");
-  if (faults_log_ != nullptr) std::fputs("t_s,steady_s,command\n", faults_log_);
+  if (faults_log_ != nullptr) std::fputs("t_s,steady_s,source,command\n", faults_log_);
   for (auto* v : {&alive_[0], &alive_[1], &seen_[0], &seen_[1]}) v->assign(n_, 0);
 
   const long steps = sc_.steps();
@@ -409,7 +444,19 @@ int Monitor::run() {
       references[i] = rec_.robots[i].reference;
     }
     rec_.metrics = compute_step_metrics(positions, desired, references, edges);
-    recorder.record(rec_, k % sc_.output_every == 0 || k == steps, k < steps);
+    const bool row = k % sc_.output_every == 0 || k == steps;
+    recorder.record(rec_, row, k < steps);
+    if (view_) {
+      if (row) {
+        view_->add_history({rec_.t_s, rec_.metrics.formation_rms_m, rec_.metrics.tracking_rms_m,
+                            rec_.leader.p.x(), rec_.leader.p.y()});
+      }
+      // Frames at 15 Hz of wall time, and the last step's.
+      if (run_clock_s() >= next_frame_s_ || k == steps) {
+        next_frame_s_ = run_clock_s() + 1.0 / 15.0;
+        view_->publish(view_frame(positions, desired));
+      }
+    }
     if (node_.lockstep() && (k % lockstep::kProgressEvery == 0 || k == steps)) {
       node_.report(process::StatusState::kProgress, k);
       last_report_ = k;
@@ -426,6 +473,7 @@ int Monitor::run() {
   }
   const double wall = run_clock_s() - wall0;
   recorder.finish(wall);
+  if (view_) view_->finish();
   finish(wall);
   return kExitOk;
 }
@@ -474,12 +522,19 @@ void Monitor::finish(double wall) {
 }
 
 void Monitor::log_fault_commands(double t_s) {
-  for (const std::string& text : node_.take_fault_commands()) {
-    spdlog::info("t = {:.3f} s: fault command {}", t_s, text);
+  // CSV: a field in quotes, a quote inside it doubled.
+  auto quoted = [](const std::string& text) {
+    std::string q = "\"";
+    for (char ch : text) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    return q + "\"";
+  };
+  for (const process::FaultMessage& m : node_.take_fault_commands(true)) {
+    const bool action = m.kind == process::ControlKind::kProcess;
+    spdlog::info("t = {:.3f} s: {} from {}: {}", t_s, action ? "process action" : "fault command",
+                 m.source.empty() ? "?" : m.source, m.text);
     if (faults_log_ == nullptr) continue;
-    std::string quoted;  // CSV: a quote inside a quoted field is doubled
-    for (char ch : text) quoted += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-    std::fprintf(faults_log_, "%.6g,%.6f,\"%s\"\n", t_s, run_clock_s(), quoted.c_str());
+    std::fprintf(faults_log_, "%.6g,%.6f,%s,%s\n", t_s, run_clock_s(), quoted(m.source).c_str(),
+                 quoted(m.text).c_str());
     std::fflush(faults_log_);
   }
 }
@@ -513,19 +568,209 @@ void Monitor::watch_liveliness(double t_s) {
   }
 }
 
+
+// --- the live view ---
+
+void Monitor::start_view(const ViewOptions& o) {
+  view::ServerOptions so{o.address, o.port, o.allow_remote};
+  view::check_address(so, "--view-allow-remote");
+  for (const auto& [i, j] : graph_edges(sc_.adjacency)) view_edges_.push_back({j, i});
+  link_windows_.resize(view_edges_.size());
+  for (int i = 0; i < n_; ++i) {
+    const auto names = plant_models_[i]->state_names();
+    has_heading_.push_back(std::find(names.begin(), names.end(), "theta_rad") != names.end());
+  }
+  view_control_ = std::make_unique<dds::Writer<msg::ControlPubSubType>>(
+      node_.participant(), dds::control_topic(), dds::control_qos(2 * n_ + 8));
+  view_ = std::make_unique<view::Server>(so, view_run_info());
+  view_->on_fault([this](const nlohmann::json& r) { return on_view_fault(r); });
+  if (!node_.lockstep()) view_->on_process([this](const nlohmann::json& r) { return on_view_process(r); });
+  spdlog::info("live view: {}", view_->url());
+  std::printf("formation-monitor: live view at %s\n", view_->url().c_str());
+  std::fflush(stdout);
+}
+
+/// The processes whose kill and restart the launcher can carry out: those on its host.
+std::vector<std::string> local_processes(const scenario::Scenario& sc, int n) {
+  std::vector<std::string> names;
+  const int here = sc.host_of("launcher");
+  for (int i = 0; i < n; ++i) {
+    for (const std::string& name : {"agent" + std::to_string(i), "plant" + std::to_string(i)}) {
+      if (sc.hosts.empty() || sc.host_of(name) == here) names.push_back(name);
+    }
+  }
+  return names;
+}
+
+nlohmann::json Monitor::view_run_info() const {
+  nlohmann::json edges = nlohmann::json::array();
+  for (const auto& [from, to] : view_edges_) edges.push_back({from, to});
+  const bool realtime = !node_.lockstep();
+  return {{"source", "live"},
+          {"name", sc_.name},
+          {"run_dir", node_.options().run_dir},
+          {"time_mode", realtime ? "realtime" : "lockstep"},
+          {"robots", n_},
+          {"dt_s", sc_.dt_s},
+          {"duration_s", sc_.duration_s},
+          {"stale_s", sc_.stale_timeout_s},
+          {"edges", edges},
+          {"processes", local_processes(sc_, n_)},
+          {"controls", true},
+          {"actions", realtime},
+          {"actions_note", realtime ? "" : "kill and restart need formation run --mode realtime"}};
+}
+
+nlohmann::json Monitor::view_frame(const std::vector<Vec2>& positions,
+                                   const std::vector<Vec2>& desired) {
+  nlohmann::json p = nlohmann::json::array(), d = nlohmann::json::array();
+  nlohmann::json halted = nlohmann::json::array(), dead = nlohmann::json::array();
+  for (int i = 0; i < n_; ++i) {
+    nlohmann::json xy = {positions[i].x(), positions[i].y()};
+    if (has_heading_[i]) xy.push_back(rec_.robots[i].output.heading_rad);
+    p.push_back(std::move(xy));
+    d.push_back({desired[i].x(), desired[i].y()});
+    if (halted_[i]) halted.push_back(i);
+  }
+  if (!node_.lockstep()) {
+    for (int which = 0; which < 2; ++which) {
+      for (int i = 0; i < n_; ++i) {
+        if (seen_[which][i] && !alive_[which][i])
+          dead.push_back((which == 0 ? "agent" : "plant") + std::to_string(i));
+      }
+    }
+  }
+  nlohmann::json links = nlohmann::json::array();
+  process::Counters total;
+  {
+    std::lock_guard<std::mutex> lock(node_.mutex());
+    total = total_counters();
+    const auto& reports = node_.reports();
+    for (std::size_t e = 0; e < view_edges_.size(); ++e) {
+      const auto [from, to] = view_edges_[e];
+      LinkWindow& w = link_windows_[e];
+      nlohmann::json age = nullptr;
+      auto it = reports.find("agent" + std::to_string(to));
+      if (it != reports.end() && it->second.links.is_array()) {
+        for (const auto& row : it->second.links) {  // [from, sent, delivered, age_s]
+          if (!row.is_array() || row.size() < 4 || row[0].get<int>() != from) continue;
+          if (it->second.received_s != w.report_s) {  // a new report: a new window
+            const long sent = row[1].get<long>(), delivered = row[2].get<long>();
+            if (w.report_s >= 0.0 && sent > w.sent) {
+              w.ratio = static_cast<double>(delivered - w.delivered) / (sent - w.sent);
+            } else if (w.report_s >= 0.0) {
+              w.ratio = nullptr;
+            }
+            if (w.report_s < 0.0 && sent > 0) w.ratio = static_cast<double>(delivered) / sent;
+            w.report_s = it->second.received_s;
+            w.sent = sent;
+            w.delivered = delivered;
+          }
+          if (row[3].get<double>() >= 0.0) age = row[3];
+        }
+      }
+      links.push_back({w.ratio, age});
+    }
+  }
+  return {{"k", rec_.k},
+          {"t", rec_.t_s},
+          {"leader", {rec_.leader.p.x(), rec_.leader.p.y()}},
+          {"p", p},
+          {"d", d},
+          {"ef", rec_.metrics.formation_rms_m},
+          {"et", rec_.metrics.tracking_rms_m},
+          {"halted", halted},
+          {"dead", dead},
+          {"links", links},
+          {"c",
+           {{"deadline_misses", total.deadline_misses},
+            {"link_dropped", total.link_dropped},
+            {"halted_steps", total.halted_steps},
+            {"resends", total.resends}}}};
+}
+
+void Monitor::publish_control(process::ControlKind kind, const std::string& text) {
+  msg::Control c;
+  c.robot_id(dds::kLeaderId);
+  c.kind(static_cast<std::uint32_t>(kind));
+  c.send_time_s(run_clock_s());
+  c.text(text);
+  c.source("view");
+  if (!view_control_->write(c)) throw std::runtime_error("the middleware refused the command");
+}
+
+nlohmann::json Monitor::on_view_fault(const nlohmann::json& r) {
+  static const std::set<std::string> keys = {"kind",  "from",     "to",     "clear",
+                                             "delay_s", "jitter_s", "loss_p", "down"};
+  for (const auto& [key, value] : r.items()) {
+    if (!keys.count(key)) return {{"ok", false}, {"error", "unknown field '" + key + "'"}};
+  }
+  scenario::FaultCommand f;
+  try {
+    f = scenario::FaultCommand::parse(r.dump());
+  } catch (const std::exception& e) {
+    return {{"ok", false}, {"error", e.what()}};
+  }
+  if (!f.clear && !f.loss_p && !f.delay_s && !f.jitter_s && !f.down)
+    return {{"ok", false}, {"error", "nothing to change: give loss_p, delay_s, jitter_s, down or clear"}};
+  if (f.from >= n_ || f.to >= n_ || f.from < -1 || f.to < -1)
+    return {{"ok", false}, {"error", "robots are 0 to " + std::to_string(n_ - 1)}};
+  if (f.kind == "neighbour" && f.from >= 0 && f.to >= 0 &&
+      std::find(view_edges_.begin(), view_edges_.end(), std::pair<int, int>(f.from, f.to)) ==
+          view_edges_.end()) {
+    return {{"ok", false},
+            {"error", "robot " + std::to_string(f.to) + " does not read robot " +
+                          std::to_string(f.from) + ": no such link in the graph"}};
+  }
+  try {
+    publish_control(process::ControlKind::kFault, f.to_text());
+  } catch (const std::exception& e) {
+    return {{"ok", false}, {"error", e.what()}};
+  }
+  return {{"ok", true}, {"message", "sent: " + f.describe()}};
+}
+
+nlohmann::json Monitor::on_view_process(const nlohmann::json& r) {
+  const std::string action = r.value("action", std::string());
+  const std::string name = r.value("process", std::string());
+  if (action != "kill" && action != "restart")
+    return {{"ok", false}, {"error", "action must be kill or restart"}};
+  const auto names = local_processes(sc_, n_);
+  if (std::find(names.begin(), names.end(), name) == names.end())
+    return {{"ok", false},
+            {"error", "'" + name + "' is no agent or plant the launcher runs on its host"}};
+  try {
+    publish_control(process::ControlKind::kProcess, action + " " + name);
+  } catch (const std::exception& e) {
+    return {{"ok", false}, {"error", e.what()}};
+  }
+  return {{"ok", true}, {"message", "asked the launcher to " + action + " " + name}};
+}
+
 }  // namespace
 
 }  // namespace formation::monitor
 
 int main(int argc, char** argv) {
   bool quiet = false;
+  formation::monitor::ViewOptions view;
   return formation::process::node_main(
       argc, argv, "formation-monitor: measures a Formation run and writes its run directory",
       "monitor", false,
       [&](const formation::process::NodeOptions& options) {
         formation::process::Node node(options, "monitor", formation::dds::kLeaderId,
                                       formation::process::StatusReader::kAll);
-        return formation::monitor::Monitor(node, quiet).run();
+        return formation::monitor::Monitor(node, quiet, view).run();
       },
-      [&](CLI::App& app) { app.add_flag("--quiet", quiet, "No progress lines"); });
+      [&](CLI::App& app) {
+        app.add_flag("--quiet", quiet, "No progress lines");
+        app.add_option("--view-port", view.port,
+                       "Serve the live view on this port (0: any free one; default: no view)");
+        app.add_option("--view-address", view.address,
+                       "The live view's address (default 127.0.0.1; another one needs "
+                       "--view-allow-remote)");
+        app.add_flag("--view-allow-remote", view.allow_remote,
+                     "Let the live view listen on a non-loopback address (the page can break "
+                     "the run's network and has no login)");
+      });
 }

@@ -220,7 +220,8 @@ class LockstepPlant {
     for (const LinkEvent& e : events_) {
       if (e.step == k) runtime_.reconfigure(e.change);
     }
-    for (const std::string& text : io_.node.take_fault_commands()) {
+    for (const process::FaultMessage& m : io_.node.take_fault_commands()) {
+      const std::string& text = m.text;
       try {
         if (runtime_.reconfigure(scenario::make_link_change(scenario::FaultCommand::parse(text))) >
             0) {

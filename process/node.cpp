@@ -252,7 +252,8 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
               stop_ = true;
               break;
             case ControlKind::kFault:
-              faults_.push_back(c.text());
+            case ControlKind::kProcess:  // the launcher acts; the monitor logs it
+              faults_.push_back({static_cast<ControlKind>(c.kind()), c.text(), c.source()});
               break;
             case ControlKind::kResendRequest:  // travels on formation/resend/<name> only
               break;
@@ -274,8 +275,11 @@ Node::Node(const NodeOptions& options, std::string name, std::uint32_t robot_id,
               const nlohmann::json j = nlohmann::json::parse(s.text(), nullptr, false);
               if (!j.is_discarded()) {
                 Report& r = reports_[s.name()];
-                if (!r.done)
-                  r = Report{Counters::from_json(j), state == StatusState::kDone, run_clock_s()};
+                if (!r.done) {
+                  nlohmann::json links = j.value("links", r.links);  // a final report has none
+                  r = Report{Counters::from_json(j), state == StatusState::kDone, run_clock_s(),
+                             std::move(links)};
+                }
               }
             }
           }
@@ -297,11 +301,14 @@ void Node::report(StatusState state, long long step, const std::string& text) {
   status_writer_->write(s);
 }
 
-void Node::report_counters_every_second(long long step, const Counters& counters) {
+void Node::report_counters_every_second(long long step, const Counters& counters,
+                                        const std::function<nlohmann::json()>& links) {
   const double now = run_clock_s();
   if (now - last_counters_s_ < 1.0) return;
   last_counters_s_ = now;
-  report(StatusState::kProgress, step, counters.to_json().dump());
+  nlohmann::json j = counters.to_json();
+  if (links) j["links"] = links();
+  report(StatusState::kProgress, step, j.dump());
 }
 
 bool Node::wait_until(const std::function<bool()>& pred, double timeout_s) {
@@ -431,10 +438,15 @@ int node_main(int argc, char** argv, const std::string& description, const std::
 
 bool Node::stop_requested() const { return stop_ || signal_received(); }
 
-std::vector<std::string> Node::take_fault_commands() {
+std::vector<FaultMessage> Node::take_fault_commands(bool with_actions) {
   std::lock_guard<std::mutex> lock(mutex_);
-  std::vector<std::string> out;
+  std::vector<FaultMessage> out;
   out.swap(faults_);
+  if (!with_actions) {
+    out.erase(std::remove_if(out.begin(), out.end(),
+                             [](const FaultMessage& f) { return f.kind != ControlKind::kFault; }),
+              out.end());
+  }
   return out;
 }
 

@@ -33,7 +33,20 @@ TimeMode parse_time_mode(const std::string& name);  // lockstep | realtime
 /// Status states on formation/status.
 enum class StatusState : std::uint32_t { kReady = 0, kDone = 1, kFailed = 2, kProgress = 3 };
 /// Control kinds on formation/control.
-enum class ControlKind : std::uint32_t { kStart = 0, kStop = 1, kFault = 2, kResendRequest = 3 };
+enum class ControlKind : std::uint32_t {
+  kStart = 0,
+  kStop = 1,
+  kFault = 2,
+  kResendRequest = 3,
+  kProcess = 4,  // for the launcher: "kill NAME" | "restart NAME" (realtime)
+};
+
+/// A live fault command or process action as received on formation/control.
+struct FaultMessage {
+  ControlKind kind = ControlKind::kFault;
+  std::string text;    // the fault specification (scenario/fault.hpp) or "kill agent3"
+  std::string source;  // who sent it: "formation fault", "view", ...
+};
 
 /// A lockstep resend request: the sample of `step` on `topic` (docs/lockstep-protocol.md).
 struct ResendRequest {
@@ -165,8 +178,11 @@ class Node {
 
   /// Publishes this process's status.
   void report(StatusState state, long long step, const std::string& text = "");
-  /// Publishes the counters (a progress report) if a second has passed since the last one.
-  void report_counters_every_second(long long step, const Counters& counters);
+  /// Publishes the counters (a progress report) if a second has passed since the last one;
+  /// an agent adds its links' live rows (links(): [[from, sent, delivered, age_s], ...], the
+  /// counts since its start, age_s the age of information of the newest state it holds).
+  void report_counters_every_second(long long step, const Counters& counters,
+                                    const std::function<nlohmann::json()>& links = {});
 
   /// Blocks until pred() holds (checked under the node mutex whenever a sample arrives, and
   /// every 20 ms), a stop is requested, or timeout_s passes. Returns pred().
@@ -197,8 +213,9 @@ class Node {
   double start_time_s() const { return start_time_s_; }
 
   bool stop_requested() const;
-  /// Fault commands received (text) since the last call.
-  std::vector<std::string> take_fault_commands();
+  /// Fault commands (kFault) received since the last call, and with with_actions the process
+  /// actions (kProcess) too (the monitor logs both).
+  std::vector<FaultMessage> take_fault_commands(bool with_actions = false);
 
   /// End of a process's work: reports done with its final counters, then waits (bounded by
   /// the match timeout) for the launcher's stop, so that its last samples stay available to
@@ -215,6 +232,7 @@ class Node {
     Counters counters;
     bool done = false;
     double received_s = 0.0;
+    nlohmann::json links;  // an agent's live link rows (report_counters_every_second)
   };
   const std::map<std::string, Report>& reports() const { return reports_; }
 
@@ -237,7 +255,7 @@ class Node {
   double start_time_s_ = 0.0;
   double last_counters_s_ = 0.0;
   double mean_wait_s_ = 0.0;  // of the waits with a resend callback that ended in pred()
-  std::vector<std::string> faults_;
+  std::vector<FaultMessage> faults_;
   std::map<std::string, long long> progress_;
   std::map<std::string, Report> reports_;
 };

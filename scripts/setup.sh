@@ -12,6 +12,8 @@ PACKAGES=(
   python3 python3-dev python3-matplotlib python3-numpy python3-yaml python3-jsonschema
   pybind11-dev python3-pandas
   openssl iproute2
+  libcpp-httplib-dev pkg-config
+  chromium chromium-driver python3-selenium
 )
 
 missing=()

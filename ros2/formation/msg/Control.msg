@@ -4,3 +4,4 @@ int64 step
 float64 send_time_s
 uint32 kind
 string text
+string source        # who sent a fault or process action ("formation fault", "view")
