@@ -657,7 +657,9 @@ nlohmann::json Monitor::view_frame(const std::vector<Vec2>& positions,
           if (it->second.received_s != w.report_s) {  // a new report: a new window
             const long sent = row[1].get<long>(), delivered = row[2].get<long>();
             if (w.report_s >= 0.0 && sent > w.sent) {
-              w.ratio = static_cast<double>(delivered - w.delivered) / (sent - w.sent);
+              // At most 1: a sample sent late in the last window may arrive in this one.
+              w.ratio = std::min(1.0, static_cast<double>(delivered - w.delivered) /
+                                          static_cast<double>(sent - w.sent));
             } else if (w.report_s >= 0.0) {
               w.ratio = nullptr;
             }

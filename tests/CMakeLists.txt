@@ -152,3 +152,10 @@ add_test(NAME docker_files
 add_test(NAME ros2_message_package
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/idl_to_msg.py
                  ${PROJECT_SOURCE_DIR}/idl/formation.idl ${PROJECT_SOURCE_DIR}/ros2/formation --check)
+
+# The live view in headless Chromium: a realtime run with its page, the page's fault and
+# restart controls, a replay, the refusal of a non-loopback address (tests/view/).
+add_test(NAME view_browser
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/view/test_view_browser.py
+                 $<TARGET_FILE:formation> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/view_browser 189)
+set_tests_properties(view_browser PROPERTIES TIMEOUT 400)

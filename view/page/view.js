@@ -145,8 +145,14 @@ function drawPlot() {
   const g = cv.getContext("2d");
   g.clearRect(0, 0, cv.width, cv.height);
   const upto = state.frame ? state.frame.t : Infinity;
-  const rows = state.hist.filter((r) => r[0] <= upto + 1e-9);
-  state.plotted = rows.length;
+  // the rows up to the frame's time (binary search), at most about 1500 of them drawn
+  let lo_i = 0, hi_i = state.hist.length;
+  while (lo_i < hi_i) { const m = (lo_i + hi_i) >> 1; if (state.hist[m][0] <= upto + 1e-9) lo_i = m + 1; else hi_i = m; }
+  state.plotted = lo_i;
+  const stride = Math.max(1, Math.ceil(lo_i / 1500));
+  const rows = [];
+  for (let i = 0; i < lo_i; i += stride) rows.push(state.hist[i]);
+  if (lo_i > 0 && (lo_i - 1) % stride) rows.push(state.hist[lo_i - 1]);
   const L = 56, R = 10, T = 10, B = 28;
   const log = $("logy").checked;
   const T1 = state.run ? state.run.duration_s : 1;
@@ -193,9 +199,11 @@ function showCounters() {
   $("c-time").textContent = `${f.t.toFixed(2)} / ${state.run.duration_s} s`;
   $("c-ef").textContent = `${fmt(f.ef)} m`;
   $("c-et").textContent = `${fmt(f.et)} m`;
-  const c = f.c || {};
-  $("c-deadline").textContent = c.deadline_misses ?? "–";
-  $("c-drops").textContent = c.link_dropped ?? "–";
+  // live: the counters now; replay: the run's totals (summary.json)
+  const c = f.c || state.run.totals || {};
+  const suffix = f.c ? "" : " (run total)";
+  $("c-deadline").textContent = c.deadline_misses === undefined || c.deadline_misses === null ? "–" : c.deadline_misses + suffix;
+  $("c-drops").textContent = c.link_dropped === undefined || c.link_dropped === null ? "–" : c.link_dropped + suffix;
   $("c-halted").textContent = (f.halted || []).length;
   $("c-dead").textContent = (f.dead || []).length ? f.dead.join(", ") : "0";
 
@@ -210,15 +218,33 @@ function showCounters() {
     const tr = document.createElement("tr");
     const bad = l[0] !== null && l[0] < 0.9;
     tr.innerHTML = `<td>${e[0]} → ${e[1]}</td><td class="${bad ? "bad" : ""}">${l[0] === null ? "–" : (100 * l[0]).toFixed(0) + " %"}</td>` +
-      `<td>${l[1] === null ? "–" : (1000 * l[1]).toFixed(0) + " ms"}</td>`;
+      `<td>${l[1] === null ? "–" : (1000 * l[1]).toFixed(l[1] < 0.01 ? 1 : 0) + " ms"}</td>`;
     body.appendChild(tr);
   }
 }
 
+function showFaultLog() {
+  const faults = state.run.faults;
+  if (!faults) return;
+  const list = $("fault-log-list");
+  list.textContent = "";
+  for (const f of faults) {
+    const li = document.createElement("li");
+    li.textContent = `t = ${Number(f.t_s).toFixed(2)} s · ${f.source || "?"} · ${f.command}`;
+    if (state.frame && f.t_s <= state.frame.t) li.className = "past";
+    list.appendChild(li);
+  }
+}
+
 function render() {
+  const t0 = performance.now();
   drawXY();
   drawPlot();
   showCounters();
+  showFaultLog();
+  const ms = performance.now() - t0;
+  state.renderMs = state.renderMs ? 0.9 * state.renderMs + 0.1 * ms : ms;  // moving average
+  state.renderMaxMs = Math.max(state.renderMaxMs || 0, ms);
 }
 
 // ---- live -------------------------------------------------------------------------------------
@@ -341,6 +367,8 @@ async function startReplay() {
     $("play").textContent = r.playing ? "❚❚ pause" : "▶ play";
   };
   $("status").textContent = `replay · ${data.frames.length} frames of ${state.run.run_dir}`;
+  $("fault-log").hidden = false;
+  if (!state.run.faults.length) $("fault-log-list").textContent = "none (faults.csv is empty or absent)";
   showReplay(0);
   requestAnimationFrame(tick);
 }
