@@ -46,8 +46,9 @@ def measure_page(d, url, window_s, play=False):
     """Opens url and measures the page over window_s of wall time."""
     d.get(url)
     end = time.monotonic() + 400
-    while time.monotonic() < end and not d.execute_script(
-            "return window.formationView.frames > 2 && window.formationView.frame.t > 0"):
+    ready = ("window.formationView.replay !== null" if play else
+             "window.formationView.frames > 2 && window.formationView.frame.t > 0")
+    while time.monotonic() < end and not d.execute_script(f"return {ready}"):
         time.sleep(0.2)
     if play:
         d.execute_script("document.getElementById('play').click()")

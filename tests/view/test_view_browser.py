@@ -121,6 +121,7 @@ def live(formation, work, domain, d, shots):
         cell = [r for r in rows if r.startswith("1 → 2")]
         if not cell or "0 %" not in cell[0]:
             fail(f"the links table does not show 1 -> 2 at 0 %: {cell}")
+        d.execute_script("window.scrollTo(0, 0)")
         d.save_screenshot(os.path.join(shots, "live.png"))
         print(f"live: loss 1 on 1 -> 2 sent at t = {t_apply:.2f} s; the page shows {cell[0]!r}")
 
@@ -243,12 +244,14 @@ def docs_shot(formation, work, domain, out_png):
     try:
         d.get(page)
         wait_for("the run at t = 6 s", lambda: js(d, "window.formationView.frame && window.formationView.frame.t > 6"), 180)
+        d.find_element(By.ID, "follow").click()
         Select(d.find_element(By.ID, "f-link")).select_by_value("3-4")
         d.find_element(By.ID, "f-down").click()
         edges = [tuple(e) for e in js(d, "window.formationView.run.edges")]
         e34 = edges.index((3, 4))
         wait_for("link 3 -> 4 at 0 % and stale", lambda: js(
             d, f"window.formationView.frame.links[{e34}][0] === 0 && window.formationView.frame.links[{e34}][1] > 2.5"), 30)
+        d.execute_script("window.scrollTo(0, 0)")
         d.save_screenshot(out_png)
         print(f"wrote {out_png}")
     finally:

@@ -47,11 +47,13 @@ function drawXY() {
   g.clearRect(0, 0, cv.width, cv.height);
   const f = state.frame;
   if (!f) return;
-  let b = state.bounds;
+  // the box of everything seen so far (a steady view), or of this frame only (follow)
+  const follow = $("follow").checked;
+  let b = follow ? null : state.bounds;
   for (const p of f.p) b = grow(b, p[0], p[1]);
   for (const d of f.d) b = grow(b, d[0], d[1]);
   b = grow(b, f.leader[0], f.leader[1]);
-  state.bounds = b;
+  if (!follow) state.bounds = b;
   const pad = 40;
   const w = Math.max(b.x1 - b.x0, 1.0), h = Math.max(b.y1 - b.y0, 1.0);
   const s = Math.min((cv.width - 2 * pad) / w, (cv.height - 2 * pad) / h);
@@ -89,14 +91,18 @@ function drawXY() {
   const edges = state.run.edges;
   const live = f.links || state.run.link_totals || [];
   const stale = state.run.stale_s;
-  for (let e = 0; e < edges.length; ++e) {
+  // the failing links last and thicker, so that none hides under a healthy one
+  const isBad = (l) => (l[0] !== null && l[0] < 0.9) || (l[1] !== null && l[1] > stale);
+  const order = edges.map((_, e) => e).sort((x, y) =>
+    Number(isBad(live[x] || [null, null])) - Number(isBad(live[y] || [null, null])));
+  for (const e of order) {
     const [from, to] = edges[e];
     const a = f.p[from], c = f.p[to];
     if (!a || !c) continue;
     const l = live[e] || [null, null];
     g.strokeStyle = linkColour(l[0]);
-    g.lineWidth = 2.2;
-    g.setLineDash(l[1] !== null && l[1] > stale ? [2, 4] : []);
+    g.lineWidth = isBad(l) ? 4 : 2.2;
+    g.setLineDash(l[1] !== null && l[1] > stale ? [3, 4] : []);
     // offset each direction a little so that i->j and j->i are both visible
     const dx = X(c[0]) - X(a[0]), dy = Y(c[1]) - Y(a[1]), len = Math.hypot(dx, dy) || 1;
     const ox = (-dy / len) * 2.5, oy = (dx / len) * 2.5;
@@ -115,19 +121,20 @@ function drawXY() {
   for (let i = 0; i < f.p.length; ++i) {
     const p = f.p[i], d = f.d[i];
     g.strokeStyle = "#2161b0"; g.lineWidth = 1;
-    g.beginPath(); g.arc(X(d[0]), Y(d[1]), 6, 0, 2 * Math.PI); g.stroke();
+    g.beginPath(); g.arc(X(d[0]), Y(d[1]), f.p.length > 12 ? 4 : 6, 0, 2 * Math.PI); g.stroke();
     g.strokeStyle = "rgba(33,97,176,0.35)";
     g.beginPath(); g.moveTo(X(d[0]), Y(d[1])); g.lineTo(X(p[0]), Y(p[1])); g.stroke();
   }
   const dead = new Set(f.dead || []);
+  const radius = f.p.length > 12 ? 4.5 : 7;
   for (let i = 0; i < f.p.length; ++i) {
     const p = f.p[i];
     const gone = dead.has(`agent${i}`) || dead.has(`plant${i}`);
     g.fillStyle = gone ? "#777" : halted.has(i) ? "#d62728" : "#2161b0";
-    g.beginPath(); g.arc(X(p[0]), Y(p[1]), 7, 0, 2 * Math.PI); g.fill();
+    g.beginPath(); g.arc(X(p[0]), Y(p[1]), radius, 0, 2 * Math.PI); g.fill();
     if (p.length > 2 && p[2] !== null) {  // heading
       g.strokeStyle = "#fff"; g.lineWidth = 2; g.beginPath();
-      g.moveTo(X(p[0]), Y(p[1])); g.lineTo(X(p[0]) + 7 * Math.cos(p[2]), Y(p[1]) - 7 * Math.sin(p[2])); g.stroke();
+      g.moveTo(X(p[0]), Y(p[1])); g.lineTo(X(p[0]) + radius * Math.cos(p[2]), Y(p[1]) - radius * Math.sin(p[2])); g.stroke();
     }
     g.fillStyle = "#1d2228"; g.font = "11px system-ui";
     g.fillText(String(i), X(p[0]) + 8, Y(p[1]) - 8);
@@ -382,6 +389,7 @@ async function main() {
   $("mode").textContent = run.source === "replay" ? "REPLAY" : "LIVE";
   if (run.source === "replay") $("mode").className = "badge replay";
   $("logy").onchange = render;
+  $("follow").onchange = render;
   setupControls();
   if (run.source === "replay") await startReplay(); else connect();
 }
