@@ -242,6 +242,15 @@ std::optional<scenario::Scenario> load_checked(const RunOptions& o) {
       std::fprintf(stderr, "formation run: --view-address: %s\n", e.what());
       return std::nullopt;
     }
+    if (o.view_port != 0) {  // the monitor binds it; a port in use is better said now
+      if (const std::string why = view::port_problem(o.view_address, o.view_port); !why.empty()) {
+        std::fprintf(stderr,
+                     "formation run: --view: cannot serve the view on %s (give another "
+                     "--view-port, or 0 for any free one)\n",
+                     why.c_str());
+        return std::nullopt;
+      }
+    }
   }
   if (o.discovery != "auto" && o.transport == "lan") {
     std::fprintf(stderr,

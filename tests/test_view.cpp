@@ -145,5 +145,19 @@ TEST(ViewServer, APortInUseIsAClearError) {
   }
 }
 
+TEST(ViewServer, PortProblemSaysWhyAPortCannotBeServed) {
+  std::string taken;
+  int port = 0;
+  {
+    Server s(any_port(), nlohmann::json::object());
+    port = s.port();
+    taken = port_problem("127.0.0.1", port);
+  }
+  EXPECT_NE(taken.find(std::to_string(port)), std::string::npos) << taken;
+  EXPECT_NE(taken.find("in use"), std::string::npos) << taken;
+  EXPECT_EQ(port_problem("127.0.0.1", port), "") << "the port is free again";
+  EXPECT_NE(port_problem("no-address", port), "");
+}
+
 }  // namespace
 }  // namespace formation::view

@@ -2,6 +2,10 @@
 
 #include <arpa/inet.h>
 #include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <httplib.h>
 
 #include <algorithm>
@@ -25,6 +29,28 @@ void check_address(const ServerOptions& o, const std::string& flag) {
       "the view serves 127.0.0.1 only unless asked: " + o.address +
       " would let anyone who reaches it break the run's network (the page has no login); give " +
       flag + " to serve it there anyway");
+}
+
+std::string port_problem(const std::string& address, int port) {
+  in_addr a{};
+  if (address == "localhost") {
+    a.s_addr = htonl(INADDR_LOOPBACK);
+  } else if (inet_pton(AF_INET, address.c_str(), &a) != 1) {
+    return address + " is no IPv4 address";
+  }
+  const int sock = socket(AF_INET, SOCK_STREAM, 0);
+  if (sock < 0) return std::string("socket: ") + std::strerror(errno);
+  int yes = 1;
+  setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  sockaddr_in sa{};
+  sa.sin_family = AF_INET;
+  sa.sin_port = htons(static_cast<std::uint16_t>(port));
+  sa.sin_addr = a;
+  std::string problem;
+  if (bind(sock, reinterpret_cast<const sockaddr*>(&sa), sizeof(sa)) != 0 || listen(sock, 1) != 0)
+    problem = address + ":" + std::to_string(port) + ": " + std::strerror(errno);
+  close(sock);
+  return problem;
 }
 
 namespace {

@@ -40,6 +40,9 @@ bool is_loopback(const std::string& address);
 /// Throws std::invalid_argument naming the flag when the address is not loopback and remote
 /// access was not asked for.
 void check_address(const ServerOptions& options, const std::string& flag);
+/// "" if address:port can be listened on now (checked by binding it and letting it go: the
+/// launcher's early check, before the monitor binds it for real), else why not.
+std::string port_problem(const std::string& address, int port);
 
 /// A metric row of the error plot: t, formation rms, tracking rms, leader x, leader y.
 struct HistoryPoint {
