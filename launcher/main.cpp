@@ -86,7 +86,9 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--view", run.view,
                     "Serve the live view (docs/view.md) while the run goes: robots, links, errors "
                     "and fault controls in the browser, at http://127.0.0.1:8080/");
-  run_cmd->add_option("--view-port", run.view_port, "The live view's port (default 8080; 0: any free one, the monitor prints it)")
+  run_cmd
+      ->add_option("--view-port", run.view_port,
+                   "The live view's port (default 8080; 0: any free one, the monitor prints it)")
       ->check(CLI::Range(0, 65535));
   run_cmd->add_option("--view-address", run.view_address,
                       "The live view's address (default 127.0.0.1; another one needs "
@@ -312,9 +314,10 @@ int main(int argc, char** argv) {
                        "--allow-remote)");
   view_cmd->add_flag("--allow-remote", view.allow_remote,
                      "Listen on a non-loopback address (anyone who reaches it sees the run)");
-  view_cmd->add_option("--max-frames", view.max_frames,
-                       "Frames at most: the rows of states.csv are thinned to these (default "
-                       "2000)")
+  view_cmd
+      ->add_option("--max-frames", view.max_frames,
+                   "Frames at most: the rows of states.csv are thinned to these (default "
+                   "2000)")
       ->check(CLI::Range(2, 1000000));
 
   try {

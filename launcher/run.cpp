@@ -24,13 +24,13 @@
 #include "io/run_dir.hpp"
 #include "launcher/commands.hpp"
 #include "launcher/hosts.hpp"
-#include "view/server.hpp"
 #include "launcher/postprocess.hpp"
 #include "launcher/supervisor.hpp"
 #include "process/lockstep.hpp"
 #include "process/node.hpp"
 #include "scenario/build.hpp"
 #include "scenario/scenario.hpp"
+#include "view/server.hpp"
 
 namespace formation::cli {
 
@@ -126,8 +126,8 @@ std::vector<Child> make_children(const RunOptions& o, const scenario::Scenario& 
   Child m{"monitor", common("formation-monitor")};
   if (o.quiet) m.args.push_back("--quiet");
   if (o.view) {
-    m.args.insert(m.args.end(), {"--view-port", std::to_string(o.view_port), "--view-address",
-                                 o.view_address});
+    m.args.insert(m.args.end(),
+                  {"--view-port", std::to_string(o.view_port), "--view-address", o.view_address});
     if (o.view_allow_remote) m.args.push_back("--view-allow-remote");
   }
   children.push_back(m);
@@ -227,8 +227,9 @@ std::optional<scenario::Scenario> load_checked(const RunOptions& o) {
   if (o.view) {
     std::string bad;
     if (sc.security_enabled)
-      bad = "security: the monitor's permissions do not let it publish the page's controls on "
-            "formation/control";
+      bad =
+          "security: the monitor's permissions do not let it publish the page's controls on "
+          "formation/control";
     if (!sc.hosts.empty() && sc.host_of("monitor") != sc.host_of("launcher"))
       bad = "hosts: the monitor serves the view; place it on the launcher's host";
     if (!bad.empty()) {

@@ -26,8 +26,7 @@ struct Csv {
 
   std::size_t at(const std::string& name, const fs::path& file) const {
     auto it = column.find(name);
-    if (it == column.end())
-      throw std::runtime_error(file.string() + " has no column " + name);
+    if (it == column.end()) throw std::runtime_error(file.string() + " has no column " + name);
     return it->second;
   }
 };
@@ -108,7 +107,7 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
                r = links.at("delivery_ratio", dir), a = links.at("age_mean_s", dir);
     for (const auto& row : links.rows) {
       link_rows[{static_cast<int>(num(row, f)), static_cast<int>(num(row, t))}] = {num(row, r),
-                                                                                    num(row, a)};
+                                                                                   num(row, a)};
     }
   }
   for (const auto& e : edges) {
@@ -134,25 +133,26 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
   if (monitor.is_object()) events = monitor.value("liveliness_events", events);
 
   Replay r;
-  r.run = {{"source", "replay"},
-           {"name", sc.name},
-           {"run_dir", fs::absolute(dir).string()},
-           {"time_mode", time_mode},
-           {"robots", n},
-           {"dt_s", sc.dt_s},
-           {"duration_s", sc.duration_s},
-           {"stale_s", sc.stale_timeout_s},
-           {"edges", edge_list},
-           {"link_totals", totals},
-           {"faults", faults},
-           {"controls", false},
-           {"actions", false},
-           {"totals",
-            summary.is_object()
-                ? nlohmann::json{{"deadline_misses", summary.value("deadline_misses", nlohmann::json())},
-                                 {"link_dropped", summary.value("link_dropped", nlohmann::json())},
-                                 {"halted_steps", summary.value("halted_steps", nlohmann::json())}}
-                : nlohmann::json()}};
+  r.run = {
+      {"source", "replay"},
+      {"name", sc.name},
+      {"run_dir", fs::absolute(dir).string()},
+      {"time_mode", time_mode},
+      {"robots", n},
+      {"dt_s", sc.dt_s},
+      {"duration_s", sc.duration_s},
+      {"stale_s", sc.stale_timeout_s},
+      {"edges", edge_list},
+      {"link_totals", totals},
+      {"faults", faults},
+      {"controls", false},
+      {"actions", false},
+      {"totals",
+       summary.is_object()
+           ? nlohmann::json{{"deadline_misses", summary.value("deadline_misses", nlohmann::json())},
+                            {"link_dropped", summary.value("link_dropped", nlohmann::json())},
+                            {"halted_steps", summary.value("halted_steps", nlohmann::json())}}
+           : nlohmann::json()}};
 
   const Csv metrics = read_csv(dir / "metrics.csv");
   const auto mk = metrics.at("step", dir), mt = metrics.at("t_s", dir),
@@ -187,13 +187,15 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
     for (int i = 0; i < n; ++i) {
       const auto& row = states.rows[base + static_cast<std::size_t>(i)];
       if (static_cast<int>(num(row, sr)) != i)
-        throw std::runtime_error(dir.string() + "/states.csv: rows are not step by step, robot by robot");
+        throw std::runtime_error(dir.string() +
+                                 "/states.csv: rows are not step by step, robot by robot");
       p.push_back({num(row, sx), num(row, sy), num(row, sth)});
       d.push_back({num(row, sxd), num(row, syd)});
     }
     std::map<std::string, bool> dead;
     for (const auto& ev : events) {
-      if (ev.value("t_s", 0.0) <= t) dead[ev.value("process", std::string())] = ev.value("event", std::string()) == "lost";
+      if (ev.value("t_s", 0.0) <= t)
+        dead[ev.value("process", std::string())] = ev.value("event", std::string()) == "lost";
     }
     nlohmann::json dead_list = nlohmann::json::array();
     for (const auto& [name, is_dead] : dead) {

@@ -568,7 +568,6 @@ void Monitor::watch_liveliness(double t_s) {
   }
 }
 
-
 // --- the live view ---
 
 void Monitor::start_view(const ViewOptions& o) {
@@ -584,7 +583,8 @@ void Monitor::start_view(const ViewOptions& o) {
       node_.participant(), dds::control_topic(), dds::control_qos(2 * n_ + 8));
   view_ = std::make_unique<view::Server>(so, view_run_info());
   view_->on_fault([this](const nlohmann::json& r) { return on_view_fault(r); });
-  if (!node_.lockstep()) view_->on_process([this](const nlohmann::json& r) { return on_view_process(r); });
+  if (!node_.lockstep())
+    view_->on_process([this](const nlohmann::json& r) { return on_view_process(r); });
   spdlog::info("live view: {}", view_->url());
   std::printf("formation-monitor: live view at %s\n", view_->url().c_str());
   std::fflush(stdout);
@@ -702,7 +702,7 @@ void Monitor::publish_control(process::ControlKind kind, const std::string& text
 }
 
 nlohmann::json Monitor::on_view_fault(const nlohmann::json& r) {
-  static const std::set<std::string> keys = {"kind",  "from",     "to",     "clear",
+  static const std::set<std::string> keys = {"kind",    "from",     "to",     "clear",
                                              "delay_s", "jitter_s", "loss_p", "down"};
   for (const auto& [key, value] : r.items()) {
     if (!keys.count(key)) return {{"ok", false}, {"error", "unknown field '" + key + "'"}};
@@ -714,7 +714,8 @@ nlohmann::json Monitor::on_view_fault(const nlohmann::json& r) {
     return {{"ok", false}, {"error", e.what()}};
   }
   if (!f.clear && !f.loss_p && !f.delay_s && !f.jitter_s && !f.down)
-    return {{"ok", false}, {"error", "nothing to change: give loss_p, delay_s, jitter_s, down or clear"}};
+    return {{"ok", false},
+            {"error", "nothing to change: give loss_p, delay_s, jitter_s, down or clear"}};
   if (f.from >= n_ || f.to >= n_ || f.from < -1 || f.to < -1)
     return {{"ok", false}, {"error", "robots are 0 to " + std::to_string(n_ - 1)}};
   if (f.kind == "neighbour" && f.from >= 0 && f.to >= 0 &&

@@ -103,14 +103,16 @@ TEST(ViewServer, StreamCarriesRowsFramesAndTheEnd) {
       return true;
     });
   });
-  for (int i = 0; i < 500 && !got_first; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 500 && !got_first; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(got_first) << body;
   s.add_history({0.2, 0.25, 1.0, 3.2, 4.2});
   s.publish({{"k", 20}});
   s.finish();
   reader.join();  // the stream ends after `event: end`
   // The first chunk: both rows, then the frame; the second: the new row only, then its frame.
-  const auto first_hist = body.find("event: hist\ndata: [[0.0,1.0,2.0,3.0,4.0],[0.1,0.5,1.5,3.1,4.1]]");
+  const auto first_hist =
+      body.find("event: hist\ndata: [[0.0,1.0,2.0,3.0,4.0],[0.1,0.5,1.5,3.1,4.1]]");
   ASSERT_NE(first_hist, std::string::npos) << body;
   const auto second_hist = body.find("event: hist\ndata: [[0.2,0.25,1.0,3.2,4.2]]");
   ASSERT_NE(second_hist, std::string::npos) << body;

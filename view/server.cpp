@@ -1,15 +1,14 @@
 #include "view/server.hpp"
 
 #include <arpa/inet.h>
+#include <httplib.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
-#include <cerrno>
-#include <cstring>
-#include <httplib.h>
-
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <stdexcept>
 
 #include "view/assets.hpp"
@@ -134,7 +133,8 @@ Server::Server(const ServerOptions& o, nlohmann::json run)
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
   });
 
-  port_ = o.port == 0 ? http_->bind_to_any_port(o.address) : (http_->bind_to_port(o.address, o.port) ? o.port : -1);
+  port_ = o.port == 0 ? http_->bind_to_any_port(o.address)
+                      : (http_->bind_to_port(o.address, o.port) ? o.port : -1);
   if (port_ <= 0) {
     throw std::runtime_error("cannot listen on " + o.address + ":" + std::to_string(o.port) +
                              " (in use? give another port, or 0 for any free one)");
@@ -158,8 +158,8 @@ std::string Server::url() const {
 nlohmann::json Server::history_json(const std::vector<HistoryPoint>& h, std::size_t from) {
   nlohmann::json rows = nlohmann::json::array();
   for (std::size_t i = from; i < h.size(); ++i) {
-    rows.push_back({h[i].t_s, h[i].formation_rms_m, h[i].tracking_rms_m, h[i].leader_x_m,
-                    h[i].leader_y_m});
+    rows.push_back(
+        {h[i].t_s, h[i].formation_rms_m, h[i].tracking_rms_m, h[i].leader_x_m, h[i].leader_y_m});
   }
   return rows;
 }
