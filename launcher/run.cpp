@@ -727,9 +727,13 @@ class Launch {
         std::fprintf(stderr, "formation run: %s (pid %d) %s; the run continues without it\n",
                      c.name.c_str(), c.pid, describe_exit(st).c_str());
       }
+      const auto source = kill_source_.find(c.name);
       facts_.process_events.push_back(
           {{"process", c.name},
-           {"action", c.killed_on_purpose ? "killed (scheduled)" : "died"},
+           {"action", !c.killed_on_purpose ? "died"
+                      : source != kill_source_.end() && source->second == "view"
+                          ? "killed (view)"
+                          : "killed (scheduled)"},
            {"how", describe_exit(st)},
            {"t_s", now - start_steady_s_},
            {"steady_s", now}});
@@ -813,7 +817,7 @@ class Launch {
     for (auto& ev : schedule_) {
       if (ev.done || now < start_steady_s_ + ev.at_s) continue;
       ev.done = true;
-      act(now, ev.action, ev.process, ev.restore_state);
+      act(now, ev.action, ev.process, ev.restore_state, "scheduled");
     }
     std::vector<std::string> live;
     {
@@ -835,7 +839,7 @@ class Launch {
                      name.c_str(), kViewRestarts);
         continue;
       }
-      act(now, action, name, false);
+      act(now, action, name, false, "view");
     }
     while (!restart_starts_.empty() && now >= restart_starts_.front()) {
       send(ControlKind::kStart, start_steady_s_);
@@ -847,11 +851,14 @@ class Launch {
     }
   }
 
-  /// Kills process `name`, or kills and restarts it (with a participant id of its own).
-  void act(double now, const std::string& action, const std::string& name, bool restore_state) {
+  /// Kills process `name`, or kills and restarts it (with a participant id of its own); source
+  /// says who asked (summary.json process_events): "scheduled" (faults:) or "view".
+  void act(double now, const std::string& action, const std::string& name, bool restore_state,
+           const std::string& source) {
     Child* c = supervisor_->find(name);
     if (c == nullptr) return;
     const bool restart = action == "restart";
+    kill_source_[name] = source;
     if (restart && next_restart_id_ >= 0) set_arg(c->args, "--participant-id", next_restart_id_++);
     if (restart && restore_state &&
         std::find(c->args.begin(), c->args.end(), "--restore-state") == c->args.end())
@@ -864,6 +871,7 @@ class Launch {
       std::sort(restart_starts_.begin(), restart_starts_.end());
       facts_.process_events.push_back({{"process", c->name},
                                        {"action", "restarted"},
+                                       {"source", source},
                                        {"t_s", now - start_steady_s_},
                                        {"steady_s", now}});
     }
@@ -950,6 +958,7 @@ class Launch {
   std::unique_ptr<dds::Reader<msg::StatusPubSubType>> status_;
   std::unique_ptr<dds::Reader<msg::ControlPubSubType>> actions_;  // the view's (realtime)
   std::vector<std::string> live_actions_;                         // under mutex_
+  std::map<std::string, std::string> kill_source_;  // process -> who asked for its last kill
   std::mutex mutex_;
   std::map<std::string, std::uint32_t> states_;  // the furthest status of each process
   RunFacts facts_;

@@ -193,7 +193,11 @@ done
 echo "lockstep on two hosts through the launcher's discovery server: states.csv and metrics.csv equal formation sim's"
 check lockstep "$work/dserver" || fail "discovery-server run"
 
-FAULT="--link 1-2 --down" run_pair realtime --mode realtime
+# The fault races the run's first samples: when one sample of 1 -> 2 gets through first, the
+# default stale-neighbour policy (hold) keeps agent 2 on it for the whole run and the formation
+# settles 0.26 m off (seen once in CI). drop leaves the stale neighbour out, whichever way the
+# race goes.
+FAULT="--link 1-2 --down" run_pair realtime --mode realtime --set realtime.stale_neighbour=drop
 check realtime "$work/realtime" || fail "realtime run"
 
 # tc netem on the veth (the field side), where the kernel has it.

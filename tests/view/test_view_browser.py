@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """The live view end to end, in headless Chromium (Debian's chromium and chromium-driver,
 driven by python3-selenium): a realtime `formation run --view` of the default scenario, the page
-showing the robots move and the error plot grow, a loss set on link 1->2 and a restart of
-agent3 with the page's controls (checked in faults.csv, links.csv and summary.json), then
+showing the robots move and the error plot grow, a loss set on link 1->2, a restart of agent3
+and a kill of plant3 with the page's controls (checked on the page and in faults.csv, links.csv
+and summary.json), then
 `formation view RUN_DIR` replaying the run (slider checked against states.csv, play at 10x),
 and the refusal of a non-loopback address. Screenshots go to WORK/screenshots.
 
@@ -128,6 +129,12 @@ def live(formation, work, domain, d, shots):
         Select(d.find_element(By.ID, "p-name")).select_by_value("agent3")
         d.find_element(By.ID, "p-restart").click()
         wait_for("the restart's answer", lambda: "restart agent3" in d.find_element(By.ID, "f-result").text, 20)
+        # Kill plant3: the page lists it among the dead once its liveliness is lost (0.5 s lease).
+        Select(d.find_element(By.ID, "p-name")).select_by_value("plant3")
+        d.find_element(By.ID, "p-kill").click()
+        wait_for("the kill's answer", lambda: "kill plant3" in d.find_element(By.ID, "f-result").text, 20)
+        wait_for("plant3 dead on the page", lambda: "plant3" in d.find_element(By.ID, "c-dead").text, 20)
+        print("live: restart of agent3 and kill of plant3 from the page; the page lists plant3 dead")
 
         wait_for("the end of the run on the page", lambda: js(d, "window.formationView.ended"), DURATION_S + 90)
         d.save_screenshot(os.path.join(shots, "live-ended.png"))
@@ -145,10 +152,11 @@ def live(formation, work, domain, d, shots):
     commands = [json.loads(r["command"]) for r in by_view if r["command"].startswith("{")]
     loss = [(r, c) for r, c in zip([r for r in by_view if r["command"].startswith("{")], commands)
             if c.get("loss_p") == 1.0 and (c.get("from"), c.get("to")) == (1, 2)]
-    if len(by_view) != 2 or len(loss) != 1:
+    if len(by_view) != 3 or len(loss) != 1:
         fail(f"faults.csv: {faults}")
-    if not any(r["command"] == "restart agent3" for r in by_view):
-        fail(f"faults.csv has no restart of agent3: {faults}")
+    for command in ("restart agent3", "kill plant3"):
+        if not any(r["command"] == command for r in by_view):
+            fail(f"faults.csv has no {command}: {faults}")
     t_logged = float(loss[0][0]["t_s"])
     links = {(int(r["from"]), int(r["to"])): r for r in read_csv(os.path.join(run_dir, "links.csv"))}
     l12 = links[(1, 2)]
@@ -163,11 +171,16 @@ def live(formation, work, domain, d, shots):
             fail(f"links.csv {e}: {links[e]}")
     summary = json.load(open(os.path.join(run_dir, "summary.json")))
     events = summary.get("process_events", [])
-    if not any(ev.get("process") == "agent3" and ev.get("action") == "restarted" for ev in events):
-        fail(f"summary.json process_events: {events}")
+    if not any(ev.get("process") == "agent3" and ev.get("action") == "restarted" and
+               ev.get("source") == "view" for ev in events):
+        fail(f"summary.json process_events: no restart of agent3 by the view: {events}")
+    killed = [ev for ev in events if ev.get("process") == "plant3" and ev.get("action") == "killed (view)"]
+    if len(killed) != 1 or not 0 <= killed[0].get("detected_after_s", -1) < 2.0:
+        fail(f"summary.json process_events: the kill of plant3 by the view: {events}")
     print(f"files: faults.csv holds the page's 2 commands (source view, loss at t = {t_logged} s); "
           f"links.csv 1->2 dropped {dropped} of {l12['sent']} (expected ~{expected:.0f}); "
-          f"summary.json: agent3 restarted")
+          f"summary.json: agent3 restarted, plant3 killed (detected after "
+          f"{killed[0]['detected_after_s']:.3f} s)")
     return run_dir
 
 
