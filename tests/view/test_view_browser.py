@@ -177,7 +177,7 @@ def live(formation, work, domain, d, shots):
     killed = [ev for ev in events if ev.get("process") == "plant3" and ev.get("action") == "killed (view)"]
     if len(killed) != 1 or not 0 <= killed[0].get("detected_after_s", -1) < 2.0:
         fail(f"summary.json process_events: the kill of plant3 by the view: {events}")
-    print(f"files: faults.csv holds the page's 2 commands (source view, loss at t = {t_logged} s); "
+    print(f"files: faults.csv holds the page's 3 commands (source view, loss at t = {t_logged} s); "
           f"links.csv 1->2 dropped {dropped} of {l12['sent']} (expected ~{expected:.0f}); "
           f"summary.json: agent3 restarted, plant3 killed (detected after "
           f"{killed[0]['detected_after_s']:.3f} s)")
