@@ -126,6 +126,27 @@ def live(formation, work, domain, d, shots):
         d.save_screenshot(os.path.join(shots, "live.png"))
         print(f"live: loss 1 on 1 -> 2 sent at t = {t_apply:.2f} s; the page shows {cell[0]!r}")
 
+        # A delay with jitter on link 2 -> 1 (the fields take milliseconds).
+        Select(d.find_element(By.ID, "f-link")).select_by_value("2-1")
+        d.find_element(By.ID, "f-loss").clear()
+        d.find_element(By.ID, "f-delay").send_keys("5")
+        d.find_element(By.ID, "f-jitter").send_keys("2")
+        d.find_element(By.ID, "f-apply").click()
+        wait_for("the delay's answer", lambda: "delay" in d.find_element(By.ID, "f-result").text, 20)
+        # Requests the monitor must refuse, and nothing of them may reach faults.csv.
+        for body, expect in [({"from": 0, "to": 2, "loss_p": 0.5}, "no such link"),
+                             ({"from": 1, "to": 2, "loss_p": 2}, "loss_p"),
+                             ({"from": 1, "to": 2}, "nothing to change"),
+                             ({"from": 1, "to": 2, "speed": 3}, "unknown field"),
+                             ({"from": 7, "to": 2, "loss_p": 0.5}, "robots are 0 to 3")]:
+            answer = d.execute_async_script(
+                "const done = arguments[arguments.length - 1];"
+                "fetch('/api/fault', {method: 'POST', body: JSON.stringify(arguments[0])})"
+                ".then((r) => r.json().then((j) => done([r.status, j])));", body)
+            if answer[0] != 400 or expect not in answer[1].get("error", ""):
+                fail(f"POST /api/fault {body}: {answer}, expected 400 and '{expect}'")
+        print("live: delay 5 ms, jitter 2 ms on 2 -> 1 sent; 5 bad requests refused with their reasons")
+
         Select(d.find_element(By.ID, "p-name")).select_by_value("agent3")
         d.find_element(By.ID, "p-restart").click()
         wait_for("the restart's answer", lambda: "restart agent3" in d.find_element(By.ID, "f-result").text, 20)
@@ -152,7 +173,9 @@ def live(formation, work, domain, d, shots):
     commands = [json.loads(r["command"]) for r in by_view if r["command"].startswith("{")]
     loss = [(r, c) for r, c in zip([r for r in by_view if r["command"].startswith("{")], commands)
             if c.get("loss_p") == 1.0 and (c.get("from"), c.get("to")) == (1, 2)]
-    if len(by_view) != 3 or len(loss) != 1:
+    delay = [c for c in commands if (c.get("from"), c.get("to")) == (2, 1) and
+             c.get("delay_s") == 0.005 and c.get("jitter_s") == 0.002]
+    if len(by_view) != 4 or len(loss) != 1 or len(delay) != 1:
         fail(f"faults.csv: {faults}")
     for command in ("restart agent3", "kill plant3"):
         if not any(r["command"] == command for r in by_view):
@@ -166,6 +189,8 @@ def live(formation, work, domain, d, shots):
     # late), and a sender that misses ticks publishes fewer samples to lose.
     if not (0.85 * expected <= dropped <= 1.05 * expected + 50):
         fail(f"links.csv 1->2 dropped {dropped}, expected about {expected:.0f} after t = {t_logged} s: {l12}")
+    if int(links[(2, 1)]["delayed"]) < 100:  # 5 +- 1 ms on a 10 ms step: most are late
+        fail(f"links.csv 2->1 after a 5 ms delay: {links[(2, 1)]}")
     for e in [(1, 0), (0, 1), (2, 1)]:  # the links neither the loss nor the restart touched
         if float(links[e]["delivery_ratio"]) < 0.8:
             fail(f"links.csv {e}: {links[e]}")
@@ -177,7 +202,7 @@ def live(formation, work, domain, d, shots):
     killed = [ev for ev in events if ev.get("process") == "plant3" and ev.get("action") == "killed (view)"]
     if len(killed) != 1 or not 0 <= killed[0].get("detected_after_s", -1) < 2.0:
         fail(f"summary.json process_events: the kill of plant3 by the view: {events}")
-    print(f"files: faults.csv holds the page's 3 commands (source view, loss at t = {t_logged} s); "
+    print(f"files: faults.csv holds the page's 4 commands (source view, loss at t = {t_logged} s); "
           f"links.csv 1->2 dropped {dropped} of {l12['sent']} (expected ~{expected:.0f}); "
           f"summary.json: agent3 restarted, plant3 killed (detected after "
           f"{killed[0]['detected_after_s']:.3f} s)")
