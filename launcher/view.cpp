@@ -21,10 +21,11 @@ namespace {
 
 /// A CSV file with a header: its columns by name, its rows as text fields.
 struct Csv {
+  fs::path file;
   std::map<std::string, std::size_t> column;
   std::vector<std::vector<std::string>> rows;
 
-  std::size_t at(const std::string& name, const fs::path& file) const {
+  std::size_t at(const std::string& name) const {
     auto it = column.find(name);
     if (it == column.end()) throw std::runtime_error(file.string() + " has no column " + name);
     return it->second;
@@ -61,6 +62,7 @@ Csv read_csv(const fs::path& file) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error("cannot read " + file.string());
   Csv csv;
+  csv.file = file;
   std::string line;
   if (!std::getline(in, line)) throw std::runtime_error(file.string() + " is empty");
   const auto header = split_csv(line);
@@ -103,8 +105,8 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
   std::map<std::pair<int, int>, nlohmann::json> link_rows;
   if (fs::exists(dir / "links.csv")) {
     const Csv links = read_csv(dir / "links.csv");
-    const auto f = links.at("from", dir), t = links.at("to", dir),
-               r = links.at("delivery_ratio", dir), a = links.at("age_mean_s", dir);
+    const auto f = links.at("from"), t = links.at("to"),
+               r = links.at("delivery_ratio"), a = links.at("age_mean_s");
     for (const auto& row : links.rows) {
       link_rows[{static_cast<int>(num(row, f)), static_cast<int>(num(row, t))}] = {num(row, r),
                                                                                    num(row, a)};
@@ -119,8 +121,8 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
   nlohmann::json faults = nlohmann::json::array();
   if (fs::exists(dir / "faults.csv")) {
     const Csv fc = read_csv(dir / "faults.csv");
-    const auto src = fc.column.count("source") ? fc.at("source", dir) : std::size_t(-1);
-    const auto cmd = fc.at("command", dir), t = fc.at("t_s", dir);
+    const auto src = fc.column.count("source") ? fc.at("source") : std::size_t(-1);
+    const auto cmd = fc.at("command"), t = fc.at("t_s");
     for (const auto& row : fc.rows) {
       faults.push_back({{"t_s", num(row, t)},
                         {"source", src < row.size() ? row[src] : ""},
@@ -155,9 +157,9 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
            : nlohmann::json()}};
 
   const Csv metrics = read_csv(dir / "metrics.csv");
-  const auto mk = metrics.at("step", dir), mt = metrics.at("t_s", dir),
-             lx = metrics.at("leader_x_m", dir), ly = metrics.at("leader_y_m", dir),
-             ef = metrics.at("formation_rms_m", dir), et = metrics.at("tracking_rms_m", dir);
+  const auto mk = metrics.at("step"), mt = metrics.at("t_s"),
+             lx = metrics.at("leader_x_m"), ly = metrics.at("leader_y_m"),
+             ef = metrics.at("formation_rms_m"), et = metrics.at("tracking_rms_m");
   std::map<long, std::size_t> metric_of_step;
   for (std::size_t i = 0; i < metrics.rows.size(); ++i) {
     const auto& row = metrics.rows[i];
@@ -166,9 +168,9 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
   }
 
   const Csv states = read_csv(dir / "states.csv");
-  const auto sk = states.at("step", dir), sr = states.at("robot", dir), sx = states.at("x_m", dir),
-             sy = states.at("y_m", dir), sth = states.at("theta_rad", dir),
-             sxd = states.at("xd_m", dir), syd = states.at("yd_m", dir);
+  const auto sk = states.at("step"), sr = states.at("robot"), sx = states.at("x_m"),
+             sy = states.at("y_m"), sth = states.at("theta_rad"),
+             sxd = states.at("xd_m"), syd = states.at("yd_m");
   const std::size_t steps = states.rows.size() / std::max(n, 1);
   if (steps == 0 || metrics.rows.empty())
     throw std::runtime_error(dir.string() + ": states.csv or metrics.csv has no rows");

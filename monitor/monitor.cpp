@@ -3,7 +3,9 @@
 // second unless --quiet, with the counters every process reports (the same numbers
 // summary.json sums at the end). lockstep: records every step once the leader's batch and
 // every agent's record batch holding it are in; realtime: samples the newest plant states,
-// commands and leader state at the control rate.
+// commands and leader state at the control rate. With --view-port it also serves the live view
+// (view/server.hpp, docs/view.md): a frame of what it measured at most 15 times a second, and
+// the page's fault and process controls, published on formation/control.
 
 #include <spdlog/spdlog.h>
 

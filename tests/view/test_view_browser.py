@@ -78,6 +78,12 @@ def check_refusals(formation, run_dir):
         if p.returncode != 2 or "allow-remote" not in p.stderr:
             fail(f"{' '.join(args[1:3])} with a non-loopback address: exit {p.returncode}, {p.stderr!r}")
     print("non-loopback addresses refused (exit 2) by formation view and formation run --view")
+    empty = tempfile.mkdtemp(prefix="formation-not-a-run-")
+    p = subprocess.run([formation, "view", empty, "--port", "0"], capture_output=True, text=True, timeout=60)
+    os.rmdir(empty)
+    if p.returncode != 2 or "no run directory" not in p.stderr:
+        fail(f"formation view of an empty directory: exit {p.returncode}, {p.stderr!r}")
+    print("formation view refuses a directory that is no run directory (exit 2)")
 
 
 def live(formation, work, domain, d, shots):
