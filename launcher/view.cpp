@@ -105,8 +105,8 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
   std::map<std::pair<int, int>, nlohmann::json> link_rows;
   if (fs::exists(dir / "links.csv")) {
     const Csv links = read_csv(dir / "links.csv");
-    const auto f = links.at("from"), t = links.at("to"),
-               r = links.at("delivery_ratio"), a = links.at("age_mean_s");
+    const auto f = links.at("from"), t = links.at("to"), r = links.at("delivery_ratio"),
+               a = links.at("age_mean_s");
     for (const auto& row : links.rows) {
       link_rows[{static_cast<int>(num(row, f)), static_cast<int>(num(row, t))}] = {num(row, r),
                                                                                    num(row, a)};
@@ -157,9 +157,9 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
            : nlohmann::json()}};
 
   const Csv metrics = read_csv(dir / "metrics.csv");
-  const auto mk = metrics.at("step"), mt = metrics.at("t_s"),
-             lx = metrics.at("leader_x_m"), ly = metrics.at("leader_y_m"),
-             ef = metrics.at("formation_rms_m"), et = metrics.at("tracking_rms_m");
+  const auto mk = metrics.at("step"), mt = metrics.at("t_s"), lx = metrics.at("leader_x_m"),
+             ly = metrics.at("leader_y_m"), ef = metrics.at("formation_rms_m"),
+             et = metrics.at("tracking_rms_m");
   std::map<long, std::size_t> metric_of_step;
   for (std::size_t i = 0; i < metrics.rows.size(); ++i) {
     const auto& row = metrics.rows[i];
@@ -169,8 +169,8 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
 
   const Csv states = read_csv(dir / "states.csv");
   const auto sk = states.at("step"), sr = states.at("robot"), sx = states.at("x_m"),
-             sy = states.at("y_m"), sth = states.at("theta_rad"),
-             sxd = states.at("xd_m"), syd = states.at("yd_m");
+             sy = states.at("y_m"), sth = states.at("theta_rad"), sxd = states.at("xd_m"),
+             syd = states.at("yd_m");
   const std::size_t steps = states.rows.size() / std::max(n, 1);
   if (steps == 0 || metrics.rows.empty())
     throw std::runtime_error(dir.string() + ": states.csv or metrics.csv has no rows");
