@@ -1,5 +1,6 @@
 #include "launcher/view.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include "core/metrics/metrics.hpp"
 #include "launcher/commands.hpp"
 #include "process/node.hpp"
+#include "scenario/build.hpp"
 #include "scenario/scenario.hpp"
 #include "view/server.hpp"
 
@@ -174,6 +176,11 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
   const std::size_t steps = states.rows.size() / std::max(n, 1);
   if (steps == 0 || metrics.rows.empty())
     throw std::runtime_error(dir.string() + ": states.csv or metrics.csv has no rows");
+  std::vector<bool> has_heading;  // as the monitor's frames: a heading only for a body that has one
+  for (int i = 0; i < n; ++i) {
+    const auto names = scenario::make_plant(sc, i)->state_names();
+    has_heading.push_back(std::find(names.begin(), names.end(), "theta_rad") != names.end());
+  }
   const std::size_t stride = std::max<std::size_t>(1, (steps + max_frames - 1) / max_frames);
   std::vector<std::size_t> shown;  // every stride-th row of states.csv, and the last
   for (std::size_t s = 0; s < steps; s += stride) shown.push_back(s);
@@ -191,7 +198,9 @@ Replay load_replay(const fs::path& dir, std::size_t max_frames) {
       if (static_cast<int>(num(row, sr)) != i)
         throw std::runtime_error(dir.string() +
                                  "/states.csv: rows are not step by step, robot by robot");
-      p.push_back({num(row, sx), num(row, sy), num(row, sth)});
+      nlohmann::json xy = {num(row, sx), num(row, sy)};
+      if (has_heading[static_cast<std::size_t>(i)]) xy.push_back(num(row, sth));
+      p.push_back(std::move(xy));
       d.push_back({num(row, sxd), num(row, syd)});
     }
     std::map<std::string, bool> dead;
