@@ -211,7 +211,7 @@ function showCounters() {
   const suffix = f.c ? "" : " (run total)";
   $("c-deadline").textContent = c.deadline_misses === undefined || c.deadline_misses === null ? "–" : c.deadline_misses + suffix;
   $("c-drops").textContent = c.link_dropped === undefined || c.link_dropped === null ? "–" : c.link_dropped + suffix;
-  $("c-halted").textContent = (f.halted || []).length;
+  $("c-halted").textContent = f.halted ? f.halted.length : "–";  // a replay does not know
   $("c-dead").textContent = (f.dead || []).length ? f.dead.join(", ") : "0";
 
   const edges = state.run.edges;
