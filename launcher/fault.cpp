@@ -38,7 +38,7 @@ int run_fault(const FaultOptions& o) {
   if (o.jitter_s >= 0.0) f.jitter_s = o.jitter_s;
   if (o.down) f.down = true;
   if (o.up) f.down = false;
-  if (!f.clear && !f.loss_p && !f.delay_s && !f.jitter_s && !f.down) {
+  if (!f.changes_anything()) {
     std::fprintf(stderr,
                  "formation fault: nothing to change: give --drop, --delay, --jitter, --down, --up "
                  "or --clear\n");

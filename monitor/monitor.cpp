@@ -715,7 +715,7 @@ nlohmann::json Monitor::on_view_fault(const nlohmann::json& r) {
   } catch (const std::exception& e) {
     return {{"ok", false}, {"error", e.what()}};
   }
-  if (!f.clear && !f.loss_p && !f.delay_s && !f.jitter_s && !f.down)
+  if (!f.changes_anything())
     return {{"ok", false},
             {"error", "nothing to change: give loss_p, delay_s, jitter_s, down or clear"}};
   if (f.from >= n_ || f.to >= n_ || f.from < -1 || f.to < -1)

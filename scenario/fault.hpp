@@ -20,6 +20,12 @@ struct FaultCommand {
   std::optional<double> loss_p;    // Bernoulli loss probability
   std::optional<bool> down;        // true: link down until changed again
 
+  /// Does it change anything (a clear, or one of the settings above)? One that does not is
+  /// refused by its senders (formation fault, the live view).
+  bool changes_anything() const {
+    return clear || delay_s.has_value() || jitter_s.has_value() || loss_p.has_value() ||
+           down.has_value();
+  }
   /// Does the command select this link? kind is "neighbour", "leader", "plant" or "command".
   bool selects(const std::string& link_kind, long link_from, long link_to) const;
   /// The link's configuration after the command.
